@@ -1,0 +1,27 @@
+"""steerpath: drive robots with independently steered wheels along a path and
+heading profile as fast as their wheel actuators allow.
+
+Units are SI (m, rad, s); frames follow REP-103 (x forward, y left, angles
+counter-clockwise).
+"""
+
+from .bounds import ActuatorBound, DriveSpeedBound, SteerRateBound, UnitRates
+from .errors import InvalidParameter
+from .follower import Gains, Mode, PathFollower, TrackingErrors, WheelCommands
+from .geometry import Pose2d, Twist2d, WheelState
+from .heading import ConstantHeading, LinearHeading, SmoothstepHeading, TangentHeading
+from .kinematics import ForwardKinematics, inverse_kinematics
+from .paths import Arc, Bezier, Line, Path
+from .plant import KinematicPlant, PlantState
+from .robot import Robot
+from .sim import SimulationResult, simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ActuatorBound", "Arc", "Bezier", "ConstantHeading", "DriveSpeedBound", "ForwardKinematics",
+    "Gains", "InvalidParameter", "KinematicPlant", "Line", "LinearHeading", "Mode", "Path",
+    "PathFollower", "PlantState", "Pose2d", "Robot", "SimulationResult", "SmoothstepHeading",
+    "SteerRateBound", "TangentHeading", "TrackingErrors", "Twist2d", "UnitRates", "WheelCommands",
+    "WheelState", "inverse_kinematics", "simulate",
+]

@@ -1,0 +1,69 @@
+"""Actuator bounds. Each bound turns the actuator rates per unit base speed into
+the largest base speed v [m/s] it admits; the command is the minimum over all
+bounds (MATH.md eq. 13). A new bound is a new object here, never a change to the
+controller.
+
+All first-order actuator rates are proportional to v at a given state, so each
+bound's candidate is its limit over the largest rate per unit v.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Protocol, Sequence
+
+
+class UnitRates(NamedTuple):
+    """Actuator rates per unit base speed at one state.
+
+    drive: |v_i| / v = sqrt(D_i) for each wheel [-].
+    steer: phi_dot_i / v = N_i / D_i for each wheel [rad/m].
+    """
+
+    drive: Sequence[float]
+    steer: Sequence[float]
+
+
+class ActuatorBound(Protocol):
+    """One actuator bound: ``max_base_speed(rates)`` -> the largest admissible v [m/s]
+    (``math.inf`` when this bound sets no limit)."""
+
+    def max_base_speed(self, rates: UnitRates) -> float: ...
+
+
+class DriveSpeedBound:
+    """|v_i| <= limit [m/s] for every wheel (eq. 12a: v = limit / sqrt(D_i))."""
+
+    def __init__(self, limit: float):
+        self.limit = float(limit)
+
+    def max_base_speed(self, rates: UnitRates) -> float:
+        worst = max(rates.drive)
+        return self.limit / worst if worst > 0.0 else math.inf
+
+    def __repr__(self) -> str:
+        return f"DriveSpeedBound({self.limit})"
+
+
+class SteerRateBound:
+    """|phi_dot_i| <= limit [rad/s] for every wheel (eq. 12b: v = limit D_i / |N_i|)."""
+
+    def __init__(self, limit: float):
+        self.limit = float(limit)
+
+    def max_base_speed(self, rates: UnitRates) -> float:
+        worst = max(abs(r) for r in rates.steer)
+        return self.limit / worst if worst > 0.0 else math.inf
+
+    def __repr__(self) -> str:
+        return f"SteerRateBound({self.limit})"
+
+
+def robot_bounds(robot) -> tuple[ActuatorBound, ...]:
+    """The drive-speed and steering-rate bounds of a :class:`~steerpath.robot.Robot`."""
+    return (DriveSpeedBound(robot.max_drive_speed), SteerRateBound(robot.max_steer_rate))
+
+
+def admissible_speed(bounds: Sequence[ActuatorBound], rates: UnitRates) -> float:
+    """min over ``bounds`` of their candidate speeds [m/s]."""
+    return min(b.max_base_speed(rates) for b in bounds)

@@ -1,0 +1,394 @@
+"""The bounded-velocity path follower (MATH.md sections 1-9 and 12).
+
+Use in a robot loop::
+
+    follower = PathFollower(robot, path, heading)
+    while not follower.finished:
+        command = follower.update(pose, dt)   # pose: Pose2d in the world frame
+        send(command.wheels)                  # steering angle + signed ground speed per wheel
+
+The follower owns the virtual target s, whose progress s_dot = ks v is itself a
+control signal. Every control gain is per metre travelled, independent of the
+base speed v, and v is chosen at each call as the largest value that keeps every
+actuator bound (so at least one actuator works at its limit).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple, Sequence
+
+from .bounds import ActuatorBound, UnitRates, robot_bounds
+from .errors import InvalidParameter
+from .geometry import Pose2d, Twist2d, WheelState, wrap_angle
+from .heading import HeadingProfile, HeadingSample
+from .kinematics import _nearest_direction
+from .paths import Path, PathFrame
+from .robot import Robot
+
+#: below this |w_i|^2 a wheel is treated as exactly singular (ICR on its axis)
+SINGULAR_D = 1e-24
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Controller gains, all independent of the base speed.
+
+    along_track: k1 [1/m] > 0, along-track error decay per metre travelled.
+    approach_sine: k2 in (0, 1], sine of the largest approach angle to the path.
+    heading: k3 [1/m] > 0, heading error decay per metre travelled.
+    boundary_layer: epsilon [m] > 0, cross-track distance below which the approach
+        angle shrinks linearly (ye decays like exp(-k2/epsilon d) inside it).
+    """
+
+    along_track: float = 1.0
+    approach_sine: float = 0.5
+    heading: float = 1.0
+    boundary_layer: float = 0.05
+
+    def __post_init__(self) -> None:
+        checks = (("along_track", "k1", lambda v: v > 0, "a number > 0"),
+                  ("approach_sine", "k2", lambda v: 0 < v <= 1, "a number in (0, 1]"),
+                  ("heading", "k3", lambda v: v > 0, "a number > 0"),
+                  ("boundary_layer", "epsilon", lambda v: v > 0, "a number > 0"))
+        for name, symbol, ok, expected in checks:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise InvalidParameter(symbol, "a finite number", value)
+            if not ok(value):
+                raise InvalidParameter(symbol, expected, value)
+            object.__setattr__(self, name, float(value))
+
+
+class TrackingErrors(NamedTuple):
+    """Error signals in the path's Serret-Frenet frame at the virtual target.
+
+    along_track_error: xe [m], along the path tangent.
+    cross_track_error: ye [m], along the left normal (> 0: robot left of the path).
+    heading_error: theta_e = theta_d - theta [rad], wrapped to [-pi, pi).
+    velocity_direction_error: psi_e = psi_t - psi_v [rad].
+    """
+
+    along_track_error: float
+    cross_track_error: float
+    heading_error: float
+    velocity_direction_error: float
+
+
+class Mode:
+    """What a command is doing (a plain string in :attr:`WheelCommands.mode`)."""
+
+    TRACK = "track"          #: following the path at the bounded speed
+    REORIENT = "reorient"    #: stopped, steering the wheels to a new configuration
+    SPOT_TURN = "spot_turn"  #: turning in place about Q at a heading jump
+    DONE = "done"            #: the virtual target has reached the path end; stopped
+    FAULT = "fault"          #: invalid input (non-finite pose or dt); stopped, wheels held
+
+
+class WheelCommands(NamedTuple):
+    """The command for one control period, in force from now to the next update.
+
+    wheels: per wheel, steering angle [rad] (body frame, unwrapped) and signed
+        ground speed [m/s].
+    steer_rates: per wheel, steering rate [rad/s] over the period.
+    base_speed: v [m/s] >= 0, speed of Q.  velocity_direction: psi_v [rad], world frame.
+    yaw_rate: omega_b [rad/s].
+    path_parameter: s [m], the virtual target at the start of the period.
+    errors: the tracking errors at the start of the period.
+    mode: one of the :class:`Mode` strings.
+    """
+
+    wheels: tuple[WheelState, ...]
+    steer_rates: tuple[float, ...]
+    base_speed: float
+    velocity_direction: float
+    yaw_rate: float
+    path_parameter: float
+    errors: TrackingErrors
+    mode: str
+
+    @property
+    def angles(self) -> tuple[float, ...]:
+        return tuple(w.angle for w in self.wheels)
+
+    @property
+    def speeds(self) -> tuple[float, ...]:
+        return tuple(w.speed for w in self.wheels)
+
+    def body_twist(self, theta: float) -> Twist2d:
+        """The commanded body twist when the body heading is ``theta`` [rad]."""
+        a = self.velocity_direction - theta
+        return Twist2d(self.base_speed * math.cos(a), self.base_speed * math.sin(a), self.yaw_rate)
+
+
+class ControlTerms(NamedTuple):
+    """The speed-independent terms of the control law at one state (MATH.md 4-8).
+
+    progress: ks = s_dot / v.  yaw: kb = omega_b / v [rad/m].
+    velocity_turn: kv = psi_v_dot / v [rad/m].  yaw_change: kb' = kb_dot / v [rad/m^2].
+    velocity_direction: psi_v [rad].  approach_angle: sigma [rad].
+    """
+
+    progress: float
+    yaw: float
+    velocity_turn: float
+    yaw_change: float
+    velocity_direction: float
+    approach_angle: float
+    errors: TrackingErrors
+
+
+def control_terms(pose: Pose2d, frame: PathFrame, heading: HeadingSample, gains: Gains) -> ControlTerms:
+    """Errors and the per-metre control terms at ``pose`` against the target ``frame``."""
+    k1, k2, k3, eps = gains.along_track, gains.approach_sine, gains.heading, gains.boundary_layer
+    psi_t, cc = frame.tangent_angle, frame.curvature
+    c, sn = math.cos(psi_t), math.sin(psi_t)
+    dx, dy = pose.x - frame.x, pose.y - frame.y
+    xe = c * dx + sn * dy
+    ye = -sn * dx + c * dy
+    th_e = wrap_angle(heading.theta - pose.theta)
+    aye = abs(ye)
+    a = aye + eps
+    u = k2 * ye / a
+    r = math.sqrt((1.0 - k2 * k2) * ye * ye + 2.0 * eps * aye + eps * eps)
+    sin_sig, cos_sig = -u, r / a
+    sigma = -math.asin(u)
+    dsig = -k2 * eps / (a * r)
+    ks = k1 * xe + cos_sig
+    kb = k3 * th_e + heading.rate * ks
+    kx = ks * (cc * ye - 1.0) + cos_sig
+    ky = -ks * cc * xe + sin_sig
+    kth = -k3 * th_e
+    kv = cc * ks + dsig * ky
+    kbp = k3 * kth + heading.acceleration * ks * ks + heading.rate * (k1 * kx - dsig * ky * sin_sig)
+    errors = TrackingErrors(xe, ye, th_e, -sigma)
+    return ControlTerms(ks, kb, kv, kbp, psi_t + sigma, sigma, errors)
+
+
+class WheelRates(NamedTuple):
+    """Per wheel at one state: body-frame velocity direction per unit v (w_i),
+    drive speed per unit v (sqrt D_i) and steering rate per unit v (N_i / D_i [rad/m])."""
+
+    directions: tuple[tuple[float, float], ...]
+    drive: tuple[float, ...]
+    steer: tuple[float, ...]
+
+
+def wheel_rates(wheels: Sequence[tuple[float, float]], terms: ControlTerms, theta: float) -> WheelRates:
+    """Wheel velocity directions and rates per unit base speed (MATH.md 8, stable form).
+
+    w_i = v_hat + kb J l_i, D_i = |w_i|^2, N_i = w_i . ((kv - kb) v_hat + kb' l_i).
+    A wheel with D_i below SINGULAR_D sets no steering limit (rate 0).
+    """
+    alpha = terms.velocity_direction - theta
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    kb, dk, kbp = terms.yaw, terms.velocity_turn - terms.yaw, terms.yaw_change
+    dirs, drive, steer = [], [], []
+    for lx, ly in wheels:
+        wx = ca - kb * ly
+        wy = sa + kb * lx
+        d = wx * wx + wy * wy
+        dirs.append((wx, wy))
+        drive.append(math.sqrt(d))
+        if d > SINGULAR_D:
+            steer.append((wx * (dk * ca + kbp * lx) + wy * (dk * sa + kbp * ly)) / d)
+        else:
+            steer.append(0.0)
+    return WheelRates(tuple(dirs), tuple(drive), tuple(steer))
+
+
+class PathFollower:
+    """Closed-loop path and heading follower for a robot with steered wheels.
+
+    robot: the wheel layout and bounds.  path: the desired path P(s).
+    heading: the desired heading profile theta_d(s).  gains: the control gains.
+    bounds: actuator bounds (default: the robot's drive-speed and steering-rate bounds).
+    jump_factor: a commanded wheel angle that moves by more than
+        jump_factor * max_steer_rate * dt between two updates (a corner, or an exact
+        singular pass without wheel reversal) makes the robot stop and steer first.
+
+    Call :meth:`update` once per control period with the measured pose.
+    """
+
+    def __init__(self, robot: Robot, path: Path, heading: HeadingProfile,
+                 gains: Gains | None = None, bounds: Sequence[ActuatorBound] | None = None,
+                 jump_factor: float = 1.5):
+        self.robot = robot
+        self.path = path
+        self.heading = heading
+        self.gains = gains or Gains()
+        self.bounds = tuple(bounds) if bounds is not None else robot_bounds(robot)
+        self.jump_factor = float(jump_factor)
+        self._s = 0.0
+        self._segment = 0
+        self._angles: list[float] | None = None
+        self._phases: list = []       # pending manoeuvre: ("steer", targets) / ("turn", remaining, omega)
+        self._at_junction = False
+        self._finished = False
+
+    # -- state ----------------------------------------------------------
+    @property
+    def path_parameter(self) -> float:
+        """The virtual target's s [m]."""
+        return self._s
+
+    @property
+    def finished(self) -> bool:
+        """True once the virtual target has reached the end of the path."""
+        return self._finished
+
+    @property
+    def wheel_angles(self) -> tuple[float, ...] | None:
+        """The steering angles [rad] the wheels are commanded to at the end of the last period."""
+        return None if self._angles is None else tuple(self._angles)
+
+    def reset(self, s: float = 0.0, wheel_angles: Sequence[float] | None = None) -> None:
+        """Restart the virtual target at ``s`` [m], optionally with known wheel angles."""
+        if not (math.isfinite(s) and 0.0 <= s <= self.path.length):
+            raise InvalidParameter("s", f"a number in [0, {self.path.length}]", s)
+        self._s = float(s)
+        self._segment = self.path.segment_index(s)
+        self._angles = None if wheel_angles is None else [float(a) for a in wheel_angles]
+        self._phases = []
+        self._at_junction = False
+        self._finished = s >= self.path.length
+
+    # -- the control step -------------------------------------------------
+    def target(self, pose: Pose2d, segment: int | None = None) -> tuple[PathFrame, HeadingSample, ControlTerms]:
+        """Path frame, desired heading and control terms at the current target for ``pose``."""
+        seg = self._segment if segment is None else segment
+        frame = self.path.frame(self._s, seg)
+        heading = self.heading.evaluate(self._s, frame)
+        return frame, heading, control_terms(pose, frame, heading, self.gains)
+
+    def update(self, pose: Pose2d, dt: float) -> WheelCommands:
+        """The wheel commands for the next ``dt`` seconds, given the measured ``pose``."""
+        if not (isinstance(pose, tuple) and len(pose) == 3):
+            raise InvalidParameter("pose", "a Pose2d (x, y, theta)", pose)
+        pose = Pose2d(*pose)
+        if not (pose.is_finite() and math.isfinite(dt) and dt > 0.0):
+            return self._hold(pose, Mode.FAULT)
+        if self._finished:
+            return self._hold(pose, Mode.DONE)
+        if self._at_junction:
+            self._enter_junction(pose)
+        if self._phases:
+            return self._manoeuvre(pose, dt)
+        return self._track(pose, dt)
+
+    def _track(self, pose: Pose2d, dt: float) -> WheelCommands:
+        frame, heading, terms = self.target(pose)
+        rates = wheel_rates(self.robot.wheels, terms, pose.theta)
+        prev = self._angles
+        reversal = self.robot.wheel_reversal
+        angles, signs = [], []
+        for i, (wx, wy) in enumerate(rates.directions):
+            if rates.drive[i] ** 2 <= SINGULAR_D:
+                angles.append(prev[i] if prev is not None else 0.0)
+                signs.append(1.0)
+                continue
+            a = math.atan2(wy, wx)
+            if prev is not None:
+                a, sign = _nearest_direction(a, prev[i], reversal)
+            else:
+                sign = 1.0
+            angles.append(a)
+            signs.append(sign)
+        if prev is not None:
+            limit = self.jump_factor * self.robot.max_steer_rate * dt
+            if any(abs(a - p) > limit for a, p in zip(angles, prev)):
+                self._phases = [("steer", angles)]
+                return self._manoeuvre(pose, dt)
+
+        v = min(b.max_base_speed(UnitRates(rates.drive, rates.steer)) for b in self.bounds)
+        if not math.isfinite(v):
+            v = 0.0  # no actuator moves at all: nothing to bound, nothing to do
+        ks = terms.progress
+        seg_start = self.path.segment_start(self._segment)
+        stop = (self.path.segment_start(self._segment + 1)
+                if self._segment + 1 < len(self.path.segments) else self.path.length)
+        s_new = self._s + ks * v * dt
+        landed = False
+        if ks > 0.0 and s_new >= stop:
+            v = (stop - self._s) / (ks * dt)
+            s_new, landed = stop, True
+        elif s_new < seg_start:
+            s_new = seg_start  # the target waits at the segment start, never runs back past it
+        command = WheelCommands(
+            tuple(WheelState(a, sg * v * d) for a, sg, d in zip(angles, signs, rates.drive)),
+            tuple(v * r for r in rates.steer), v, terms.velocity_direction, v * terms.yaw,
+            self._s, terms.errors, Mode.TRACK)
+        self._s = s_new
+        self._angles = [a + v * r * dt for a, r in zip(angles, rates.steer)]
+        if landed:
+            if self._segment + 1 < len(self.path.segments):
+                self._at_junction = True
+            else:
+                self._finished = True
+        return command
+
+    # -- junctions and manoeuvres ---------------------------------------
+    def _enter_junction(self, pose: Pose2d) -> None:
+        """At a segment boundary: switch to the next segment, and plan a spot turn if
+        the desired heading jumps there. Re-orientation to the next segment's wheel
+        configuration follows from the jump check in :meth:`_track`."""
+        self._at_junction = False
+        left = self.path.frame(self._s, self._segment)
+        self._segment += 1
+        right = self.path.frame(self._s, self._segment)
+        jump = self.heading.evaluate(self._s, right).theta - self.heading.evaluate(self._s, left).theta
+        if abs(jump) > 1e-9:
+            sign = 1.0 if jump > 0 else -1.0
+            setup = [math.atan2(lx, -ly) if sign > 0 else math.atan2(-lx, ly)
+                     for lx, ly in self.robot.wheels]  # direction of sign * J l_i
+            self._phases = [("steer", self._nearest(setup)),
+                            ("turn", jump, sign * self.robot.max_drive_speed / self.robot.max_wheel_distance)]
+
+    def _nearest(self, targets: Sequence[float]) -> list[float]:
+        prev = self._angles or [0.0] * len(targets)
+        return [_nearest_direction(t, p, self.robot.wheel_reversal)[0] for t, p in zip(targets, prev)]
+
+    def _manoeuvre(self, pose: Pose2d, dt: float) -> WheelCommands:
+        kind = self._phases[0][0]
+        current = self._angles or [0.0] * self.robot.n_wheels
+        _, _, terms = self.target(pose)
+        if kind == "steer":
+            targets = self._phases[0][1]
+            cap = self.robot.max_steer_rate
+            rates = [max(-cap, min(cap, (t - c) / dt)) for t, c in zip(targets, current)]
+            done = all(abs(t - c) <= cap * dt for t, c in zip(targets, current))
+            new = list(targets) if done else [c + r * dt for c, r in zip(current, rates)]
+            if done:
+                rates = [(t - c) / dt for t, c in zip(targets, current)]
+                self._phases.pop(0)
+            self._angles = new
+            return WheelCommands(tuple(WheelState(a, 0.0) for a in current), tuple(rates), 0.0,
+                                 terms.velocity_direction, 0.0, self._s, terms.errors, Mode.REORIENT)
+        # spot turn about Q: remaining angle [rad], yaw rate [rad/s]
+        _, remaining, omega = self._phases[0]
+        step = omega * dt
+        if abs(step) >= abs(remaining):
+            omega = remaining / dt
+            self._phases.pop(0)
+        else:
+            self._phases[0] = ("turn", remaining - step, omega)
+        speeds = []
+        for (lx, ly), a in zip(self.robot.wheels, current):
+            ux, uy = -omega * ly, omega * lx
+            speeds.append(ux * math.cos(a) + uy * math.sin(a))  # signed along the wheel direction
+        return WheelCommands(tuple(WheelState(a, sp) for a, sp in zip(current, speeds)),
+                             (0.0,) * len(current), 0.0, terms.velocity_direction, omega,
+                             self._s, terms.errors, Mode.SPOT_TURN)
+
+    def _hold(self, pose: Pose2d, mode: str) -> WheelCommands:
+        n = self.robot.n_wheels
+        angles = self._angles or [0.0] * n
+        if pose.is_finite():
+            _, _, terms = self.target(pose)
+            errors, direction = terms.errors, terms.velocity_direction
+        else:
+            nan = math.nan
+            errors, direction = TrackingErrors(nan, nan, nan, nan), 0.0
+        return WheelCommands(tuple(WheelState(a, 0.0) for a in angles), (0.0,) * n, 0.0,
+                             direction, 0.0, self._s, errors, mode)

@@ -1,0 +1,119 @@
+"""Desired heading profiles theta_d(s) over a path's arc length s [m].
+
+Each profile answers ``evaluate(s, frame)`` -> :class:`HeadingSample` with
+theta_d [rad], theta_d' [rad/m] and theta_d'' [rad/m^2]. ``frame`` is the
+:class:`~steerpath.paths.PathFrame` at s; only :class:`TangentHeading` uses it,
+and it is computed from the path when omitted.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .errors import InvalidParameter
+from .paths import Path, PathFrame
+
+
+class HeadingSample(NamedTuple):
+    """theta_d [rad], its first ``rate`` d/ds [rad/m] and second ``acceleration`` d2/ds2 [rad/m^2]."""
+
+    theta: float
+    rate: float
+    acceleration: float
+
+
+def _finite(value: float, name: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidParameter(name, "a number", value) from None
+    if not math.isfinite(v):
+        raise InvalidParameter(name, "a finite number", value)
+    return v
+
+
+class HeadingProfile:
+    """Base class: subclasses implement ``evaluate(s, frame=None)``."""
+
+    def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:  # pragma: no cover
+        raise NotImplementedError
+
+    def samples(self, s) -> np.ndarray:
+        """Array form: shape (..., 3) of (theta_d, theta_d', theta_d'')."""
+        arr = np.asarray(s, dtype=float)
+        return np.array([self.evaluate(v) for v in arr.ravel()], dtype=float).reshape(arr.shape + (3,))
+
+
+class ConstantHeading(HeadingProfile):
+    """theta_d(s) = value [rad]."""
+
+    def __init__(self, value: float):
+        self.value = _finite(value, "value")
+
+    def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
+        return HeadingSample(self.value, 0.0, 0.0)
+
+    def __repr__(self) -> str:
+        return f"ConstantHeading(value={self.value})"
+
+
+class _Blend(HeadingProfile):
+    """theta_d = start + (end - start) * b(u), u = s / length clamped to [0, 1]."""
+
+    def __init__(self, start: float, end: float, length: float):
+        self.start = _finite(start, "from")
+        self.end = _finite(end, "to")
+        self.length = _finite(length, "length")
+        if self.length <= 0.0:
+            raise InvalidParameter("length", "a path length > 0", length)
+
+    @staticmethod
+    def _blend(u: float) -> tuple[float, float, float]:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
+        u = min(max(s / self.length, 0.0), 1.0)
+        b, db, ddb = self._blend(u)
+        d = self.end - self.start
+        return HeadingSample(self.start + d * b, d * db / self.length, d * ddb / self.length**2)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(start={self.start}, end={self.end}, length={self.length})"
+
+
+class LinearHeading(_Blend):
+    """theta_d = start + (end - start) s / length."""
+
+    @staticmethod
+    def _blend(u: float) -> tuple[float, float, float]:
+        return u, 1.0, 0.0
+
+
+class SmoothstepHeading(_Blend):
+    """theta_d = start + (end - start)(3u^2 - 2u^3), u = s / length: zero rate at both ends."""
+
+    @staticmethod
+    def _blend(u: float) -> tuple[float, float, float]:
+        return u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u), 6.0 - 12.0 * u
+
+
+class TangentHeading(HeadingProfile):
+    """theta_d = psi_t(s) + offset: the body faces along the path (plus a fixed offset [rad]).
+
+    theta_d' = Cc and theta_d'' = Cc', so the heading jumps at corners and its
+    rate jumps wherever the curvature does.
+    """
+
+    def __init__(self, path: Path, offset: float = 0.0):
+        self.path = path
+        self.offset = _finite(offset, "offset")
+
+    def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
+        f = self.path.frame(s) if frame is None else frame
+        return HeadingSample(f.tangent_angle + self.offset, f.curvature, f.curvature_rate)
+
+    def __repr__(self) -> str:
+        return f"TangentHeading(offset={self.offset})"

@@ -1,0 +1,395 @@
+"""Planar paths parametrised by arc length s [m], in the world frame.
+
+Segments (:class:`Line`, :class:`Arc`, :class:`Bezier`) are chained into a
+:class:`Path`. Every query answers, for a path parameter s in [0, L]:
+position P(s), tangent angle psi_t(s) [rad] (unwrapped along and across
+segments), signed curvature Cc(s) = psi_t'(s) [1/m] (> 0 turns left) and its
+derivative Cc'(s) [1/m^2]. Scalar queries use plain ``math`` for speed in a
+control loop; the array helpers loop over them.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+from .errors import InvalidParameter
+from .geometry import TWO_PI, nearest_equivalent, wrap_angle
+
+Point = tuple[float, float]
+
+
+class PathFrame(NamedTuple):
+    """The path at one s: position (x, y) [m], ``tangent_angle`` psi_t [rad],
+    ``curvature`` Cc [1/m] and ``curvature_rate`` dCc/ds [1/m^2]."""
+
+    x: float
+    y: float
+    tangent_angle: float
+    curvature: float
+    curvature_rate: float
+
+
+def _point(value: Sequence[float], name: str) -> Point:
+    try:
+        x, y = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise InvalidParameter(name, "a pair of numbers [x, y]", value) from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise InvalidParameter(name, "finite numbers", value)
+    return (x, y)
+
+
+def _number(value: float, name: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidParameter(name, "a number", value) from None
+    if not math.isfinite(v):
+        raise InvalidParameter(name, "a finite number", value)
+    return v
+
+
+class Segment:
+    """A regular curve piece. ``local(u)`` evaluates it at arc length u in [0, length],
+    with the tangent angle continuous along the piece, starting at
+    ``start_direction`` wrapped to [-pi, pi)."""
+
+    length: float
+    start: Point
+    end: Point
+    start_direction: float
+    end_direction: float
+
+    def local(self, u: float) -> PathFrame:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+class Line(Segment):
+    """Straight segment from ``start`` to ``end`` [m]."""
+
+    def __init__(self, start: Sequence[float], end: Sequence[float]):
+        self.start = _point(start, "start")
+        self.end = _point(end, "end")
+        dx, dy = self.end[0] - self.start[0], self.end[1] - self.start[1]
+        self.length = math.hypot(dx, dy)
+        if self.length < 1e-9:
+            raise InvalidParameter("to", "a point different from the line's start", list(self.end))
+        self._ux, self._uy = dx / self.length, dy / self.length
+        self.start_direction = self.end_direction = math.atan2(dy, dx)
+
+    def local(self, u: float) -> PathFrame:
+        return PathFrame(self.start[0] + u * self._ux, self.start[1] + u * self._uy,
+                         self.start_direction, 0.0, 0.0)
+
+    def __repr__(self) -> str:
+        return f"Line(start={self.start}, end={self.end})"
+
+
+class Arc(Segment):
+    """Circular arc from ``start`` with initial tangent angle ``direction`` [rad],
+    ``radius`` [m] > 0 and signed turning ``angle`` [rad] != 0 (> 0 turns left)."""
+
+    def __init__(self, start: Sequence[float], direction: float, radius: float, angle: float):
+        self.start = _point(start, "from")
+        direction = _number(direction, "direction")
+        self.radius = _number(radius, "radius")
+        self.angle = _number(angle, "angle")
+        if self.radius <= 0.0:
+            raise InvalidParameter("radius", "a number > 0", radius)
+        if abs(self.angle) < 1e-12:
+            raise InvalidParameter("angle", "a non-zero turning angle", angle)
+        self.direction = direction
+        self.length = self.radius * abs(self.angle)
+        self._k = math.copysign(1.0 / self.radius, self.angle)
+        self.start_direction = wrap_angle(direction)
+        self.end_direction = self.start_direction + self.angle
+        self.end = self.local(self.length)[:2]
+
+    def local(self, u: float) -> PathFrame:
+        psi = self.start_direction + self._k * u
+        r = 1.0 / self._k
+        x = self.start[0] + r * (math.sin(psi) - math.sin(self.start_direction))
+        y = self.start[1] - r * (math.cos(psi) - math.cos(self.start_direction))
+        return PathFrame(x, y, psi, self._k, 0.0)
+
+    def __repr__(self) -> str:
+        return (f"Arc(start={self.start}, direction={self.direction}, "
+                f"radius={self.radius}, angle={self.angle})")
+
+
+# 8-point Gauss-Legendre nodes and weights on [0, 1]
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_GL_X = tuple(0.5 * (x + 1.0) for x in _GL_X)
+_GL_W = tuple(0.5 * w for w in _GL_W)
+
+
+def _horner(coeffs: tuple[float, ...], t: float) -> float:
+    acc = 0.0
+    for c in coeffs:
+        acc = acc * t + c
+    return acc
+
+
+class Bezier(Segment):
+    """Bézier curve of any degree >= 1 through its control ``points`` [m],
+    reparametrised by arc length.
+
+    The map s -> t is a cubic Hermite table of t(s) (using dt/ds = 1/|B'(t)| at
+    the nodes), refined until the position error of s -> point is below
+    ``tolerance`` [m] at every interval midpoint, checked against an exact
+    Gauss-Legendre inversion. The curve must be regular (B'(t) != 0).
+    """
+
+    def __init__(self, points: Sequence[Sequence[float]], tolerance: float = 1e-9):
+        try:
+            pts = [_point(p, f"points[{i}]") for i, p in enumerate(points)]
+        except TypeError:
+            raise InvalidParameter("points", "a list of [x, y] pairs", points) from None
+        if len(pts) < 2:
+            raise InvalidParameter("points", "at least 2 control points", len(pts))
+        self.points = tuple(pts)
+        self.start, self.end = pts[0], pts[-1]
+        self.degree = len(pts) - 1
+        # power-basis coefficients (highest power first) of B and its derivatives
+        n = self.degree
+        bern = np.zeros((n + 1, n + 1))  # bern[k] = coefficients of t^j of Bernstein k
+        for k in range(n + 1):
+            for j in range(k, n + 1):
+                bern[k, j] = math.comb(n, j) * math.comb(j, k) * (-1) ** (j - k)
+        p = np.array(pts)
+        mono = bern.T @ p  # row j: coefficient of t^j
+        polys = []
+        for comp in range(2):
+            c = np.polynomial.Polynomial(mono[:, comp])
+            polys.append([tuple(float(v) for v in c.deriv(m).coef[::-1]) if m <= n else (0.0,)
+                          for m in range(4)])
+        self._px, self._py = polys
+        self._check_regular()
+        self._build_table(tolerance)
+        self.start_direction = self._psi_nodes[0]  # atan2: already in [-pi, pi]
+        self.end_direction = self.local(self.length).tangent_angle
+
+    # -- raw curve in t -------------------------------------------------
+    def _d(self, m: int, t: float) -> tuple[float, float]:
+        return _horner(self._px[m], t), _horner(self._py[m], t)
+
+    def _speed(self, t: float) -> float:
+        dx, dy = self._d(1, t)
+        return math.hypot(dx, dy)
+
+    def _check_regular(self) -> None:
+        ts = np.linspace(0.0, 1.0, 64 * self.degree + 1)
+        speeds = np.array([self._speed(t) for t in ts])
+        chord = max(math.hypot(q[0] - self.points[0][0], q[1] - self.points[0][1])
+                    for q in self.points)
+        if chord < 1e-9:
+            raise InvalidParameter("points", "control points that are not all equal", list(self.points))
+        k = int(np.argmin(speeds))
+        # refine the minimum of |B'| by golden-section search around the coarse minimum
+        a, b = ts[max(k - 1, 0)], ts[min(k + 1, len(ts) - 1)]
+        g = (math.sqrt(5) - 1) / 2
+        for _ in range(60):
+            c, d = b - g * (b - a), a + g * (b - a)
+            if self._speed(c) < self._speed(d):
+                b = d
+            else:
+                a = c
+        tmin = 0.5 * (a + b)
+        if self._speed(tmin) < 1e-6 * chord:
+            raise InvalidParameter(
+                "points", "a regular curve (B'(t) != 0); split it at the cusp into two segments",
+                f"derivative vanishing at t = {tmin:.6g}")
+
+    def _arc(self, t0: float, t1: float) -> float:
+        h = t1 - t0
+        return h * sum(w * self._speed(t0 + h * x) for x, w in zip(_GL_X, _GL_W))
+
+    def _build_table(self, tolerance: float) -> None:
+        m = 64 * self.degree
+        tg = [i / m for i in range(m + 1)]
+        cum = [0.0]
+        for i in range(m):
+            cum.append(cum[-1] + self._arc(tg[i], tg[i + 1]))
+        self.length = cum[-1]
+        self._tg, self._cum = tg, cum
+
+        def exact_t(s: float) -> float:
+            i = min(max(bisect.bisect_right(cum, s) - 1, 0), m - 1)
+            t = tg[i] + (s - cum[i]) / max(self._speed(tg[i]), 1e-300)
+            t = min(max(t, tg[i]), tg[i + 1])
+            for _ in range(30):
+                f = cum[i] + self._arc(tg[i], t) - s
+                step = f / self._speed(t)
+                t = min(max(t - step, tg[i]), tg[i + 1])
+                if abs(step) < 1e-15:
+                    break
+            return t
+
+        nodes = max(16, int(self.length / 0.02))
+        while True:
+            h = self.length / nodes
+            ts = [exact_t(k * h) for k in range(nodes)] + [1.0]
+            dts = [h / self._speed(t) for t in ts]  # dt/ds scaled by h
+            self._h, self._t_nodes, self._dt_nodes, self._nodes = h, ts, dts, nodes
+            worst = 0.0
+            for k in range(nodes):
+                s_mid = (k + 0.5) * h
+                t_exact = exact_t(s_mid)
+                worst = max(worst, abs(self._t_of(s_mid) - t_exact) * self._speed(t_exact))
+            if worst < tolerance or nodes > 2**20:
+                break
+            nodes *= 2
+        self.max_table_error = worst
+        psi = []
+        for t in ts:
+            dx, dy = self._d(1, t)
+            a = math.atan2(dy, dx)
+            psi.append(a if not psi else nearest_equivalent(a, psi[-1]))
+        self._psi_nodes = psi
+
+    def _t_of(self, u: float) -> float:
+        h = self._h
+        k = min(max(int(u / h), 0), self._nodes - 1)
+        x = u / h - k
+        t0, t1 = self._t_nodes[k], self._t_nodes[k + 1]
+        m0, m1 = self._dt_nodes[k], self._dt_nodes[k + 1]
+        x2 = x * x
+        x3 = x2 * x
+        return ((2 * x3 - 3 * x2 + 1) * t0 + (x3 - 2 * x2 + x) * m0
+                + (-2 * x3 + 3 * x2) * t1 + (x3 - x2) * m1)
+
+    def local(self, u: float) -> PathFrame:
+        t = self._t_of(u)
+        x, y = self._d(0, t)
+        dx, dy = self._d(1, t)
+        ddx, ddy = self._d(2, t)
+        d3x, d3y = self._d(3, t)
+        sp2 = dx * dx + dy * dy
+        sp = math.sqrt(sp2)
+        cross = dx * ddy - dy * ddx
+        curvature = cross / (sp2 * sp)
+        # dCc/dt = (B' x B''') / |B'|^3 - 3 (B' x B'') (B'.B'') / |B'|^5 ; dCc/ds = dCc/dt / |B'|
+        dcc_dt = (dx * d3y - dy * d3x) / (sp2 * sp) - 3.0 * cross * (dx * ddx + dy * ddy) / (sp2 * sp2 * sp)
+        k = min(max(int(u / self._h), 0), self._nodes - 1)
+        psi = nearest_equivalent(math.atan2(dy, dx), self._psi_nodes[k])
+        return PathFrame(x, y, psi, curvature, dcc_dt / sp)
+
+    def point_at_parameter(self, t: float) -> Point:
+        """B(t) for the curve parameter t in [0, 1] (not arc length)."""
+        return self._d(0, t)
+
+    def __repr__(self) -> str:
+        return f"Bezier(points={[list(p) for p in self.points]})"
+
+
+class Junction(NamedTuple):
+    """A boundary between segments ``index - 1`` and ``index`` at path parameter
+    ``s`` [m]; ``turn`` [rad] is the tangent jump (0 for a tangential joint)."""
+
+    s: float
+    index: int
+    turn: float
+
+
+class Path:
+    """Segments chained end to start, parametrised by total arc length s in [0, length].
+
+    ``Path(segments, continuity_tolerance)`` refuses a segment that does not start
+    where the previous one ends. At a junction the right-hand segment answers
+    (s belongs to [s_k, s_k+1)), unless ``segment`` is given to ``frame``.
+    """
+
+    def __init__(self, segments: Sequence[Segment], continuity_tolerance: float = 1e-9):
+        if not segments:
+            raise InvalidParameter("path", "at least one segment", 0)
+        self.segments = tuple(segments)
+        starts, offsets, junctions = [], [], []
+        s = 0.0
+        prev_end_dir = None
+        for i, seg in enumerate(self.segments):
+            if prev_end_dir is None:
+                offset = 0.0
+            else:
+                gap = math.hypot(seg.start[0] - self.segments[i - 1].end[0],
+                                 seg.start[1] - self.segments[i - 1].end[1])
+                if gap > continuity_tolerance:
+                    raise InvalidParameter(
+                        f"path[{i}]", f"a start at the previous segment's end {list(self.segments[i - 1].end)}",
+                        f"{list(seg.start)} ({gap:.3g} m away)")
+                target = nearest_equivalent(seg.start_direction, prev_end_dir)
+                offset = target - seg.start_direction
+                junctions.append(Junction(s, i, target - prev_end_dir))
+            starts.append(s)
+            offsets.append(offset)
+            s += seg.length
+            prev_end_dir = seg.end_direction + offset
+        self.length = s
+        self._starts = starts
+        self._offsets = offsets
+        self.junctions = tuple(junctions)
+
+    def segment_index(self, s: float) -> int:
+        """Index of the segment that answers for s (the right-hand one at a junction)."""
+        return min(max(bisect.bisect_right(self._starts, s) - 1, 0), len(self.segments) - 1)
+
+    def frame(self, s: float, segment: int | None = None) -> PathFrame:
+        """The path at scalar ``s`` [m], clamped to [0, length]; ``segment`` forces
+        which piece answers (e.g. the left-hand one at a junction)."""
+        i = self.segment_index(s) if segment is None else segment
+        seg = self.segments[i]
+        u = min(max(s - self._starts[i], 0.0), seg.length)
+        f = seg.local(u)
+        off = self._offsets[i]
+        return f if off == 0.0 else f._replace(tangent_angle=f.tangent_angle + off)
+
+    def segment_start(self, index: int) -> float:
+        """Path parameter s [m] where segment ``index`` starts."""
+        return self._starts[index]
+
+    def __call__(self, s, order: int = 0) -> np.ndarray:
+        """P(s) (order 0), P'(s) = unit tangent (1) or P''(s) = Cc n (2), shape (..., 2)."""
+        f = self.frames(s)
+        c, sn = np.cos(f[..., 2]), np.sin(f[..., 2])
+        if order == 0:
+            return f[..., :2]
+        if order == 1:
+            return np.stack([c, sn], axis=-1)
+        if order == 2:
+            return f[..., 3:4] * np.stack([-sn, c], axis=-1)
+        raise ValueError(f"order: expected 0, 1 or 2, found {order!r}")
+
+    def frames(self, s) -> np.ndarray:
+        """Array form of :meth:`frame`: shape (..., 5) of (x, y, psi_t, Cc, Cc')."""
+        arr = np.asarray(s, dtype=float)
+        out = np.array([self.frame(v) for v in arr.ravel()], dtype=float).reshape(arr.shape + (5,))
+        return out
+
+    def position(self, s) -> np.ndarray:
+        """P(s) [m], shape (..., 2)."""
+        return self.frames(s)[..., :2]
+
+    def tangent_angle(self, s) -> np.ndarray:
+        """psi_t(s) [rad], unwrapped."""
+        return self.frames(s)[..., 2]
+
+    def curvature(self, s) -> np.ndarray:
+        """Cc(s) [1/m], signed (> 0 turns left)."""
+        return self.frames(s)[..., 3]
+
+    @property
+    def start_direction(self) -> float:
+        return self.segments[0].start_direction
+
+    @property
+    def end(self) -> Point:
+        return self.segments[-1].end
+
+    def __repr__(self) -> str:
+        return f"Path({list(self.segments)!r})"
+
+
+__all__ = ["Arc", "Bezier", "Junction", "Line", "Path", "PathFrame", "Segment", "TWO_PI"]

@@ -1,0 +1,99 @@
+"""Robot description: wheel layout and actuator bounds."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+from .errors import InvalidParameter
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A rigid body on n >= 2 independently steered wheels.
+
+    wheels: body-frame position (x forward, y left) [m] of each wheel's steering
+        axis, relative to the reference point Q that the path is defined for.
+    wheel_radius: [m] > 0, used only to report drive-motor speeds in rad/s.
+    max_drive_speed: [m/s] > 0, bound on each wheel's ground speed |v_i|.
+    max_steer_rate: [rad/s] > 0, bound on each wheel's steering rate |phi_dot_i|.
+    wheel_reversal: when True a wheel may drive backwards (angle + pi) instead of
+        steering half a turn; False is the paper's v_i >= 0 behaviour.
+    """
+
+    wheels: tuple[tuple[float, float], ...]
+    wheel_radius: float
+    max_drive_speed: float
+    max_steer_rate: float
+    wheel_reversal: bool = True
+
+    def __post_init__(self) -> None:
+        wheels = _wheels(self.wheels)
+        object.__setattr__(self, "wheels", wheels)
+        for name in ("wheel_radius", "max_drive_speed", "max_steer_rate"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise InvalidParameter(name, "a number", value)
+            if not math.isfinite(value) or value <= 0.0:
+                raise InvalidParameter(name, "a finite number > 0", value)
+            object.__setattr__(self, name, float(value))
+        if not isinstance(self.wheel_reversal, bool):
+            raise InvalidParameter("wheel_reversal", "true or false", self.wheel_reversal)
+
+    @property
+    def n_wheels(self) -> int:
+        return len(self.wheels)
+
+    @property
+    def max_wheel_distance(self) -> float:
+        """Largest |l_i| [m]: the spot-turn rate is max_drive_speed over this."""
+        return max(math.hypot(x, y) for x, y in self.wheels)
+
+    def outline(self) -> list[tuple[float, float]]:
+        """Body-frame convex hull of the wheel positions (counter-clockwise), for drawing."""
+        pts = sorted(set(self.wheels))
+        if len(pts) < 3:
+            return list(pts)
+
+        def cross(o, a, b):
+            return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+        lower: list = []
+        upper: list = []
+        for p in pts:
+            while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+                lower.pop()
+            lower.append(p)
+        for p in reversed(pts):
+            while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+                upper.pop()
+            upper.append(p)
+        return lower[:-1] + upper[:-1]
+
+
+def _wheels(value: Sequence[Sequence[float]]) -> tuple[tuple[float, float], ...]:
+    try:
+        items = list(value)
+    except TypeError:
+        raise InvalidParameter("wheels", "a list of [x, y] pairs", value) from None
+    out = []
+    for i, w in enumerate(items):
+        if isinstance(w, (str, bytes)):
+            raise InvalidParameter(f"wheels[{i}]", "a pair of numbers [x, y]", w)
+        try:
+            pair = list(w)
+        except TypeError:
+            raise InvalidParameter(f"wheels[{i}]", "a pair of numbers [x, y]", w) from None
+        if len(pair) != 2 or any(isinstance(c, bool) or not isinstance(c, (int, float)) for c in pair):
+            raise InvalidParameter(f"wheels[{i}]", "a pair of numbers [x, y]", w)
+        if not all(math.isfinite(c) for c in pair):
+            raise InvalidParameter(f"wheels[{i}]", "finite numbers", w)
+        out.append((float(pair[0]), float(pair[1])))
+    if len(out) < 2:
+        raise InvalidParameter("wheels", "at least 2 wheels", len(out))
+    for i in range(len(out)):
+        for j in range(i):
+            if math.hypot(out[i][0] - out[j][0], out[i][1] - out[j][1]) < 1e-9:
+                raise InvalidParameter(f"wheels[{i}]", f"a position distinct from wheels[{j}]", list(out[i]))
+    return tuple(out)
