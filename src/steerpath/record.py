@@ -1,0 +1,71 @@
+"""Writers for a run's outputs: log.csv, summary.json, scenario.toml (INTERFACE.md).
+
+Every file is written atomically: to a temporary file in the same folder, then
+renamed, so a reader never sees a truncated file under the final name.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Iterator, TextIO
+
+
+@contextlib.contextmanager
+def atomic_open(path: str | os.PathLike, mode: str = "w") -> Iterator[TextIO]:
+    """Open a temporary sibling of ``path`` for writing; rename it to ``path`` on
+    success, delete it on error."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, mode, newline="" if "b" not in mode else None) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_log(result, path: str | os.PathLike) -> Path:
+    """log.csv: header, then one row per control period, floats as ``repr`` (exact)."""
+    path = Path(path)
+    with atomic_open(path) as fh:
+        fh.write(",".join(result.columns) + "\n")
+        for row in result.data.tolist():
+            fh.write(",".join(map(repr, row)) + "\n")
+    return path
+
+
+def write_json(data: dict, path: str | os.PathLike) -> Path:
+    """A JSON file, indented, keys in insertion order."""
+    path = Path(path)
+    with atomic_open(path) as fh:
+        json.dump(data, fh, indent=2, allow_nan=True)
+        fh.write("\n")
+    return path
+
+
+def write_text(text: str, path: str | os.PathLike) -> Path:
+    path = Path(path)
+    with atomic_open(path) as fh:
+        fh.write(text)
+    return path
+
+
+def write_outputs(result, scenario, out_dir: str | os.PathLike, figures: bool = True) -> list[Path]:
+    """All outputs of a run into ``out_dir`` (created if needed): log.csv, summary.json,
+    scenario.toml and, with ``figures``, the four PNGs. Returns the paths written."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = [write_log(result, out / "log.csv"),
+               write_json(result.summary(), out / "summary.json"),
+               write_text(scenario.to_toml(), out / "scenario.toml")]
+    if figures:
+        written += result.plot(out)
+    return written

@@ -1,0 +1,254 @@
+"""Closed-loop behaviour: bounds, optimality of the speed choice, singular passes,
+junctions, spot turns and the path end, measured on simulated runs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from steerpath import (Arc, Bezier, ConstantHeading, Gains, Line, LinearHeading, Mode, Path,
+                       PathFollower, Pose2d, Robot, SmoothstepHeading, TangentHeading, simulate)
+from steerpath.analysis import pose_measured_rates
+
+IMORO = [[0.3275, 0.1675], [-0.3275, 0.1675], [-0.3275, -0.1675], [0.3275, -0.1675]]
+SINGULAR = [[0.4, 0.3], [-0.4, 0.3], [-0.4, -0.3], [0.4, -0.3]]
+
+
+def imoro(reversal: bool = True) -> Robot:
+    return Robot(IMORO, 0.105, 0.05, 0.4, reversal)
+
+
+def bezier_spin() -> tuple[Path, SmoothstepHeading]:
+    path = Path([Bezier([[0, 0], [1, 0], [1, 2], [2, 2]])])
+    return path, SmoothstepHeading(0.0, 2 * math.pi, path.length)
+
+
+def singular_pass(reversal: bool):
+    robot = Robot(SINGULAR, 0.1, 0.2, 1.0, reversal)
+    path = Path([Line((0, 0), (math.pi / 2, 0))])
+    return robot, path, LinearHeading(0.0, math.pi, path.length)
+
+
+def assert_clean(res):
+    assert np.all(np.isfinite(res.data)), "NaN or inf in the log"
+
+
+def assert_commanded_bounds(res, tol=1e-9):
+    r = res.robot
+    assert np.max(np.abs(res.wheel_columns("speed"))) <= r.max_drive_speed * (1 + tol)
+    assert np.max(np.abs(res.wheel_columns("steer_rate"))) <= r.max_steer_rate * (1 + tol)
+
+
+def assert_no_angle_jumps(res):
+    """Consecutive commanded wheel angles never move by more than a steering step
+    (a pi jump in one period is what the state machine must prevent)."""
+    phi = res.wheel_columns("phi")
+    step = np.max(np.abs(np.diff(phi, axis=0)))
+    assert step <= 1.5 * res.robot.max_steer_rate * res.dt
+
+
+@pytest.fixture(scope="module")
+def offset_run():
+    path, heading = bezier_spin()
+    return simulate(imoro(), path, heading, Gains(3.0, 0.6, 3.0, 0.05), Pose2d(-0.10, -0.15, 0.2))
+
+
+@pytest.fixture(scope="module")
+def zero_error_run():
+    path, heading = bezier_spin()
+    return simulate(imoro(), path, heading)
+
+
+def test_commanded_bounds_hold(offset_run, zero_error_run):
+    for res in (offset_run, zero_error_run):
+        assert res.reached_end
+        assert_clean(res)
+        assert_commanded_bounds(res)
+
+
+def test_pose_measured_bounds_hold(offset_run, zero_error_run):
+    for res in (offset_run, zero_error_run):
+        speed, rate = pose_measured_rates(res)
+        assert np.max(speed) <= 1.01 * res.robot.max_drive_speed
+        assert np.nanmax(rate) <= 1.01 * res.robot.max_steer_rate
+
+
+def test_pose_measurement_sees_a_broken_bound():
+    """Test of the test: a plant running twice as fast as allowed is caught."""
+    path, heading = bezier_spin()
+    res = simulate(imoro(), path, heading, t_max=5.0)
+    fast = Robot(IMORO, 0.105, 0.025, 0.2)
+    res.robot = fast
+    speed, rate = pose_measured_rates(res)
+    assert np.max(speed) > 1.5 * fast.max_drive_speed
+
+
+def test_one_actuator_at_its_bound(offset_run):
+    """After the errors settle, on >= 95 % of moving steps some actuator is at >= 0.999
+    of its bound: the speed choice is the largest admissible one."""
+    res = offset_run
+    r = res.robot
+    ratio = np.maximum(np.max(np.abs(res.wheel_columns("speed")), axis=1) / r.max_drive_speed,
+                       np.max(np.abs(res.wheel_columns("steer_rate")), axis=1) / r.max_steer_rate)
+    err = np.hypot(res.column("xe"), res.column("ye"))
+    settled = np.argmax(err < 1e-3)
+    assert settled > 0
+    moving = (res.column("v") > 0)[settled:-2]  # the last period lands s on L with a smaller v
+    at_bound = (ratio >= 0.999)[settled:-2]
+    assert moving.sum() > 1000
+    assert np.mean(at_bound[moving]) >= 0.95
+
+
+def test_demo_offset_converges(offset_run):
+    s = offset_run.summary()
+    assert s["reached_end"]
+    assert s["final_position_error"] < 2e-3
+    assert s["final_heading_error"] < 1e-2
+    assert s["final_s"] == offset_run.path.length
+
+
+def test_zero_error_time_near_lower_bound(zero_error_run):
+    # REFERENCE_VALUES.md: T* = 104.080264 s for bezier_spin (independent computation)
+    assert zero_error_run.traversal_time == pytest.approx(104.080264, rel=2e-3)
+
+
+@pytest.mark.parametrize("reversal, t_star", [(False, 21.549813), (True, 15.268827)])
+def test_exact_singular_pass(reversal, t_star):
+    """The ICR crosses both front steering axes exactly: no NaN, no hang, bounds held,
+    end reached; without reversal the front wheels stop and steer pi at the cusp."""
+    robot, path, heading = singular_pass(reversal)
+    res = simulate(robot, path, heading, t_max=60.0)
+    assert res.reached_end
+    assert_clean(res)
+    assert_commanded_bounds(res)
+    assert_no_angle_jumps(res)
+    assert res.traversal_time == pytest.approx(t_star, rel=3e-3)
+    reorient = res.summary()["reorientation_time"]
+    if reversal:
+        assert reorient == 0.0
+        assert np.any(res.wheel_columns("speed") < 0)  # the front wheels reverse
+    else:
+        # the ICR crosses the two front axes one after the other: two half turns
+        assert reorient == pytest.approx(2 * math.pi / robot.max_steer_rate, abs=4 * res.dt)
+        assert np.all(res.wheel_columns("speed") >= 0)
+
+
+def test_near_singular_pass_slows_down():
+    """A line while the heading turns by pi: the ICR passes close to the front wheels,
+    the speed drops there and the steering rate sits at its bound."""
+    robot = imoro(reversal=False)
+    path = Path([Line((0, 0), (1.2, 0))])
+    res = simulate(robot, path, LinearHeading(0.0, math.pi, path.length), t_max=200.0)
+    assert res.reached_end
+    assert_clean(res)
+    assert_commanded_bounds(res)
+    v = res.column("v")[:-2]  # without the last period, which lands s on L with a smaller v
+    assert v.min() < 0.2 * v.max()
+    slow = v < 0.2 * v.max()
+    steer = np.max(np.abs(res.wheel_columns("steer_rate")[:-2]), axis=1)
+    assert np.all(steer[slow] >= 0.999 * robot.max_steer_rate)
+
+
+def corner_path() -> Path:
+    return Path([Line((0, 0), (1.0, 0)), Line((1.0, 0), (1.0, 1.0)),
+                 Arc((1.0, 1.0), math.pi / 2, 0.5, math.pi / 2)])
+
+
+@pytest.mark.parametrize("reversal", [True, False])
+def test_corner_stops_and_reorients(reversal):
+    robot = imoro(reversal)
+    path = corner_path()
+    res = simulate(robot, path, ConstantHeading(0.0), t_max=300.0)
+    assert res.reached_end
+    assert_clean(res)
+    assert_commanded_bounds(res)
+    assert_no_angle_jumps(res)
+    modes = np.array(res.modes)
+    s = res.column("s")
+    re = modes == Mode.REORIENT
+    assert re.any()
+    # re-orientation happens only at the 90 degree corner, stopped (v = 0, wheels still)
+    assert np.allclose(s[re], path.junctions[0].s)
+    assert np.all(res.column("v")[re] == 0) and np.all(res.wheel_columns("speed")[re] == 0)
+    # at the corner with constant heading every wheel turns by +90 degrees (or -90 with reversal);
+    # steering together at the bound takes (pi/2) / max_steer_rate
+    expected = (math.pi / 2) / robot.max_steer_rate
+    assert re.sum() * res.dt == pytest.approx(expected, abs=1.5 * res.dt)
+
+
+def test_tangent_heading_corner_spot_turn():
+    """A corner with tangent heading: stop, steer to the spot-turn set-up, turn in place
+    by the corner angle within the drive bound, steer back, continue."""
+    robot = imoro()
+    path = Path([Line((0, 0), (1.0, 0)), Line((1.0, 0), (1.0, 1.0))])
+    res = simulate(robot, path, TangentHeading(path), t_max=300.0)
+    assert res.reached_end
+    assert_clean(res)
+    assert_commanded_bounds(res)
+    assert_no_angle_jumps(res)
+    modes = np.array(res.modes)
+    turn = modes == Mode.SPOT_TURN
+    assert turn.any()
+    theta = res.column("theta")
+    i0, i1 = np.flatnonzero(turn)[[0, -1]]
+    assert theta[i1 + 1] - theta[i0] == pytest.approx(math.pi / 2, abs=1e-9)
+    x, y = res.column("x"), res.column("y")
+    assert np.hypot(x[i0:i1 + 2] - x[i0], y[i0:i1 + 2] - y[i0]).max() < 1e-9  # in place
+    omega_max = robot.max_drive_speed / robot.max_wheel_distance
+    assert np.max(np.abs(res.column("omega")[turn])) <= omega_max * (1 + 1e-12)
+    assert turn.sum() * res.dt == pytest.approx((math.pi / 2) / omega_max, abs=res.dt)
+    assert res.summary()["final_heading_error"] < 1e-6
+
+
+def test_smooth_junction_needs_no_stop():
+    """Line into a tangential arc with a smooth heading: the wheel angles are continuous,
+    so the robot passes the junction without re-orienting."""
+    path = Path([Line((0, 0), (0.5, 0)), Arc((0.5, 0), 0.0, 1.0, 1.0)])
+    res = simulate(imoro(), path, SmoothstepHeading(0.0, 1.0, path.length), t_max=300.0)
+    assert res.reached_end
+    assert Mode.REORIENT not in res.modes
+    assert_commanded_bounds(res)
+
+
+def test_target_waits_when_far_behind():
+    """Starting 0.8 m behind the path start, ks = k1 xe + cos(sigma) < 0: the target waits
+    at s = 0 (never runs back) until the robot catches up, then the run converges."""
+    path, heading = bezier_spin()
+    res = simulate(imoro(), path, heading, Gains(3.0, 0.6, 3.0, 0.05), Pose2d(-0.8, 0.0, 0.0))
+    s = res.column("s")
+    assert np.all(s >= 0) and np.all(np.diff(s) >= 0)
+    assert s[50] == 0.0
+    assert res.reached_end
+    assert res.summary()["final_position_error"] < 2e-3
+
+
+def test_follower_standalone_loop():
+    """The controller runs with no simulator: pose in, commands out, until finished."""
+    robot = imoro()
+    path = Path([Line((0, 0), (0.2, 0))])
+    follower = PathFollower(robot, path, ConstantHeading(0.0))
+    pose = Pose2d(0.0, 0.0, 0.0)
+    for _ in range(10_000):
+        cmd = follower.update(pose, 0.02)
+        if follower.finished:
+            break
+        pose = pose.exp(cmd.body_twist(pose.theta), 0.02)
+    assert follower.finished
+    assert follower.path_parameter == path.length
+    assert pose.x == pytest.approx(0.2, abs=1e-9)
+    done = follower.update(pose, 0.02)
+    assert done.mode == Mode.DONE and done.base_speed == 0.0
+
+
+def test_fault_pose_commands_a_stop():
+    path, heading = bezier_spin()
+    follower = PathFollower(imoro(), path, heading)
+    follower.update(Pose2d(0.0, 0.0, 0.0), 0.01)
+    cmd = follower.update(Pose2d(math.nan, 0.0, 0.0), 0.01)
+    assert cmd.mode == Mode.FAULT
+    assert cmd.base_speed == 0.0 and all(sp == 0.0 for sp in cmd.speeds)
+    assert all(math.isfinite(a) for a in cmd.angles)
+    again = follower.update(Pose2d(0.0, 0.0, 0.0), 0.01)
+    assert again.mode == Mode.TRACK and again.base_speed > 0
