@@ -232,9 +232,9 @@ def test_follower_standalone_loop():
     pose = Pose2d(0.0, 0.0, 0.0)
     for _ in range(10_000):
         cmd = follower.update(pose, 0.02)
+        pose = pose.exp(cmd.body_twist(pose.theta), 0.02)
         if follower.finished:
             break
-        pose = pose.exp(cmd.body_twist(pose.theta), 0.02)
     assert follower.finished
     assert follower.path_parameter == path.length
     assert pose.x == pytest.approx(0.2, abs=1e-9)

@@ -1,0 +1,377 @@
+"""Figures of a finished run (cf. the paper's Figs. 5-8), drawn with matplotlib's Agg backend.
+
+matplotlib is imported only inside these functions, so ``import steerpath`` stays light.
+Every ``plot_*`` function draws on ``ax`` when given (so figures can be composed) or on a
+new 8 x 5 in figure otherwise, and returns the axes it drew on (``ax.figure`` is the
+figure). :func:`write_figures` writes the four standard PNGs of ``steerpath run``.
+
+World frame: x forward/east, y left/north [m] (REP-103); times [s] are the log's ``t``.
+A log row at time t holds the command in force from t to t + dt, so commands are drawn
+as steps.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+import tempfile
+from typing import TYPE_CHECKING, Sequence
+
+import numpy as np
+
+from .analysis import contact_points
+from .follower import Mode
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from .sim import SimulationResult
+
+#: the PNG files written by :func:`write_figures`, in order
+FIGURE_NAMES = ("footprint.png", "steer_rates.png", "drive_speeds.png", "speed.png")
+
+#: figure size [in] and resolution [dpi] of new figures
+FIGSIZE = (8.0, 5.0)
+DPI = 120
+
+#: lines with more samples than this are decimated (keeping each bucket's min and max)
+MAX_POINTS = 5000
+
+#: modes shaded on the time plots: (mode, colour, legend label)
+_STOP_MODES = ((Mode.REORIENT, "tab:orange", "re-orienting (stopped)"),
+               (Mode.SPOT_TURN, "tab:purple", "spot turn"))
+
+
+# --------------------------------------------------------------------------- helpers
+
+def new_figure(nrows: int = 1, sharex: bool = True) -> tuple["Figure", list["Axes"]]:
+    """A new Agg-backed figure (FIGSIZE, DPI, constrained layout) with ``nrows`` axes."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=FIGSIZE, dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)[:, 0]
+    return fig, list(axes)
+
+
+def _axes(ax: "Axes | None") -> "Axes":
+    return new_figure()[1][0] if ax is None else ax
+
+
+def decimate_indices(y: np.ndarray, max_points: int = MAX_POINTS) -> np.ndarray:
+    """Sorted row indices that keep a line of ``len(y)`` samples to about ``max_points``:
+    all rows when short enough, else each bucket's minimum and maximum (spikes survive)
+    plus the first and last rows."""
+    y = np.asarray(y, dtype=float)
+    n = len(y)
+    if n <= max_points:
+        return np.arange(n)
+    b = int(math.ceil(2 * n / max_points))
+    m = n // b * b
+    blocks = y[:m].reshape(-1, b)
+    base = np.arange(0, m, b)
+    with np.errstate(invalid="ignore"):
+        lo = base + np.nanargmin(np.where(np.isnan(blocks), np.inf, blocks), axis=1)
+        hi = base + np.nanargmax(np.where(np.isnan(blocks), -np.inf, blocks), axis=1)
+    return np.unique(np.concatenate([lo, hi, np.arange(m, n), [0, n - 1]]))
+
+
+def _stride(n: int, max_points: int = MAX_POINTS) -> np.ndarray:
+    """Evenly strided indices (first and last included) for smooth 2-D traces."""
+    if n <= max_points:
+        return np.arange(n)
+    return np.unique(np.r_[np.arange(0, n, int(math.ceil(n / max_points))), n - 1])
+
+
+def _step_line(ax: "Axes", t: np.ndarray, y: np.ndarray, **kw) -> None:
+    idx = decimate_indices(y)
+    ax.plot(t[idx], y[idx], drawstyle="steps-post", **kw)
+
+
+def mode_intervals(result: "SimulationResult", mode: str) -> list[tuple[float, float]]:
+    """(start, end) times [s] of each run of consecutive rows in ``mode``; a row at t
+    covers [t, t + dt)."""
+    t = result.column("t")
+    flags = np.fromiter((m == mode for m in result.modes), dtype=bool, count=len(result.modes))
+    if not flags.any():
+        return []
+    edges = np.diff(np.r_[0, flags.astype(np.int8), 0])
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1) - 1
+    return [(float(t[a]), float(t[b] + result.dt)) for a, b in zip(starts, ends)]
+
+
+def shade_stops(result: "SimulationResult", ax: "Axes") -> None:
+    """Shade the periods where the robot is stopped re-orienting or spot-turning."""
+    for mode, colour, label in _STOP_MODES:
+        spans = mode_intervals(result, mode)
+        if spans:
+            ax.broken_barh([(a, b - a) for a, b in spans], (0.0, 1.0),
+                           transform=ax.get_xaxis_transform(), facecolor=colour,
+                           alpha=0.18, edgecolor="none", label=label, zorder=0)
+
+
+def _bound_lines(ax: "Axes", bound: float, label: str) -> None:
+    ax.axhline(bound, color="0.3", ls="--", lw=1.0, label=label)
+    ax.axhline(-bound, color="0.3", ls="--", lw=1.0)
+
+
+def _legend(ax: "Axes", **kw) -> None:
+    # outside the axes: never hides data, and avoids the slow loc="best" search
+    kw.setdefault("loc", "upper left")
+    kw.setdefault("bbox_to_anchor", (1.01, 1.0))
+    ax.legend(fontsize="small", borderaxespad=0.0, **kw)
+
+
+def _wheel_series(result: "SimulationResult", ax: "Axes", name: str) -> None:
+    t = result.column("t")
+    values = result.wheel_columns(name)
+    for i in range(values.shape[1]):
+        _step_line(ax, t, values[:, i], color=f"C{i % 10}", lw=1.2, label=f"wheel {i + 1}")
+    if len(t):
+        ax.set_xlim(float(t[0]), float(t[-1]) + result.dt)
+
+
+def outline_times(duration: float, lo: int = 10, hi: int = 20) -> np.ndarray:
+    """Times [s] at which to draw the robot's outline: 0, multiples of a round step
+    (1, 2 or 5 x 10^k s) chosen so that about ``lo``..``hi`` outlines appear, and the end."""
+    if duration <= 0.0:
+        return np.array([0.0])
+    step = None
+    for k in range(-3, 7):
+        for m in (1.0, 2.0, 5.0):
+            cand = m * 10.0 ** k
+            if duration / cand <= hi:
+                step = cand
+                break
+        if step is not None:
+            break
+    step = step if step is not None else duration / lo
+    times = np.arange(0.0, duration, step)
+    if duration - times[-1] < 0.3 * step and len(times) > 1:
+        times = times[:-1]  # do not draw two outlines on top of each other at the end
+    return np.r_[times, duration]
+
+
+def _rows_at(t: np.ndarray, times: np.ndarray) -> np.ndarray:
+    return np.clip(np.searchsorted(t, times - 1e-9), 0, len(t) - 1)
+
+
+def _path_samples(path, n: int = 600) -> np.ndarray:
+    """P(s) at n evenly spaced s plus every segment start and the end, shape (m, 2)."""
+    s = np.linspace(0.0, path.length, n)
+    starts = [path.segment_start(i) for i in range(len(path.segments))]
+    s = np.unique(np.r_[s, starts, path.length])
+    return path.position(s)
+
+
+# --------------------------------------------------------------------------- figures
+
+def plot_footprint(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
+    """The desired path, the wheel traces, the robot's outline at round times (darker is
+    later, black at the end), the start offset and any junctions; equal aspect, world frame."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.lines import Line2D
+
+    ax = _axes(ax)
+    robot, path = result.robot, result.path
+    t = result.column("t")
+    x, y, th = result.column("x"), result.column("y"), result.column("theta")
+
+    p = _path_samples(path)
+    ax.plot(p[:, 0], p[:, 1], color="k", lw=2.2, alpha=0.35, label="desired path", zorder=1)
+
+    r = contact_points(robot, x, y, th)
+    idx = _stride(len(t))
+    for i in range(robot.n_wheels):
+        ax.plot(r[idx, i, 0], r[idx, i, 1], color=f"C{i % 10}", lw=0.9, label=f"wheel {i + 1}", zorder=2)
+    ax.plot(x[idx], y[idx], color="k", lw=0.8, ls=":", label="reference point Q", zorder=2)
+
+    # outlines, darkening with time; a tick from Q towards the body's +x shows the heading
+    hull = np.asarray(robot.outline(), dtype=float)
+    closed = np.vstack([hull, hull[:1]]) if len(hull) > 2 else hull
+    reach = max(float(np.max(np.abs(np.asarray(robot.wheels)[:, 0]))), 0.25 * robot.max_wheel_distance)
+    times = outline_times(float(t[-1]) if len(t) else 0.0)
+    rows = _rows_at(t, times)
+    segs, heads, shades = [], [], []
+    for j, k in enumerate(rows):
+        c, s = math.cos(th[k]), math.sin(th[k])
+        rot = np.array([[c, -s], [s, c]])
+        segs.append(closed @ rot.T + [x[k], y[k]])
+        heads.append([[x[k], y[k]], [x[k] + reach * c, y[k] + reach * s]])
+        shades.append(0.75 - 0.75 * j / max(len(rows) - 1, 1))
+    grey = [(g, g, g) for g in shades]
+    ax.add_collection(LineCollection(segs, colors=grey, linewidths=1.1, zorder=3))
+    ax.add_collection(LineCollection(heads, colors=grey, linewidths=1.1, zorder=3))
+    step = times[1] - times[0] if len(times) > 2 else float(times[-1])
+    outline_handle = Line2D([], [], color="0.4", lw=1.1,
+                            label=f"robot every {step:g} s (+ end)" if len(times) > 2 else "robot")
+
+    # start offset: where the robot starts vs. where the path starts
+    f0 = path.frame(0.0)
+    ax.plot([f0.x, x[0]], [f0.y, y[0]], color="tab:red", lw=1.0, ls="--", zorder=4)
+    ax.plot(f0.x, f0.y, "o", ms=6, mfc="white", mec="k", zorder=5, label="path start")
+    ax.plot(x[0], y[0], "o", ms=6, color="tab:red", zorder=5,
+            label=f"robot start ({math.hypot(x[0] - f0.x, y[0] - f0.y):.2f} m off)")
+    ax.annotate("", xy=(x[0] + reach * math.cos(th[0]), y[0] + reach * math.sin(th[0])), xytext=(x[0], y[0]),
+                arrowprops=dict(arrowstyle="-|>", color="tab:red", lw=1.4), zorder=5)
+    end = path.frame(path.length)
+    ax.plot(end.x, end.y, "s", ms=6, mfc="white", mec="k", zorder=5, label="path end")
+
+    if path.junctions:
+        pj = path.position(np.array([j.s for j in path.junctions]))
+        ax.plot(pj[:, 0], pj[:, 1], "D", ms=6, mfc="gold", mec="k", zorder=5, label="junction")
+
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{result.name}: footprint")
+    ax.grid(True, alpha=0.3)
+    handles, _ = ax.get_legend_handles_labels()
+    handles.insert(robot.n_wheels + 2, outline_handle)
+    _legend(ax, handles=handles)
+    return ax
+
+
+def plot_steer_angles(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
+    """Each wheel's commanded steering angle phi_i [rad] (body frame, unwrapped) vs time."""
+    ax = _axes(ax)
+    shade_stops(result, ax)
+    _wheel_series(result, ax, "phi")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("steering angle [rad]")
+    ax.set_title(f"{result.name}: steering angles")
+    ax.grid(True, alpha=0.3)
+    _legend(ax)
+    return ax
+
+
+def plot_steer_rates(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
+    """Each wheel's commanded steering rate [rad/s] vs time, with the +-max_steer_rate bound."""
+    ax = _axes(ax)
+    shade_stops(result, ax)
+    _wheel_series(result, ax, "steer_rate")
+    _bound_lines(ax, result.robot.max_steer_rate, f"bound ±{result.robot.max_steer_rate:g} rad/s")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("steering rate [rad/s]")
+    ax.set_title(f"{result.name}: steering rates")
+    ax.grid(True, alpha=0.3)
+    _legend(ax)
+    return ax
+
+
+def plot_drive_speeds(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
+    """Each wheel's signed ground speed [m/s] vs time, with the +-max_drive_speed bound; the
+    right axis reads the drive motor's angular speed speed / wheel_radius [rad/s]."""
+    ax = _axes(ax)
+    robot = result.robot
+    shade_stops(result, ax)
+    _wheel_series(result, ax, "speed")
+    _bound_lines(ax, robot.max_drive_speed, f"bound ±{robot.max_drive_speed:g} m/s")
+    ax.set_ylim(-1.25 * robot.max_drive_speed, 1.25 * robot.max_drive_speed)
+    radius = robot.wheel_radius
+    sec = ax.secondary_yaxis("right", functions=(lambda v: v / radius, lambda w: w * radius))
+    sec.set_ylabel(f"drive motor speed [rad/s] (r = {radius:g} m)")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("wheel speed [m/s]")
+    ax.set_title(f"{result.name}: drive speeds")
+    ax.grid(True, alpha=0.3)
+    _legend(ax, bbox_to_anchor=(1.13, 1.0))
+    return ax
+
+
+def plot_speed(result: "SimulationResult", ax: "Axes | None" = None,
+               reference: tuple[Sequence[float], Sequence[float]] | None = None,
+               reference_axis: str = "s", reference_label: str = "reference v*") -> "Axes":
+    """The commanded base speed v [m/s] vs time, stops shaded.
+
+    ``reference`` is an optional profile to overlay, ``(x, v)`` with x either the path
+    parameter s [m] (``reference_axis="s"``: drawn at the time the run's virtual target
+    passed each s, i.e. v*(s(t))) or time t [s] (``reference_axis="t"``).
+    """
+    ax = _axes(ax)
+    t, v = result.column("t"), result.column("v")
+    shade_stops(result, ax)
+    _step_line(ax, t, v, color="C0", lw=1.4, label="base speed v")
+    if reference is not None:
+        rx = np.asarray(reference[0], dtype=float)
+        rv = np.asarray(reference[1], dtype=float)
+        if rx.shape != rv.shape or rx.ndim != 1 or len(rx) < 1:
+            raise ValueError("reference: expected (x, v), two 1-D arrays of equal length")
+        if reference_axis == "s":
+            order = np.argsort(rx)
+            rt, rvt = t, np.interp(result.column("s"), rx[order], rv[order])
+        elif reference_axis == "t":
+            rt, rvt = rx, rv
+        else:
+            raise ValueError(f"reference_axis: expected 's' or 't', found {reference_axis!r}")
+        idx = decimate_indices(rvt)
+        ax.plot(rt[idx], rvt[idx], color="C3", lw=1.2, ls="--", label=reference_label)
+    if len(t):
+        ax.set_xlim(float(t[0]), float(t[-1]) + result.dt)
+    lo = min(0.0, float(np.nanmin(v))) if len(v) else 0.0
+    hi = float(np.nanmax(v)) if len(v) else 1.0
+    pad = 0.08 * max(hi - lo, 1e-6)
+    ax.set_ylim(lo - (pad if lo < 0 else 0.0), hi + pad)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("base speed v [m/s]")
+    ax.set_title(f"{result.name}: base speed")
+    ax.grid(True, alpha=0.3)
+    _legend(ax)
+    return ax
+
+
+# --------------------------------------------------------------------------- files
+
+def make_figures(result: "SimulationResult") -> dict[str, "Figure"]:
+    """The four standard figures, keyed by their file names (:data:`FIGURE_NAMES`).
+    ``steer_rates.png`` has two panels: steering angles above, steering rates below."""
+    out = {"footprint.png": plot_footprint(result).figure}
+    fig, (top, bottom) = new_figure(2)
+    plot_steer_angles(result, top)
+    plot_steer_rates(result, bottom)
+    top.set_xlabel("")
+    top.set_title(f"{result.name}: steering angles and rates")
+    bottom.set_title("")
+    out["steer_rates.png"] = fig
+    out["drive_speeds.png"] = plot_drive_speeds(result).figure
+    out["speed.png"] = plot_speed(result).figure
+    return out
+
+
+def save_png(fig: "Figure", target) -> pathlib.Path:
+    """Write ``fig`` as a PNG to ``target`` atomically (temp file in the same folder, then
+    os.replace), so a reader never sees a half-written file."""
+    target = pathlib.Path(target)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fig.savefig(fh, format="png", dpi=DPI)
+        os.replace(tmp, target)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return target
+
+
+def write_figures(result: "SimulationResult", out_dir) -> list[pathlib.Path]:
+    """Write footprint.png, steer_rates.png, drive_speeds.png and speed.png into
+    ``out_dir`` (created if needed); returns their paths in that order."""
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, fig in make_figures(result).items():
+        paths.append(save_png(fig, out / name))
+    return paths
+
+
+__all__ = ["FIGURE_NAMES", "decimate_indices", "make_figures", "mode_intervals", "new_figure",
+           "outline_times", "plot_drive_speeds", "plot_footprint", "plot_speed", "plot_steer_angles",
+           "plot_steer_rates", "save_png", "shade_stops", "write_figures"]
