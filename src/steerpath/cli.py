@@ -1,4 +1,5 @@
-"""Command line: ``steerpath run SCENARIO.toml --out DIR`` and ``steerpath demo --out DIR``.
+"""Command line: ``steerpath run SCENARIO.toml --out DIR``, ``steerpath demo --out DIR``
+and ``steerpath bound SCENARIO.toml [--json] [--ds DS]``.
 
 Exit status: 0 the path end was reached; 3 ``t_max`` ran out first (outputs still
 written); 2 a usage error or an invalid scenario (one line on stderr, no outputs).
@@ -45,7 +46,21 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", required=True, help="output folder (created if needed)")
     demo = sub.add_parser("demo", help="run the built-in iMoro experiment")
     demo.add_argument("--out", required=True, help="output folder (created if needed)")
+    bound = sub.add_parser("bound", help="the zero-error minimum traversal time T* of a scenario")
+    bound.add_argument("scenario", help="scenario file (TOML)")
+    bound.add_argument("--json", action="store_true", help="print a JSON object")
+    bound.add_argument("--ds", type=_positive, default=1e-4, help="grid spacing [m] (default 1e-4)")
     return p
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, found {text!r}") from None
+    if not (value > 0.0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, found {text!r}")
+    return value
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -54,7 +69,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .scenario import ScenarioError, load_scenario
 
     try:
-        if args.command == "run":
+        if args.command in ("run", "bound"):
             scenario = load_scenario(args.scenario)
         else:
             from .demo import imoro_demo
@@ -63,6 +78,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ScenarioError as err:
         print(f"steerpath: error: {err}", file=sys.stderr)
         return EXIT_INVALID
+
+    if args.command == "bound":
+        return _bound(scenario, args.ds, args.json)
 
     from .record import write_outputs
 
@@ -78,6 +96,20 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"{1000 * s['final_position_error']:.3f} mm; max drive ratio {s['max_drive_ratio']:.4f}, "
           f"max steer ratio {s['max_steer_ratio']:.4f}; outputs in {args.out}")
     return EXIT_OK if result.reached_end else EXIT_TIMEOUT
+
+
+def _bound(scenario, ds: float, as_json: bool) -> int:
+    import json
+
+    from .lower_bound import lower_bound
+
+    lb = lower_bound(scenario.robot, scenario.path, scenario.heading, ds)
+    if as_json:
+        print(json.dumps({"name": scenario.name, **lb.to_dict()}))
+    else:
+        print(f"{scenario.name}: T* = {lb.time:.6f} s over {lb.length:.6f} m (min v* = "
+              f"{lb.min_speed:.6g} m/s, junction stops {lb.junction_time:.3f} s, ds = {ds:g} m)")
+    return EXIT_OK
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -15,6 +16,9 @@ from .heading import HeadingProfile
 from .paths import Path
 from .plant import KinematicPlant, PlantState
 from .robot import Robot
+
+#: grid spacing [m] of the lower bound T* reported with every run
+LOWER_BOUND_DS = 1e-3
 
 #: log.csv columns before the per-wheel ones
 BASE_COLUMNS = ("t", "x", "y", "theta", "s", "v", "omega", "xe", "ye", "theta_e", "psi_e")
@@ -60,6 +64,14 @@ class SimulationResult:
         start = len(BASE_COLUMNS) + ("phi", "speed", "steer_rate").index(name) * n
         return self.data[:, start:start + n]
 
+    @functools.cached_property
+    def lower_bound(self):
+        """The zero-error minimum time T* for this path (:mod:`steerpath.lower_bound`,
+        grid spacing LOWER_BOUND_DS)."""
+        from .lower_bound import lower_bound
+
+        return lower_bound(self.robot, self.path, self.heading, LOWER_BOUND_DS)
+
     @property
     def traversal_time(self) -> float:
         return float(self.data[-1, 0])
@@ -94,6 +106,8 @@ class SimulationResult:
             "final_position_error": float(math.hypot(x - end.x, y - end.y)),
             "final_heading_error": float(abs(wrap_angle(theta_d - theta))),
             "final_s": float(self.data[-1, 4]),
+            "lower_bound_time": self.lower_bound.time,
+            "lower_bound_ds": LOWER_BOUND_DS,
             "wheel_reversal": r.wheel_reversal,
             "reorientation_time": float(self.dt * sum(m == Mode.REORIENT for m in self.modes)),
             "spot_turn_time": float(self.dt * sum(m == Mode.SPOT_TURN for m in self.modes)),
