@@ -210,6 +210,9 @@ def test_smooth_junction_needs_no_stop():
     assert res.reached_end
     assert Mode.REORIENT not in res.modes
     assert_commanded_bounds(res)
+    # the target crosses the joint within a period: no one-period dip of v there
+    v = res.column("v")[1:-2]
+    assert np.all(v[1:-1] >= 0.9 * np.minimum(v[:-2], v[2:]))
 
 
 def test_target_waits_when_far_behind():

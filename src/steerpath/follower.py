@@ -220,12 +220,33 @@ class PathFollower:
         self.gains = gains or Gains()
         self.bounds = tuple(bounds) if bounds is not None else robot_bounds(robot)
         self.jump_factor = float(jump_factor)
+        self._next_stop = self._plan_stops()
         self._s = 0.0
+        self._floor = 0.0
         self._segment = 0
         self._angles: list[float] | None = None
         self._phases: list = []       # pending manoeuvre: ("steer", targets) / ("turn", remaining, omega)
         self._at_junction = False
         self._finished = False
+
+    def _plan_stops(self) -> list[tuple[float, int | None]]:
+        """For each segment, the next place the target must land on exactly: the next
+        junction where the tangent, the desired heading or its rate jumps (there the wheel
+        configuration can jump), else the path end (segment None). Smooth junctions, where
+        only the curvature changes, are crossed without stopping."""
+        path, stops = self.path, []
+        for k in range(len(path.segments)):
+            stop: tuple[float, int | None] = (path.length, None)
+            for j in range(k + 1, len(path.segments)):
+                s = path.segment_start(j)
+                left, right = path.frame(s, j - 1), path.frame(s, j)
+                h_l, h_r = self.heading.evaluate(s, left), self.heading.evaluate(s, right)
+                if (abs(right.tangent_angle - left.tangent_angle) > 1e-12
+                        or abs(h_r.theta - h_l.theta) > 1e-12 or abs(h_r.rate - h_l.rate) > 1e-9):
+                    stop = (s, j)
+                    break
+            stops.append(stop)
+        return stops
 
     # -- state ----------------------------------------------------------
     @property
@@ -247,7 +268,7 @@ class PathFollower:
         """Restart the virtual target at ``s`` [m], optionally with known wheel angles."""
         if not (math.isfinite(s) and 0.0 <= s <= self.path.length):
             raise InvalidParameter("s", f"a number in [0, {self.path.length}]", s)
-        self._s = float(s)
+        self._s = self._floor = float(s)
         self._segment = self.path.segment_index(s)
         self._angles = None if wheel_angles is None else [float(a) for a in wheel_angles]
         self._phases = []
@@ -305,16 +326,14 @@ class PathFollower:
         if not math.isfinite(v):
             v = 0.0  # no actuator moves at all: nothing to bound, nothing to do
         ks = terms.progress
-        seg_start = self.path.segment_start(self._segment)
-        stop = (self.path.segment_start(self._segment + 1)
-                if self._segment + 1 < len(self.path.segments) else self.path.length)
+        stop, stop_segment = self._next_stop[self._segment]
         s_new = self._s + ks * v * dt
         landed = False
         if ks > 0.0 and s_new >= stop:
             v = (stop - self._s) / (ks * dt)
             s_new, landed = stop, True
-        elif s_new < seg_start:
-            s_new = seg_start  # the target waits at the segment start, never runs back past it
+        elif s_new < self._floor:
+            s_new = self._floor  # the target waits at the last stop, never runs back past it
         command = WheelCommands(
             tuple(WheelState(a, sg * v * d) for a, sg, d in zip(angles, signs, rates.drive)),
             tuple(v * r for r in rates.steer), v, terms.velocity_direction, v * terms.yaw,
@@ -322,10 +341,13 @@ class PathFollower:
         self._s = s_new
         self._angles = [a + v * r * dt for a, r in zip(angles, rates.steer)]
         if landed:
-            if self._segment + 1 < len(self.path.segments):
-                self._at_junction = True
-            else:
+            self._floor = stop
+            if stop_segment is None:
                 self._finished = True
+            else:
+                self._at_junction = True
+        else:
+            self._segment = max(self._segment, self.path.segment_index(s_new))
         return command
 
     # -- junctions and manoeuvres ---------------------------------------
@@ -335,7 +357,7 @@ class PathFollower:
         configuration follows from the jump check in :meth:`_track`."""
         self._at_junction = False
         left = self.path.frame(self._s, self._segment)
-        self._segment += 1
+        self._segment = self._next_stop[self._segment][1]
         right = self.path.frame(self._s, self._segment)
         jump = self.heading.evaluate(self._s, right).theta - self.heading.evaluate(self._s, left).theta
         if abs(jump) > 1e-9:

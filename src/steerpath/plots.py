@@ -86,9 +86,10 @@ def _stride(n: int, max_points: int = MAX_POINTS) -> np.ndarray:
     return np.unique(np.r_[np.arange(0, n, int(math.ceil(n / max_points))), n - 1])
 
 
-def _step_line(ax: "Axes", t: np.ndarray, y: np.ndarray, **kw) -> None:
+def _step_line(ax: "Axes", t: np.ndarray, y: np.ndarray, dt: float, **kw) -> None:
+    """Piecewise-constant commands: row k holds from t_k to t_k + dt (the last row too)."""
     idx = decimate_indices(y)
-    ax.plot(t[idx], y[idx], drawstyle="steps-post", **kw)
+    ax.plot(np.r_[t[idx], t[-1] + dt], np.r_[y[idx], y[-1]], drawstyle="steps-post", **kw)
 
 
 def mode_intervals(result: "SimulationResult", mode: str) -> list[tuple[float, float]]:
@@ -130,7 +131,7 @@ def _wheel_series(result: "SimulationResult", ax: "Axes", name: str) -> None:
     t = result.column("t")
     values = result.wheel_columns(name)
     for i in range(values.shape[1]):
-        _step_line(ax, t, values[:, i], color=f"C{i % 10}", lw=1.2, label=f"wheel {i + 1}")
+        _step_line(ax, t, values[:, i], result.dt, color=f"C{i % 10}", lw=1.2, label=f"wheel {i + 1}")
     if len(t):
         ax.set_xlim(float(t[0]), float(t[-1]) + result.dt)
 
@@ -208,7 +209,7 @@ def plot_footprint(result: "SimulationResult", ax: "Axes | None" = None) -> "Axe
     ax.add_collection(LineCollection(heads, colors=grey, linewidths=1.1, zorder=3))
     step = times[1] - times[0] if len(times) > 2 else float(times[-1])
     outline_handle = Line2D([], [], color="0.4", lw=1.1,
-                            label=f"robot every {step:g} s (+ end)" if len(times) > 2 else "robot")
+                            label=f"robot every {step:g} s, darker later" if len(times) > 2 else "robot")
 
     # start offset: where the robot starts vs. where the path starts
     f0 = path.frame(0.0)
@@ -221,9 +222,13 @@ def plot_footprint(result: "SimulationResult", ax: "Axes | None" = None) -> "Axe
     end = path.frame(path.length)
     ax.plot(end.x, end.y, "s", ms=6, mfc="white", mec="k", zorder=5, label="path end")
 
-    if path.junctions:
-        pj = path.position(np.array([j.s for j in path.junctions]))
-        ax.plot(pj[:, 0], pj[:, 1], "D", ms=6, mfc="gold", mec="k", zorder=5, label="junction")
+    corners = [j.s for j in path.junctions if abs(j.turn) > 1e-9]
+    joints = [j.s for j in path.junctions if abs(j.turn) <= 1e-9]
+    for where, face, label in ((corners, "gold", "junction: corner"),
+                               (joints, "white", "junction: tangential")):
+        if where:
+            pj = path.position(np.array(where))
+            ax.plot(pj[:, 0], pj[:, 1], "D", ms=6, mfc=face, mec="k", zorder=5, label=label)
 
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
@@ -267,20 +272,32 @@ def plot_steer_rates(result: "SimulationResult", ax: "Axes | None" = None) -> "A
 def plot_drive_speeds(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
     """Each wheel's signed ground speed [m/s] vs time, with the +-max_drive_speed bound; the
     right axis reads the drive motor's angular speed speed / wheel_radius [rad/s]."""
+    own = ax is None
     ax = _axes(ax)
     robot = result.robot
     shade_stops(result, ax)
     _wheel_series(result, ax, "speed")
     _bound_lines(ax, robot.max_drive_speed, f"bound ±{robot.max_drive_speed:g} m/s")
-    ax.set_ylim(-1.25 * robot.max_drive_speed, 1.25 * robot.max_drive_speed)
+    # both bounds drawn; the view shows the negative half only if a wheel drives backwards
+    bound = robot.max_drive_speed
+    speeds = result.wheel_columns("speed")
+    lo = float(np.nanmin(speeds)) if speeds.size else 0.0
+    hi = float(np.nanmax(speeds)) if speeds.size else 0.0
+    top = max(hi, bound) + 0.1 * bound
+    bottom = -top if lo < -1e-9 * bound else -0.05 * bound
+    ax.set_ylim(bottom, top)
     radius = robot.wheel_radius
     sec = ax.secondary_yaxis("right", functions=(lambda v: v / radius, lambda w: w * radius))
-    sec.set_ylabel(f"drive motor speed [rad/s] (r = {radius:g} m)")
+    sec.set_ylabel(f"drive motor speed [rad/s], r = {radius:g} m")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("wheel speed [m/s]")
     ax.set_title(f"{result.name}: drive speeds")
     ax.grid(True, alpha=0.3)
-    _legend(ax, bbox_to_anchor=(1.13, 1.0))
+    if own:  # a figure legend clears the right-hand axis' label under constrained layout
+        handles, labels = ax.get_legend_handles_labels()
+        ax.figure.legend(handles, labels, loc="outside right upper", fontsize="small")
+    else:
+        _legend(ax, bbox_to_anchor=(1.14, 1.0))
     return ax
 
 
@@ -296,7 +313,7 @@ def plot_speed(result: "SimulationResult", ax: "Axes | None" = None,
     ax = _axes(ax)
     t, v = result.column("t"), result.column("v")
     shade_stops(result, ax)
-    _step_line(ax, t, v, color="C0", lw=1.4, label="base speed v")
+    _step_line(ax, t, v, result.dt, color="C0", lw=1.4, label="base speed v")
     if reference is not None:
         rx = np.asarray(reference[0], dtype=float)
         rv = np.asarray(reference[1], dtype=float)
