@@ -13,9 +13,7 @@ as steps.
 from __future__ import annotations
 
 import math
-import os
 import pathlib
-import tempfile
 from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
@@ -342,6 +340,28 @@ def plot_speed(result: "SimulationResult", ax: "Axes | None" = None,
     return ax
 
 
+def plot_speed_profile(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
+    """The commanded base speed over the virtual target's s [m], against the zero-error
+    speed bound v*(s) of :mod:`steerpath.lower_bound` (the fastest admissible profile)."""
+    ax = _axes(ax)
+    lb = result.lower_bound
+    idx = decimate_indices(lb.speed)
+    ax.plot(lb.s[idx], lb.speed[idx], color="C3", lw=1.2, ls="--",
+            label=f"bound v*(s), T* = {lb.time:.2f} s")
+    s, v = result.column("s"), result.column("v")
+    idx = decimate_indices(v)
+    ax.plot(s[idx], v[idx], color="C0", lw=1.0,
+            label=f"commanded v, T = {result.traversal_time:.2f} s")
+    ax.set_xlim(0.0, result.path.length)
+    ax.set_ylim(0.0, 1.08 * max(float(np.max(lb.speed)), float(np.max(v)) if len(v) else 0.0, 1e-9))
+    ax.set_xlabel("path parameter s [m]")
+    ax.set_ylabel("base speed [m/s]")
+    ax.set_title(f"{result.name}: speed along the path")
+    ax.grid(True, alpha=0.3)
+    _legend(ax)
+    return ax
+
+
 # --------------------------------------------------------------------------- files
 
 def make_figures(result: "SimulationResult") -> dict[str, "Figure"]:
@@ -356,25 +376,21 @@ def make_figures(result: "SimulationResult") -> dict[str, "Figure"]:
     bottom.set_title("")
     out["steer_rates.png"] = fig
     out["drive_speeds.png"] = plot_drive_speeds(result).figure
-    out["speed.png"] = plot_speed(result).figure
+    fig, (top, bottom) = new_figure(2, sharex=False)
+    plot_speed(result, top)
+    plot_speed_profile(result, bottom)
+    out["speed.png"] = fig
     return out
 
 
 def save_png(fig: "Figure", target) -> pathlib.Path:
     """Write ``fig`` as a PNG to ``target`` atomically (temp file in the same folder, then
     os.replace), so a reader never sees a half-written file."""
+    from .record import atomic_open
+
     target = pathlib.Path(target)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=DPI)
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    with atomic_open(target, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=DPI)
     return target
 
 
@@ -390,5 +406,5 @@ def write_figures(result: "SimulationResult", out_dir) -> list[pathlib.Path]:
 
 
 __all__ = ["FIGURE_NAMES", "decimate_indices", "make_figures", "mode_intervals", "new_figure",
-           "outline_times", "plot_drive_speeds", "plot_footprint", "plot_speed", "plot_steer_angles",
+           "outline_times", "plot_drive_speeds", "plot_footprint", "plot_speed", "plot_speed_profile", "plot_steer_angles",
            "plot_steer_rates", "save_png", "shade_stops", "write_figures"]
