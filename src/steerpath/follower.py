@@ -207,19 +207,23 @@ class PathFollower:
     jump_factor: a commanded wheel angle that moves by more than
         jump_factor * max_steer_rate * dt between two updates (a corner, or an exact
         singular pass without wheel reversal) makes the robot stop and steer first.
+    look_ahead: bound the actuator rates averaged over the coming period (extrapolated
+        from the last period) rather than only at its start, which keeps the realised
+        motion within the bounds to O(dt^2) instead of O(dt) under a zero-order hold.
 
     Call :meth:`update` once per control period with the measured pose.
     """
 
     def __init__(self, robot: Robot, path: Path, heading: HeadingProfile,
                  gains: Gains | None = None, bounds: Sequence[ActuatorBound] | None = None,
-                 jump_factor: float = 1.5):
+                 jump_factor: float = 1.5, look_ahead: bool = True):
         self.robot = robot
         self.path = path
         self.heading = heading
         self.gains = gains or Gains()
         self.bounds = tuple(bounds) if bounds is not None else robot_bounds(robot)
         self.jump_factor = float(jump_factor)
+        self.look_ahead = bool(look_ahead)
         self._next_stop = self._plan_stops()
         self._s = 0.0
         self._floor = 0.0
@@ -228,6 +232,7 @@ class PathFollower:
         self._phases: list = []       # pending manoeuvre: ("steer", targets) / ("turn", remaining, omega)
         self._at_junction = False
         self._finished = False
+        self._last_unit: tuple[UnitRates, float] | None = None  # last period's rates per unit v, distance
 
     def _plan_stops(self) -> list[tuple[float, int | None]]:
         """For each segment, the next place the target must land on exactly: the next
@@ -272,6 +277,7 @@ class PathFollower:
         self._segment = self.path.segment_index(s)
         self._angles = None if wheel_angles is None else [float(a) for a in wheel_angles]
         self._phases = []
+        self._last_unit = None
         self._at_junction = False
         self._finished = s >= self.path.length
 
@@ -322,9 +328,19 @@ class PathFollower:
                 self._phases = [("steer", angles)]
                 return self._manoeuvre(pose, dt)
 
-        v = min(b.max_base_speed(UnitRates(rates.drive, rates.steer)) for b in self.bounds)
+        unit = UnitRates(rates.drive, rates.steer)
+        v = min(b.max_base_speed(unit) for b in self.bounds)
         if not math.isfinite(v):
             v = 0.0  # no actuator moves at all: nothing to bound, nothing to do
+        if self.look_ahead and self._last_unit is not None and v > 0.0:
+            # look ahead over the period: the actuator rates per unit v change along the way,
+            # so bound their mean over the period (extrapolated from the last period's change
+            # per metre travelled), not only their value at its start
+            last, travelled = self._last_unit
+            half = 0.5 * v * dt / travelled
+            unit = UnitRates(tuple(max(0.0, d + half * (d - p)) for d, p in zip(unit.drive, last.drive)),
+                             tuple(r + half * (r - p) for r, p in zip(unit.steer, last.steer)))
+            v = min(v, min(b.max_base_speed(unit) for b in self.bounds))
         ks = terms.progress
         stop, stop_segment = self._next_stop[self._segment]
         s_new = self._s + ks * v * dt
@@ -335,11 +351,12 @@ class PathFollower:
         elif s_new < self._floor:
             s_new = self._floor  # the target waits at the last stop, never runs back past it
         command = WheelCommands(
-            tuple(WheelState(a, sg * v * d) for a, sg, d in zip(angles, signs, rates.drive)),
-            tuple(v * r for r in rates.steer), v, terms.velocity_direction, v * terms.yaw,
+            tuple(WheelState(a, sg * v * d) for a, sg, d in zip(angles, signs, unit.drive)),
+            tuple(v * r for r in unit.steer), v, terms.velocity_direction, v * terms.yaw,
             self._s, terms.errors, Mode.TRACK)
         self._s = s_new
-        self._angles = [a + v * r * dt for a, r in zip(angles, rates.steer)]
+        self._angles = [a + v * r * dt for a, r in zip(angles, unit.steer)]
+        self._last_unit = (UnitRates(rates.drive, rates.steer), v * dt) if v > 0.0 else None
         if landed:
             self._floor = stop
             if stop_segment is None:
@@ -356,6 +373,7 @@ class PathFollower:
         the desired heading jumps there. Re-orientation to the next segment's wheel
         configuration follows from the jump check in :meth:`_track`."""
         self._at_junction = False
+        self._last_unit = None
         left = self.path.frame(self._s, self._segment)
         self._segment = self._next_stop[self._segment][1]
         right = self.path.frame(self._s, self._segment)
@@ -372,6 +390,7 @@ class PathFollower:
         return [_nearest_direction(t, p, self.robot.wheel_reversal)[0] for t, p in zip(targets, prev)]
 
     def _manoeuvre(self, pose: Pose2d, dt: float) -> WheelCommands:
+        self._last_unit = None
         kind = self._phases[0][0]
         current = self._angles or [0.0] * self.robot.n_wheels
         _, _, terms = self.target(pose)

@@ -61,7 +61,7 @@ class ConstantHeading(HeadingProfile):
 
 
 class _Blend(HeadingProfile):
-    """theta_d = start + (end - start) * b(u), u = s / length clamped to [0, 1]."""
+    """theta_d = start + (end - start) * b(u), u = s / length in [0, 1]; constant beyond."""
 
     def __init__(self, start: float, end: float, length: float):
         self.start = _finite(start, "from")
@@ -75,9 +75,11 @@ class _Blend(HeadingProfile):
         raise NotImplementedError
 
     def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
-        u = min(max(s / self.length, 0.0), 1.0)
-        b, db, ddb = self._blend(u)
+        u = s / self.length
         d = self.end - self.start
+        if not 0.0 <= u <= 1.0:  # held constant beyond the ends
+            return HeadingSample(self.start if u < 0.0 else self.end, 0.0, 0.0)
+        b, db, ddb = self._blend(u)
         return HeadingSample(self.start + d * b, d * db / self.length, d * ddb / self.length**2)
 
     def __repr__(self) -> str:

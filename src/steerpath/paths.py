@@ -141,7 +141,10 @@ class Bezier(Segment):
     The map s -> t is a cubic Hermite table of t(s) (using dt/ds = 1/|B'(t)| at
     the nodes), refined until the position error of s -> point is below
     ``tolerance`` [m] at every interval midpoint, checked against an exact
-    Gauss-Legendre inversion. The curve must be regular (B'(t) != 0).
+    Gauss-Legendre inversion. The tolerance bounds positions only: the table's slope,
+    and with it |dP/ds| - 1 and the curvature, is accurate to about 1e-7 relative at the
+    default (pass e.g. 1e-12 for derivative checks at the 1e-11 level). The curve must be
+    regular (B'(t) != 0).
     """
 
     def __init__(self, points: Sequence[Sequence[float]], tolerance: float = 1e-9):

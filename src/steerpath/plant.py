@@ -32,7 +32,7 @@ class KinematicPlant:
     to the wheel velocities, integrated exactly over ``substeps`` sub-intervals.
     """
 
-    def __init__(self, robot: Robot, substeps: int = 4):
+    def __init__(self, robot: Robot, substeps: int = 1):
         self.robot = robot
         self.substeps = int(substeps)
         self._fk = ForwardKinematics(robot.wheels)

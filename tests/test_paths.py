@@ -1,0 +1,351 @@
+"""Path geometry (MATH.md sec. 0, 12) against independent computations.
+
+Bezier curves are re-evaluated here from their control points (de Casteljau),
+their arc length is integrated with scipy's adaptive quadrature and inverted with
+brentq; lines and arcs are checked against trigonometry; tangent angle, curvature
+and curvature rate against central finite differences in s. Units: m, rad.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.optimize import brentq
+
+from steerpath import Arc, Bezier, Line, Path
+
+REFERENCE_POINTS = [[0.0, 0.0], [1.0, 0.0], [1.0, 2.0], [2.0, 2.0]]
+
+BEZIERS = {
+    "quadratic": [[0.0, 0.0], [1.0, 1.5], [2.5, 0.0]],
+    "reference_cubic": REFERENCE_POINTS,
+    "s_cubic": [[0.0, 0.0], [2.0, 0.0], [-1.0, 1.5], [1.0, 1.5]],
+    "quartic": [[0.0, 0.0], [0.5, 1.0], [1.5, -1.0], [2.0, 0.5], [3.0, 0.0]],
+    "quintic_turning": [[0.0, 0.0], [2.0, 0.0], [2.5, 2.0], [0.0, 2.5], [-0.5, 0.5], [1.0, 0.3]],
+}
+
+
+# -- an independent Bezier: de Casteljau and numerical arc length --------------------------
+def de_casteljau(points: np.ndarray, t: float) -> np.ndarray:
+    """B(t) [m] for control points of shape (n + 1, 2)."""
+    p = np.array(points, dtype=float)
+    while len(p) > 1:
+        p = (1.0 - t) * p[:-1] + t * p[1:]
+    return p[0]
+
+
+def hodograph(points: np.ndarray) -> np.ndarray:
+    """Control points of dB/dt."""
+    p = np.asarray(points, dtype=float)
+    return (len(p) - 1) * np.diff(p, axis=0)
+
+
+class ReferenceBezier:
+    """Arc-length parametrisation by quad + brentq, no shared code with steerpath."""
+
+    def __init__(self, points, intervals: int = 64):
+        self.p = np.asarray(points, dtype=float)
+        self.d1 = hodograph(self.p)
+        self.d2 = hodograph(self.d1) if len(self.d1) > 1 else np.zeros((1, 2))
+        self.tg = np.linspace(0.0, 1.0, intervals + 1)
+        pieces = [self._arc(a, b) for a, b in zip(self.tg[:-1], self.tg[1:])]
+        self.cum = np.concatenate([[0.0], np.cumsum(pieces)])
+        self.length = float(self.cum[-1])
+
+    def speed(self, t: float) -> float:
+        return float(np.hypot(*de_casteljau(self.d1, t)))
+
+    def _arc(self, a: float, b: float) -> float:
+        return quad(self.speed, a, b, epsabs=1e-14, epsrel=1e-13, limit=200)[0]
+
+    def t_of_s(self, s: float) -> float:
+        i = int(np.clip(np.searchsorted(self.cum, s, side="right") - 1, 0, len(self.tg) - 2))
+        a, b = self.tg[i], self.tg[i + 1]
+        f = lambda t: self.cum[i] + self._arc(a, t) - s  # noqa: E731
+        if f(b) <= 0.0:
+            return float(b)
+        return brentq(f, a, b, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+
+    def point(self, t: float) -> np.ndarray:
+        return de_casteljau(self.p, t)
+
+    def tangent(self, t: float) -> float:
+        d = de_casteljau(self.d1, t)
+        return math.atan2(d[1], d[0])
+
+    def curvature(self, t: float) -> float:
+        d1, d2 = de_casteljau(self.d1, t), de_casteljau(self.d2, t)
+        return float((d1[0] * d2[1] - d1[1] * d2[0]) / np.hypot(*d1) ** 3)
+
+
+@pytest.fixture(scope="module", params=sorted(BEZIERS))
+def bezier_pair(request):
+    pts = BEZIERS[request.param]
+    return Path([Bezier(pts)]), ReferenceBezier(pts)
+
+
+def angle_diff(a, b):
+    """a - b wrapped to [-pi, pi)."""
+    return (np.asarray(a) - np.asarray(b) + np.pi) % (2 * np.pi) - np.pi
+
+
+def test_reference_bezier_length():
+    ref = ReferenceBezier(REFERENCE_POINTS)
+    path = Path([Bezier(REFERENCE_POINTS)])
+    assert ref.length == pytest.approx(2.990563, abs=5e-7)  # REFERENCE_VALUES.md
+    assert path.length == pytest.approx(ref.length, abs=1e-10)
+
+
+def test_bezier_length_and_degree(bezier_pair):
+    path, ref = bezier_pair
+    assert path.length == pytest.approx(ref.length, abs=1e-10)
+    assert path.segments[0].degree == len(ref.p) - 1
+
+
+def test_bezier_arc_length_inversion(bezier_pair):
+    """Path.frame(s) lands where the exact s -> t inversion puts B(t): error < 1e-7 m."""
+    path, ref = bezier_pair
+    rng = np.random.default_rng(1)
+    ss = np.concatenate([[0.0, path.length], rng.uniform(0.0, path.length, 45)])
+    worst_pos = worst_psi = worst_k = 0.0
+    for s in ss:
+        t = ref.t_of_s(s)
+        f = path.frame(s)
+        worst_pos = max(worst_pos, float(np.hypot(f.x - ref.point(t)[0], f.y - ref.point(t)[1])))
+        worst_psi = max(worst_psi, abs(float(angle_diff(f.tangent_angle, ref.tangent(t)))))
+        worst_k = max(worst_k, abs(f.curvature - ref.curvature(t)))
+    assert worst_pos < 1e-7
+    assert worst_psi < 1e-7
+    assert worst_k < 1e-6
+
+
+def test_bezier_endpoints_and_parameter(bezier_pair):
+    path, ref = bezier_pair
+    seg = path.segments[0]
+    np.testing.assert_allclose(path.frame(0.0)[:2], ref.p[0], atol=1e-12)
+    np.testing.assert_allclose(path.frame(path.length)[:2], ref.p[-1], atol=1e-10)
+    for t in (0.0, 0.3, 0.71, 1.0):
+        np.testing.assert_allclose(seg.point_at_parameter(t), ref.point(t), atol=1e-12)
+
+
+def test_bezier_derivatives_by_finite_differences(bezier_pair):
+    """psi_t and Cc from central differences of positions; Cc' from those of Cc."""
+    path, _ = bezier_pair
+    L = path.length
+    s = np.linspace(0.02 * L, 0.98 * L, 41)
+    h1, h2, hk = 1e-5, 1e-3, 1e-4
+    fr = path.frames(s)
+    # tangent angle: direction of the central chord
+    d = path.position(s + h1) - path.position(s - h1)
+    psi_fd = np.arctan2(d[:, 1], d[:, 0])
+    np.testing.assert_allclose(np.hypot(d[:, 0], d[:, 1]) / (2 * h1), 1.0, atol=1e-6)  # unit speed in s
+    assert np.max(np.abs(angle_diff(fr[:, 2], psi_fd))) < 1e-6
+    # curvature: P' x P'' from central differences (|P'| = 1 checks the arc-length parametrisation)
+    p_m, p_0, p_p = path.position(s - h2), path.position(s), path.position(s + h2)
+    d1 = (p_p - p_m) / (2 * h2)
+    d2 = (p_p - 2 * p_0 + p_m) / h2**2
+    k_fd = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.hypot(d1[:, 0], d1[:, 1]) ** 3
+    scale = max(1.0, np.max(np.abs(fr[:, 3])))
+    assert np.max(np.abs(fr[:, 3] - k_fd)) < 2e-4 * scale
+    # curvature = d psi_t / ds (unwrapped angle)
+    dpsi = (path.tangent_angle(s + hk) - path.tangent_angle(s - hk)) / (2 * hk)
+    assert np.max(np.abs(dpsi - fr[:, 3])) < 1e-5 * scale
+    # curvature rate: central differences of the curvature
+    dk = (path.curvature(s + hk) - path.curvature(s - hk)) / (2 * hk)
+    kscale = max(1.0, np.max(np.abs(fr[:, 4])))
+    assert np.max(np.abs(dk - fr[:, 4])) < 1e-4 * kscale
+    # the test has teeth: the curvature rate is far from zero on these curves
+    assert np.max(np.abs(fr[:, 4])) > 0.1
+
+
+def test_bezier_tangent_unwrapped_along_the_curve():
+    """A quintic that turns by more than pi: psi_t is continuous, not wrapped."""
+    path = Path([Bezier(BEZIERS["quintic_turning"])])
+    s = np.linspace(0.0, path.length, 4001)
+    psi = path.tangent_angle(s)
+    ds = s[1] - s[0]
+    kmax = np.max(np.abs(path.curvature(s)))
+    assert np.max(np.abs(np.diff(psi))) < 1.01 * kmax * ds + 1e-9
+    turn = psi[-1] - psi[0]
+    ref = ReferenceBezier(BEZIERS["quintic_turning"])
+    tt = np.linspace(0.0, 1.0, 20001)
+    unwrapped = np.unwrap([ref.tangent(t) for t in tt])
+    assert abs(turn) > math.pi
+    assert turn == pytest.approx(unwrapped[-1] - unwrapped[0], abs=1e-9)
+
+
+# -- lines and arcs --------------------------------------------------------------------------
+@pytest.mark.parametrize("start,direction,radius,angle", [
+    ((0.0, 0.0), 0.0, 1.0, 1.5),
+    ((1.0, -2.0), 2.5, 0.4, -2.2),
+    ((0.3, 0.7), -3.0, 2.0, 7.0),
+    ((-1.0, 1.0), 1.0, 0.25, -6.5),
+])
+def test_arc_closed_form(start, direction, radius, angle):
+    arc = Arc(start, direction, radius, angle)
+    path = Path([arc])
+    assert path.length == pytest.approx(radius * abs(angle), rel=1e-14)
+    sign = math.copysign(1.0, angle)
+    center = np.array(start) + sign * radius * np.array([-math.sin(direction), math.cos(direction)])
+    for u in np.linspace(0.0, path.length, 17):
+        psi = direction + sign * u / radius
+        expect = center + sign * radius * np.array([math.sin(psi), -math.cos(psi)])
+        f = path.frame(u)
+        np.testing.assert_allclose(f[:2], expect, atol=1e-12)
+        assert float(angle_diff(f.tangent_angle, psi)) == pytest.approx(0.0, abs=1e-12)
+        assert f.curvature == pytest.approx(sign / radius, rel=1e-14)
+        assert f.curvature_rate == 0.0
+    end = center + sign * radius * np.array([math.sin(direction + angle), -math.cos(direction + angle)])
+    np.testing.assert_allclose(arc.end, end, atol=1e-12)
+    # unwrapped end tangent: start (wrapped) plus the full turning angle
+    assert path.frame(path.length).tangent_angle - path.frame(0.0).tangent_angle == pytest.approx(angle, abs=1e-12)
+
+
+def test_line_closed_form():
+    line = Line((1.0, 2.0), (-2.0, 6.0))
+    path = Path([line])
+    assert path.length == pytest.approx(5.0, rel=1e-15)
+    for u in np.linspace(0.0, 5.0, 11):
+        f = path.frame(u)
+        np.testing.assert_allclose(f[:2], (1.0 - 0.6 * u, 2.0 + 0.8 * u), atol=1e-14)
+        assert f.tangent_angle == pytest.approx(math.atan2(0.8, -0.6), abs=1e-15)
+        assert f.curvature == 0.0 and f.curvature_rate == 0.0
+
+
+def line_from(start, heading, length):
+    end = (start[0] + length * math.cos(heading), start[1] + length * math.sin(heading))
+    return Line(start, end)
+
+
+def test_tangent_unwrapped_across_segments():
+    """line / arc of 7 rad / line: psi_t continuous, ends at start + 7 rad."""
+    a = line_from((0.0, 0.0), 0.3, 1.0)
+    arc = Arc(a.end, 0.3, 0.5, 7.0)
+    b = line_from(arc.end, 0.3 + 7.0, 0.8)
+    path = Path([a, arc, b])
+    assert path.length == pytest.approx(1.0 + 3.5 + 0.8, rel=1e-14)
+    s = np.linspace(0.0, path.length, 5301)
+    psi = path.tangent_angle(s)
+    ds = s[1] - s[0]
+    assert np.max(np.abs(np.diff(psi))) < 2.0 * ds * 1.000001  # |Cc| <= 2 1/m
+    assert psi[0] == pytest.approx(0.3, abs=1e-15)
+    assert psi[-1] == pytest.approx(7.3, abs=1e-12)
+    assert [j.turn for j in path.junctions] == pytest.approx([0.0, 0.0], abs=1e-12)
+    assert [j.s for j in path.junctions] == pytest.approx([1.0, 4.5], abs=1e-12)
+    assert [j.index for j in path.junctions] == [1, 2]
+    # positions continuous across the junctions
+    for j in path.junctions:
+        left = path.frame(j.s, j.index - 1)
+        right = path.frame(j.s, j.index)
+        assert math.hypot(left.x - right.x, left.y - right.y) < 1e-12
+        assert right.tangent_angle == pytest.approx(left.tangent_angle, abs=1e-12)
+
+
+def test_corners_take_the_shortest_turn():
+    """Corner turns are the shortest rotation and are reported in Path.junctions."""
+    turns = [2.5, -2.0, 3.0, -3.0, 0.4]
+    segs = [line_from((0.0, 0.0), 0.0, 1.0)]
+    heading = 0.0
+    for t in turns:
+        heading += t
+        segs.append(line_from(segs[-1].end, heading, 1.0))
+    # an arc turning 7 rad then a corner of -1 rad: the shortest turn is measured from psi = 7
+    segs.append(Arc(segs[-1].end, heading, 0.3, 7.0))
+    heading += 7.0
+    segs.append(line_from(segs[-1].end, heading - 1.0, 0.5))
+    path = Path(segs)
+    expected_turns = turns + [0.0, -1.0]
+    assert [j.turn for j in path.junctions] == pytest.approx(expected_turns, abs=1e-12)
+    for j, t in zip(path.junctions, expected_turns):
+        left = path.frame(j.s, j.index - 1).tangent_angle
+        right = path.frame(j.s, j.index).tangent_angle
+        assert right - left == pytest.approx(t, abs=1e-12)
+        assert abs(right - left) <= math.pi
+        # the right-hand segment answers at the junction itself
+        assert path.frame(j.s).tangent_angle == pytest.approx(right, abs=1e-15)
+        assert path.segment_index(j.s) == j.index
+    assert path.frame(path.length).tangent_angle == pytest.approx(sum(expected_turns) + 7.0, abs=1e-12)
+
+
+def test_discontinuous_chain_is_refused():
+    with pytest.raises(ValueError):
+        Path([Line((0, 0), (1, 0)), Line((1.0, 0.01), (2, 0))])
+
+
+def test_s_is_clamped():
+    path = Path([Bezier(REFERENCE_POINTS), Line((2.0, 2.0), (3.0, 2.0))])
+    assert path.frame(-0.7) == path.frame(0.0)
+    assert path.frame(-1e-9) == path.frame(0.0)
+    assert path.frame(path.length + 0.5) == path.frame(path.length)
+    np.testing.assert_allclose(path.frame(path.length)[:2], (3.0, 2.0), atol=1e-12)
+    np.testing.assert_allclose(path.position([-1.0, path.length + 1.0]), [[0.0, 0.0], [3.0, 2.0]], atol=1e-12)
+
+
+# -- array helpers ---------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def mixed_path():
+    b1 = Bezier([[0.0, 0.0], [1.0, 0.0], [1.5, 1.0], [2.0, 1.2]])
+    d = b1.end_direction
+    arc = Arc(b1.end, d, 0.8, 1.2)
+    b2_start = arc.end
+    e = d + 1.2
+    b2 = Bezier([list(b2_start), [b2_start[0] + 0.5 * math.cos(e), b2_start[1] + 0.5 * math.sin(e)],
+                 [b2_start[0] - 0.5, b2_start[1] + 1.5], [b2_start[0] - 1.0, b2_start[1] + 1.0]])
+    return Path([b1, arc, b2])
+
+
+def test_array_helpers_match_frame(mixed_path):
+    path = mixed_path
+    s = np.linspace(0.0, path.length, 23).reshape(23, 1)
+    frames = np.array([path.frame(float(v)) for v in s.ravel()])
+    assert path.frames(s).shape == (23, 1, 5)
+    np.testing.assert_array_equal(path.position(s).reshape(-1, 2), frames[:, :2])
+    np.testing.assert_array_equal(path.tangent_angle(s).ravel(), frames[:, 2])
+    np.testing.assert_array_equal(path.curvature(s).ravel(), frames[:, 3])
+    np.testing.assert_array_equal(path(s, 0).reshape(-1, 2), frames[:, :2])
+    assert path(0.5).shape == (2,)
+    with pytest.raises(ValueError):
+        path(s, 3)
+
+
+def test_path_derivatives_by_finite_differences(mixed_path):
+    """path(s, 1) = dP/ds (unit), path(s, 2) = d2P/ds2 = Cc n, away from junctions."""
+    path = mixed_path
+    js = [j.s for j in path.junctions]
+    s = np.linspace(0.01, path.length - 0.01, 61)
+    s = s[np.min(np.abs(s[:, None] - np.array(js)[None, :]), axis=1) > 0.01]
+    h1, h2 = 1e-5, 1e-3
+    t_fd = (path(s + h1) - path(s - h1)) / (2 * h1)
+    np.testing.assert_allclose(path(s, 1), t_fd, atol=1e-6)
+    np.testing.assert_allclose(np.linalg.norm(path(s, 1), axis=1), 1.0, atol=1e-15)
+    n_fd = (path(s + h2) - 2 * path(s) + path(s - h2)) / h2**2
+    np.testing.assert_allclose(path(s, 2), n_fd, atol=3e-4)
+    # and P'' is normal to P' with length |Cc|
+    np.testing.assert_allclose(np.sum(path(s, 1) * path(s, 2), axis=1), 0.0, atol=1e-14)
+    np.testing.assert_allclose(np.linalg.norm(path(s, 2), axis=1), np.abs(path.curvature(s)), rtol=1e-12)
+    # tangential joints: psi_t continuous at the Bezier/arc junctions (curvature may jump)
+    assert [j.turn for j in path.junctions] == pytest.approx([0.0, 0.0], abs=1e-9)
+
+
+def test_bezier_tolerance_tightens_the_parametrisation():
+    """A tighter table tolerance makes s a better arc length: |dP/ds| = 1 and dpsi_t/ds = Cc."""
+    pts = BEZIERS["s_cubic"]
+    ref = ReferenceBezier(pts)
+    s = np.linspace(0.1, 2.6, 26)
+    h = 1e-4
+    worst = {}
+    for tol in (1e-9, 1e-12):
+        path = Path([Bezier(pts, tolerance=tol)])
+        assert path.segments[0].max_table_error < tol
+        pos = max(np.hypot(*(np.array(path.frame(x)[:2]) - ref.point(ref.t_of_s(x)))) for x in s)
+        assert pos < tol
+        # 4th-order central differences: truncation ~1e-12 at this h
+        p = [path.position(s + k * h) for k in (-2, -1, 1, 2)]
+        d1 = (p[0] - 8 * p[1] + 8 * p[2] - p[3]) / (12 * h)
+        worst[tol] = np.max(np.abs(np.hypot(d1[:, 0], d1[:, 1]) - 1.0))
+    assert worst[1e-9] < 1e-6
+    assert worst[1e-12] < 5e-9
+    assert worst[1e-12] < worst[1e-9] / 30.0
