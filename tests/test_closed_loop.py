@@ -69,10 +69,25 @@ def test_commanded_bounds_hold(offset_run, zero_error_run):
 
 
 def test_pose_measured_bounds_hold(offset_run, zero_error_run):
+    """Measured from the poses alone at dt = 10 ms, the bounds hold to 0.1 %."""
     for res in (offset_run, zero_error_run):
         speed, rate = pose_measured_rates(res)
-        assert np.max(speed) <= 1.01 * res.robot.max_drive_speed
-        assert np.nanmax(rate) <= 1.01 * res.robot.max_steer_rate
+        assert np.max(speed) <= 1.001 * res.robot.max_drive_speed
+        assert np.nanmax(rate) <= 1.001 * res.robot.max_steer_rate
+
+
+def test_look_ahead_removes_the_zero_order_hold_overshoot():
+    """Without the look-ahead the start-of-period speed choice overshoots the steering
+    bound by O(dt) (MATH.md 12: about 0.3 % at 10 ms); with it the overshoot is O(dt^2)."""
+    path, heading = bezier_spin()
+    robot = imoro()
+    ratios = {}
+    for look_ahead in (False, True):
+        follower = PathFollower(robot, path, heading, look_ahead=look_ahead)
+        res = simulate(robot, path, heading, controller=follower)
+        ratios[look_ahead] = res.summary()["measured_max_steer_ratio"]
+    assert 1.001 < ratios[False] < 1.01
+    assert ratios[True] < 1.0005
 
 
 def test_pose_measurement_sees_a_broken_bound():

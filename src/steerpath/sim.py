@@ -126,14 +126,17 @@ class SimulationResult:
 def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
              start: Pose2d | None = None, dt: float = 0.01, t_max: float = 600.0,
              name: str = "scenario",
-             progress: Callable[[float, float], None] | None = None) -> SimulationResult:
+             progress: Callable[[float, float], None] | None = None,
+             controller: PathFollower | None = None) -> SimulationResult:
     """Run the closed loop from ``start`` (default: on the path start with theta_d(0))
     until the virtual target reaches the path end or ``t_max`` [s] runs out.
 
-    ``progress(s, length)`` is called about every 1000 steps.
+    ``progress(s, length)`` is called about every 1000 steps. ``controller`` replaces the
+    default ``PathFollower(robot, path, heading, gains)``: any object with
+    ``update(pose, dt) -> WheelCommands``, ``finished`` and ``path_parameter``.
     """
     wall0 = time.perf_counter()
-    follower = PathFollower(robot, path, heading, gains)
+    follower = controller if controller is not None else PathFollower(robot, path, heading, gains)
     plant = KinematicPlant(robot)
     if start is None:
         f0 = path.frame(0.0)
