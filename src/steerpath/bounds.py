@@ -52,7 +52,7 @@ class SteerRateBound:
         self.limit = float(limit)
 
     def max_base_speed(self, rates: UnitRates) -> float:
-        worst = max(abs(r) for r in rates.steer)
+        worst = max(map(abs, rates.steer))
         return self.limit / worst if worst > 0.0 else math.inf
 
     def __repr__(self) -> str:

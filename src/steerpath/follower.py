@@ -23,7 +23,7 @@ from .bounds import ActuatorBound, UnitRates, robot_bounds
 from .errors import InvalidParameter
 from .geometry import Pose2d, Twist2d, WheelState, wrap_angle
 from .heading import HeadingProfile, HeadingSample
-from .kinematics import _nearest_direction
+from .kinematics import nearest_wheel_direction
 from .paths import Path, PathFrame
 from .robot import Robot
 
@@ -89,8 +89,8 @@ class Mode:
 class WheelCommands(NamedTuple):
     """The command for one control period, in force from now to the next update.
 
-    wheels: per wheel, steering angle [rad] (body frame, unwrapped) and signed
-        ground speed [m/s].
+    angles: per wheel, steering angle [rad] (body frame, unwrapped).
+    speeds: per wheel, signed ground speed [m/s] (< 0: driving backwards).
     steer_rates: per wheel, steering rate [rad/s] over the period.
     base_speed: v [m/s] >= 0, speed of Q.  velocity_direction: psi_v [rad], world frame.
     yaw_rate: omega_b [rad/s].
@@ -99,7 +99,8 @@ class WheelCommands(NamedTuple):
     mode: one of the :class:`Mode` strings.
     """
 
-    wheels: tuple[WheelState, ...]
+    angles: tuple[float, ...]
+    speeds: tuple[float, ...]
     steer_rates: tuple[float, ...]
     base_speed: float
     velocity_direction: float
@@ -109,12 +110,9 @@ class WheelCommands(NamedTuple):
     mode: str
 
     @property
-    def angles(self) -> tuple[float, ...]:
-        return tuple(w.angle for w in self.wheels)
-
-    @property
-    def speeds(self) -> tuple[float, ...]:
-        return tuple(w.speed for w in self.wheels)
+    def wheels(self) -> tuple[WheelState, ...]:
+        """Per wheel, the (angle, signed speed) set-point."""
+        return tuple(map(WheelState, self.angles, self.speeds))
 
     def body_twist(self, theta: float) -> Twist2d:
         """The commanded body twist when the body heading is ``theta`` [rad]."""
@@ -305,57 +303,45 @@ class PathFollower:
         return self._track(pose, dt)
 
     def _track(self, pose: Pose2d, dt: float) -> WheelCommands:
-        frame, heading, terms = self.target(pose)
+        s = self._s
+        frame = self.path.frame(s, self._segment)
+        terms = control_terms(pose, frame, self.heading.evaluate(s, frame), self.gains)
         rates = wheel_rates(self.robot.wheels, terms, pose.theta)
+        angles, signs = self._wheel_angles(rates)
         prev = self._angles
-        reversal = self.robot.wheel_reversal
-        angles, signs = [], []
-        for i, (wx, wy) in enumerate(rates.directions):
-            if rates.drive[i] ** 2 <= SINGULAR_D:
-                angles.append(prev[i] if prev is not None else 0.0)
-                signs.append(1.0)
-                continue
-            a = math.atan2(wy, wx)
-            if prev is not None:
-                a, sign = _nearest_direction(a, prev[i], reversal)
-            else:
-                sign = 1.0
-            angles.append(a)
-            signs.append(sign)
         if prev is not None:
             limit = self.jump_factor * self.robot.max_steer_rate * dt
-            if any(abs(a - p) > limit for a, p in zip(angles, prev)):
-                self._phases = [("steer", angles)]
-                return self._manoeuvre(pose, dt)
+            for a, p in zip(angles, prev):
+                if abs(a - p) > limit:
+                    self._phases = [("steer", angles)]
+                    return self._manoeuvre(pose, dt)
 
         unit = UnitRates(rates.drive, rates.steer)
-        v = min(b.max_base_speed(unit) for b in self.bounds)
-        if not math.isfinite(v):
-            v = 0.0  # no actuator moves at all: nothing to bound, nothing to do
-        if self.look_ahead and self._last_unit is not None and v > 0.0:
+        v = self._admissible(unit)
+        last = self._last_unit
+        if self.look_ahead and last is not None and v > 0.0:
             # look ahead over the period: the actuator rates per unit v change along the way,
             # so bound their mean over the period (extrapolated from the last period's change
             # per metre travelled), not only their value at its start
-            last, travelled = self._last_unit
-            half = 0.5 * v * dt / travelled
-            unit = UnitRates(tuple(max(0.0, d + half * (d - p)) for d, p in zip(unit.drive, last.drive)),
-                             tuple(r + half * (r - p) for r, p in zip(unit.steer, last.steer)))
-            v = min(v, min(b.max_base_speed(unit) for b in self.bounds))
+            half = 0.5 * v * dt / last[1]
+            unit = UnitRates([max(0.0, d + half * (d - p)) for d, p in zip(unit.drive, last[0].drive)],
+                             [r + half * (r - p) for r, p in zip(unit.steer, last[0].steer)])
+            v = min(v, self._admissible(unit))
         ks = terms.progress
         stop, stop_segment = self._next_stop[self._segment]
-        s_new = self._s + ks * v * dt
+        s_new = s + ks * v * dt
         landed = False
         if ks > 0.0 and s_new >= stop:
-            v = (stop - self._s) / (ks * dt)
+            v = (stop - s) / (ks * dt)
             s_new, landed = stop, True
         elif s_new < self._floor:
             s_new = self._floor  # the target waits at the last stop, never runs back past it
+        steer_rates = tuple([v * r for r in unit.steer])
         command = WheelCommands(
-            tuple(WheelState(a, sg * v * d) for a, sg, d in zip(angles, signs, unit.drive)),
-            tuple(v * r for r in unit.steer), v, terms.velocity_direction, v * terms.yaw,
-            self._s, terms.errors, Mode.TRACK)
+            tuple(angles), tuple([sg * v * d for sg, d in zip(signs, unit.drive)]), steer_rates,
+            v, terms.velocity_direction, v * terms.yaw, s, terms.errors, Mode.TRACK)
         self._s = s_new
-        self._angles = [a + v * r * dt for a, r in zip(angles, unit.steer)]
+        self._angles = [a + r * dt for a, r in zip(angles, steer_rates)]
         self._last_unit = (UnitRates(rates.drive, rates.steer), v * dt) if v > 0.0 else None
         if landed:
             self._floor = stop
@@ -366,6 +352,38 @@ class PathFollower:
         else:
             self._segment = max(self._segment, self.path.segment_index(s_new))
         return command
+
+    def _admissible(self, unit: UnitRates) -> float:
+        """The largest v all bounds admit; 0 when no actuator moves at all."""
+        v = math.inf
+        for b in self.bounds:
+            c = b.max_base_speed(unit)
+            if c < v:
+                v = c
+        return v if v < math.inf else 0.0
+
+    def _wheel_angles(self, rates: WheelRates) -> tuple[list[float], list[float]]:
+        """Each wheel's steering angle and drive sign: the direction of w_i, taken nearest
+        the previous angle (modulo pi with reversal, the sign then -1 for the half turn).
+        A wheel exactly at the ICR keeps its previous angle."""
+        prev = self._angles
+        reversal = self.robot.wheel_reversal
+        angles, signs = [], []
+        for i, (wx, wy) in enumerate(rates.directions):
+            p = prev[i] if prev is not None else None
+            if wx * wx + wy * wy <= SINGULAR_D:
+                angles.append(p if p is not None else 0.0)
+                signs.append(1.0)
+                continue
+            a = math.atan2(wy, wx)
+            if p is None:
+                angles.append(a)
+                signs.append(1.0)
+                continue
+            a, sign = nearest_wheel_direction(a, p, reversal)
+            angles.append(a)
+            signs.append(sign)
+        return angles, signs
 
     # -- junctions and manoeuvres ---------------------------------------
     def _enter_junction(self, pose: Pose2d) -> None:
@@ -387,7 +405,7 @@ class PathFollower:
 
     def _nearest(self, targets: Sequence[float]) -> list[float]:
         prev = self._angles or [0.0] * len(targets)
-        return [_nearest_direction(t, p, self.robot.wheel_reversal)[0] for t, p in zip(targets, prev)]
+        return [nearest_wheel_direction(t, p, self.robot.wheel_reversal)[0] for t, p in zip(targets, prev)]
 
     def _manoeuvre(self, pose: Pose2d, dt: float) -> WheelCommands:
         self._last_unit = None
@@ -404,7 +422,7 @@ class PathFollower:
                 rates = [(t - c) / dt for t, c in zip(targets, current)]
                 self._phases.pop(0)
             self._angles = new
-            return WheelCommands(tuple(WheelState(a, 0.0) for a in current), tuple(rates), 0.0,
+            return WheelCommands(tuple(current), (0.0,) * len(current), tuple(rates), 0.0,
                                  terms.velocity_direction, 0.0, self._s, terms.errors, Mode.REORIENT)
         # spot turn about Q: remaining angle [rad], yaw rate [rad/s]
         _, remaining, omega = self._phases[0]
@@ -418,9 +436,8 @@ class PathFollower:
         for (lx, ly), a in zip(self.robot.wheels, current):
             ux, uy = -omega * ly, omega * lx
             speeds.append(ux * math.cos(a) + uy * math.sin(a))  # signed along the wheel direction
-        return WheelCommands(tuple(WheelState(a, sp) for a, sp in zip(current, speeds)),
-                             (0.0,) * len(current), 0.0, terms.velocity_direction, omega,
-                             self._s, terms.errors, Mode.SPOT_TURN)
+        return WheelCommands(tuple(current), tuple(speeds), (0.0,) * len(current), 0.0,
+                             terms.velocity_direction, omega, self._s, terms.errors, Mode.SPOT_TURN)
 
     def _hold(self, pose: Pose2d, mode: str) -> WheelCommands:
         n = self.robot.n_wheels
@@ -431,5 +448,5 @@ class PathFollower:
         else:
             nan = math.nan
             errors, direction = TrackingErrors(nan, nan, nan, nan), 0.0
-        return WheelCommands(tuple(WheelState(a, 0.0) for a in angles), (0.0,) * n, 0.0,
+        return WheelCommands(tuple(angles), (0.0,) * n, (0.0,) * n, 0.0,
                              direction, 0.0, self._s, errors, mode)

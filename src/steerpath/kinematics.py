@@ -42,23 +42,25 @@ def inverse_kinematics(wheels: Wheels, twist: Twist2d,
             continue
         angle = math.atan2(uy, ux)
         if prev is not None:
-            angle, sign = _nearest_direction(angle, prev, reversal)
+            angle, sign = nearest_wheel_direction(angle, prev, reversal)
             speed *= sign
         out.append(WheelState(angle, speed))
     return tuple(out)
 
 
-def _nearest_direction(angle: float, previous: float, reversal: bool) -> tuple[float, float]:
-    """The equivalent of ``angle`` nearest ``previous``: modulo 2 pi, or modulo pi
-    with reversal (then the sign is -1 for the half turn)."""
-    two_pi = 2.0 * math.pi
-    a = previous + ((angle - previous + math.pi) % two_pi - math.pi)
+def nearest_wheel_direction(angle: float, previous: float, reversal: bool) -> tuple[float, float]:
+    """The steering angle equivalent to ``angle`` [rad] nearest ``previous``, and the drive
+    sign: modulo 2 pi (sign +1), or with ``reversal`` modulo pi (sign -1 for the half turn)."""
+    a = previous + ((angle - previous + math.pi) % _TWO_PI - math.pi)
     if reversal:
-        if a - previous > 0.5 * math.pi:
+        if a - previous > _HALF_PI:
             return a - math.pi, -1.0
-        if a - previous < -0.5 * math.pi:
+        if a - previous < -_HALF_PI:
             return a + math.pi, -1.0
     return a, 1.0
+
+
+_TWO_PI, _HALF_PI = 2.0 * math.pi, 0.5 * math.pi
 
 
 class ForwardKinematics:

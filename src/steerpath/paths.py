@@ -123,8 +123,8 @@ class Arc(Segment):
 
 # 8-point Gauss-Legendre nodes and weights on [0, 1]
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
-_GL_X = tuple(0.5 * (x + 1.0) for x in _GL_X)
-_GL_W = tuple(0.5 * w for w in _GL_W)
+_GL_X = tuple(float(0.5 * (x + 1.0)) for x in _GL_X)
+_GL_W = tuple(float(0.5 * w) for w in _GL_W)
 
 
 def _horner(coeffs: tuple[float, ...], t: float) -> float:
@@ -171,6 +171,7 @@ class Bezier(Segment):
             polys.append([tuple(float(v) for v in c.deriv(m).coef[::-1]) if m <= n else (0.0,)
                           for m in range(4)])
         self._px, self._py = polys
+        self._coeffs = tuple(zip(polys[0][0], polys[1][0]))  # (cx, cy) per power, highest first
         self._check_regular()
         self._build_table(tolerance)
         self.start_direction = self._psi_nodes[0]  # atan2: already in [-pi, pi]
@@ -266,18 +267,32 @@ class Bezier(Segment):
                 + (-2 * x3 + 3 * x2) * t1 + (x3 - x2) * m1)
 
     def local(self, u: float) -> PathFrame:
-        t = self._t_of(u)
-        x, y = self._d(0, t)
-        dx, dy = self._d(1, t)
-        ddx, ddy = self._d(2, t)
-        d3x, d3y = self._d(3, t)
+        h = self._h
+        k = min(max(int(u / h), 0), self._nodes - 1)
+        x = u / h - k
+        x2 = x * x
+        x3 = x2 * x
+        tn, mn = self._t_nodes, self._dt_nodes
+        t = ((2 * x3 - 3 * x2 + 1) * tn[k] + (x3 - 2 * x2 + x) * mn[k]
+             + (-2 * x3 + 3 * x2) * tn[k + 1] + (x3 - x2) * mn[k + 1])
+        # B and its first three derivatives in one Horner pass (d2, d3 scaled by 1/2, 1/6)
+        x = y = dx = dy = ddx = ddy = d3x = d3y = 0.0
+        for cx, cy in self._coeffs:
+            d3x = d3x * t + ddx
+            d3y = d3y * t + ddy
+            ddx = ddx * t + dx
+            ddy = ddy * t + dy
+            dx = dx * t + x
+            dy = dy * t + y
+            x = x * t + cx
+            y = y * t + cy
+        ddx, ddy, d3x, d3y = 2.0 * ddx, 2.0 * ddy, 6.0 * d3x, 6.0 * d3y
         sp2 = dx * dx + dy * dy
         sp = math.sqrt(sp2)
         cross = dx * ddy - dy * ddx
         curvature = cross / (sp2 * sp)
         # dCc/dt = (B' x B''') / |B'|^3 - 3 (B' x B'') (B'.B'') / |B'|^5 ; dCc/ds = dCc/dt / |B'|
         dcc_dt = (dx * d3y - dy * d3x) / (sp2 * sp) - 3.0 * cross * (dx * ddx + dy * ddy) / (sp2 * sp2 * sp)
-        k = min(max(int(u / self._h), 0), self._nodes - 1)
         psi = nearest_equivalent(math.atan2(dy, dx), self._psi_nodes[k])
         return PathFrame(x, y, psi, curvature, dcc_dt / sp)
 

@@ -41,19 +41,18 @@ class KinematicPlant:
         """The state after ``dt`` seconds of ``command``."""
         cap_rate = self.robot.max_steer_rate * dt
         vmax = self.robot.max_drive_speed
-        angles0, rates, speeds = [], [], []
-        for actual, wheel, rate in zip(state.wheel_angles, command.wheels, command.steer_rates):
-            delta = wrap_angle(wheel.angle + rate * dt - actual)
+        angles0 = state.wheel_angles
+        rates, speeds = [], []
+        for actual, angle, speed, rate in zip(angles0, command.angles, command.speeds, command.steer_rates):
+            delta = wrap_angle(angle + rate * dt - actual)
             rates.append(max(-cap_rate, min(cap_rate, delta)) / dt)
-            angles0.append(actual)
-            speeds.append(max(-vmax, min(vmax, wheel.speed)))
+            speeds.append(max(-vmax, min(vmax, speed)))
         h = dt / self.substeps
         pose = state.pose
+        cos, sin = math.cos, math.sin
         for m in range(self.substeps):
             tau = (m + 0.5) * h
-            vel = []
-            for a0, r, sp in zip(angles0, rates, speeds):
-                a = a0 + r * tau
-                vel.append((sp * math.cos(a), sp * math.sin(a)))
+            vel = [(sp * cos(a0 + r * tau), sp * sin(a0 + r * tau))
+                   for a0, r, sp in zip(angles0, rates, speeds)]
             pose = pose.exp(self._fk.twist_from_velocities(vel), h)
-        return PlantState(pose, tuple(a0 + r * dt for a0, r in zip(angles0, rates)))
+        return PlantState(pose, tuple([a0 + r * dt for a0, r in zip(angles0, rates)]))
