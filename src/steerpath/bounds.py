@@ -59,6 +59,19 @@ class SteerRateBound:
         return f"SteerRateBound({self.limit})"
 
 
+class BaseSpeedBound:
+    """v <= limit [m/s]: a cap on the speed of the reference point Q itself."""
+
+    def __init__(self, limit: float):
+        self.limit = float(limit)
+
+    def max_base_speed(self, rates: UnitRates) -> float:
+        return self.limit
+
+    def __repr__(self) -> str:
+        return f"BaseSpeedBound({self.limit})"
+
+
 def robot_bounds(robot) -> tuple[ActuatorBound, ...]:
     """The drive-speed and steering-rate bounds of a :class:`~steerpath.robot.Robot`."""
     return (DriveSpeedBound(robot.max_drive_speed), SteerRateBound(robot.max_steer_rate))

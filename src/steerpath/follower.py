@@ -208,13 +208,15 @@ class PathFollower:
     look_ahead: bound the actuator rates averaged over the coming period (extrapolated
         from the last period) rather than only at its start, which keeps the realised
         motion within the bounds to O(dt^2) instead of O(dt) under a zero-order hold.
+    stop_at_junctions: land on corners and jumps of theta_d' to re-orient and spot-turn
+        there (the junction state machine); False drives through them (for baselines).
 
     Call :meth:`update` once per control period with the measured pose.
     """
 
     def __init__(self, robot: Robot, path: Path, heading: HeadingProfile,
                  gains: Gains | None = None, bounds: Sequence[ActuatorBound] | None = None,
-                 jump_factor: float = 1.5, look_ahead: bool = True):
+                 jump_factor: float = 1.5, look_ahead: bool = True, stop_at_junctions: bool = True):
         self.robot = robot
         self.path = path
         self.heading = heading
@@ -222,6 +224,7 @@ class PathFollower:
         self.bounds = tuple(bounds) if bounds is not None else robot_bounds(robot)
         self.jump_factor = float(jump_factor)
         self.look_ahead = bool(look_ahead)
+        self.stop_at_junctions = bool(stop_at_junctions)
         self._next_stop = self._plan_stops()
         self._s = 0.0
         self._floor = 0.0
@@ -240,7 +243,7 @@ class PathFollower:
         path, stops = self.path, []
         for k in range(len(path.segments)):
             stop: tuple[float, int | None] = (path.length, None)
-            for j in range(k + 1, len(path.segments)):
+            for j in range(k + 1, len(path.segments) if self.stop_at_junctions else 0):
                 s = path.segment_start(j)
                 left, right = path.frame(s, j - 1), path.frame(s, j)
                 h_l, h_r = self.heading.evaluate(s, left), self.heading.evaluate(s, right)
@@ -336,10 +339,9 @@ class PathFollower:
             s_new, landed = stop, True
         elif s_new < self._floor:
             s_new = self._floor  # the target waits at the last stop, never runs back past it
-        steer_rates = tuple([v * r for r in unit.steer])
-        command = WheelCommands(
-            tuple(angles), tuple([sg * v * d for sg, d in zip(signs, unit.drive)]), steer_rates,
-            v, terms.velocity_direction, v * terms.yaw, s, terms.errors, Mode.TRACK)
+        angles, speeds, steer_rates = self._setpoints(terms, pose, angles, signs, unit, v, dt)
+        command = WheelCommands(angles, speeds, steer_rates, v, terms.velocity_direction,
+                                v * terms.yaw, s, terms.errors, Mode.TRACK)
         self._s = s_new
         self._angles = [a + r * dt for a, r in zip(angles, steer_rates)]
         self._last_unit = (UnitRates(rates.drive, rates.steer), v * dt) if v > 0.0 else None
@@ -352,6 +354,14 @@ class PathFollower:
         else:
             self._segment = max(self._segment, self.path.segment_index(s_new))
         return command
+
+    def _setpoints(self, terms: ControlTerms, pose: Pose2d, angles: list[float], signs: list[float],
+                   unit: UnitRates, v: float, dt: float):
+        """The wheel set-points for the period: angles, signed speeds, steering rates (tuples).
+        Baselines (:mod:`steerpath.baselines`) override this to command the way other
+        methods do."""
+        return (tuple(angles), tuple([sg * v * d for sg, d in zip(signs, unit.drive)]),
+                tuple([v * r for r in unit.steer]))
 
     def _admissible(self, unit: UnitRates) -> float:
         """The largest v all bounds admit; 0 when no actuator moves at all."""

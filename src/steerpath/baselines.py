@@ -1,0 +1,158 @@
+"""Baselines: the same scenarios, commanded the way other methods do it.
+
+Each baseline is a :class:`~steerpath.follower.PathFollower` variant, so it runs in the
+same simulator with the same plant, bounds and logs, and uses the same path-following
+feedback (errors, approach angle, heading law); only the choice of speed and wheel
+set-points differs.
+
+- :func:`constant_speed`: the steerpath law at the largest *constant* base speed that never
+  breaks a bound on the zero-error path, min_s v*(s). What a user without a
+  bounded-velocity solution does.
+- :class:`DesaturateFollower`: WPILib style. The path's chassis motion is commanded at the
+  nominal top speed, converted to wheel states by inverse kinematics, the wheel speeds are
+  scaled down together when one exceeds the drive bound (``desaturateWheelSpeeds``), and
+  each module takes the nearer of angle and angle + pi (``SwerveModuleState.optimize``).
+  Steering rates are ignored: the module servos chase the angle set-points at their rate
+  limit, and lag. With ``robotpy-wpimath`` installed, a 4-wheel robot uses WPILib's own
+  ``SwerveDrive4Kinematics`` for this; otherwise (and for other n) steerpath's kinematics.
+- :class:`SlewLimitedFollower`: greedy steering slew limit (PathPlanner's setpoint
+  generator): as the desaturate baseline, but each wheel's angle set-point moves by at most
+  max_steer_rate * dt per period, and the commanded speeds are kept.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+from .bounds import BaseSpeedBound, DriveSpeedBound
+from .follower import ControlTerms, Gains, PathFollower
+from .geometry import Pose2d, Twist2d, WheelState
+from .heading import HeadingProfile
+from .kinematics import inverse_kinematics, nearest_wheel_direction
+from .lower_bound import lower_bound
+from .paths import Path
+from .robot import Robot
+
+
+def desaturate_wheel_speeds(states: Sequence[WheelState], max_speed: float) -> tuple[WheelState, ...]:
+    """Scale every wheel speed by max_speed / max|speed_i| when that is below 1 (WPILib's
+    ``desaturateWheelSpeeds``); returns new states, the input is untouched."""
+    top = max(abs(st.speed) for st in states)
+    if top <= max_speed:
+        return tuple(states)
+    k = max_speed / top
+    return tuple(WheelState(st.angle, st.speed * k) for st in states)
+
+
+def optimize_state(state: WheelState, current_angle: float) -> WheelState:
+    """WPILib's ``SwerveModuleState.optimize``: when the set-point is more than pi/2 from
+    ``current_angle`` [rad], drive backwards at angle + pi instead. The angle returned is the
+    equivalent nearest ``current_angle`` (WPILib wraps it to (-pi, pi]; steerpath keeps its
+    angles continuous)."""
+    angle, sign = nearest_wheel_direction(state.angle, current_angle, True)
+    return WheelState(angle, sign * state.speed)
+
+
+class _OwnSwerve:
+    """Inverse kinematics, desaturation and optimisation in steerpath's own code (any n)."""
+
+    name = "steerpath"
+
+    def __init__(self, wheels):
+        self.wheels = wheels
+
+    def module_states(self, twist: Twist2d, max_speed: float, current: Sequence[float] | None):
+        states = desaturate_wheel_speeds(inverse_kinematics(self.wheels, twist), max_speed)
+        if current is None:
+            return states
+        return tuple(optimize_state(st, c) for st, c in zip(states, current))
+
+
+class _WpilibSwerve:
+    """The same through robotpy-wpimath's SwerveDrive4Kinematics (4 wheels)."""
+
+    name = "wpimath"
+
+    def __init__(self, wheels):
+        from wpimath.geometry import Rotation2d, Translation2d
+        from wpimath.kinematics import ChassisSpeeds, SwerveDrive4Kinematics
+
+        self._rot, self._speeds = Rotation2d, ChassisSpeeds
+        self._kin = SwerveDrive4Kinematics(*(Translation2d(x, y) for x, y in wheels))
+        self._desat = SwerveDrive4Kinematics.desaturateWheelSpeeds
+
+    def module_states(self, twist: Twist2d, max_speed: float, current: Sequence[float] | None):
+        states = self._kin.toSwerveModuleStates(self._speeds(twist.vx, twist.vy, twist.omega))
+        states = self._desat(states, max_speed)
+        out = []
+        for i, st in enumerate(states):
+            if current is not None:
+                st.optimize(self._rot(current[i]))
+                angle = current[i] + math.remainder(st.angle.radians() - current[i], 2 * math.pi)
+            else:
+                angle = st.angle.radians()
+            out.append(WheelState(angle, st.speed))
+        return tuple(out)
+
+
+def swerve_backend(wheels, prefer_wpimath: bool = True):
+    """WPILib's kinematics for 4 wheels when robotpy-wpimath is importable, else steerpath's."""
+    if prefer_wpimath and len(wheels) == 4:
+        try:
+            return _WpilibSwerve(wheels)
+        except ImportError:
+            pass
+    return _OwnSwerve(wheels)
+
+
+def constant_speed(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
+                   ds: float = 1e-3) -> PathFollower:
+    """The steerpath follower at the largest constant base speed that keeps every bound on
+    the zero-error path (the minimum of the lower-bound profile v*(s))."""
+    v = lower_bound(robot, path, heading, ds).min_speed
+    return PathFollower(robot, path, heading, gains, bounds=[BaseSpeedBound(v)], look_ahead=False)
+
+
+class DesaturateFollower(PathFollower):
+    """WPILib-style drive-only desaturation (see the module docstring). ``nominal_speed``
+    [m/s] is the chassis speed asked for before desaturation (default max_drive_speed)."""
+
+    def __init__(self, robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
+                 nominal_speed: float | None = None, prefer_wpimath: bool = True):
+        self.nominal_speed = robot.max_drive_speed if nominal_speed is None else float(nominal_speed)
+        super().__init__(robot, path, heading, gains,
+                         bounds=[BaseSpeedBound(self.nominal_speed), DriveSpeedBound(robot.max_drive_speed)],
+                         jump_factor=math.inf, look_ahead=False, stop_at_junctions=False)
+        self.backend = swerve_backend(robot.wheels, prefer_wpimath)
+
+    def _module_states(self, terms: ControlTerms, pose: Pose2d):
+        a = terms.velocity_direction - pose.theta
+        u = self.nominal_speed
+        twist = Twist2d(u * math.cos(a), u * math.sin(a), u * terms.yaw)
+        return self.backend.module_states(twist, self.robot.max_drive_speed, self._angles)
+
+    def _setpoints(self, terms, pose, angles, signs, unit, v, dt):
+        states = self._module_states(terms, pose)
+        # no steering feed-forward: the module servo chases the angle set-point
+        return (tuple(st.angle for st in states), tuple(st.speed for st in states),
+                (0.0,) * len(states))
+
+
+class SlewLimitedFollower(DesaturateFollower):
+    """Greedy steering slew limit: the desaturated module states, with each angle set-point
+    moved by at most max_steer_rate * dt per period towards its target; speeds kept."""
+
+    def _setpoints(self, terms, pose, angles, signs, unit, v, dt):
+        states = self._module_states(terms, pose)
+        cap = self.robot.max_steer_rate
+        current = self._angles or [st.angle for st in states]
+        rates = tuple(max(-cap, min(cap, (st.angle - c) / dt)) for st, c in zip(states, current))
+        return tuple(current), tuple(st.speed for st in states), rates
+
+
+BASELINES = {
+    "constant_speed": lambda robot, path, heading, gains: constant_speed(robot, path, heading, gains),
+    "desaturate": DesaturateFollower,
+    "slew_limit": SlewLimitedFollower,
+}
