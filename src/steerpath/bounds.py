@@ -26,7 +26,8 @@ class UnitRates(NamedTuple):
 
 class ActuatorBound(Protocol):
     """One actuator bound: ``max_base_speed(rates)`` -> the largest admissible v [m/s]
-    (``math.inf`` when this bound sets no limit)."""
+    (``math.inf`` when this bound sets no limit). ``rates`` is a :class:`UnitRates` or any
+    object with the same ``drive`` and ``steer`` sequences."""
 
     def max_base_speed(self, rates: UnitRates) -> float: ...
 

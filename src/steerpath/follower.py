@@ -202,9 +202,11 @@ class PathFollower:
     robot: the wheel layout and bounds.  path: the desired path P(s).
     heading: the desired heading profile theta_d(s).  gains: the control gains.
     bounds: actuator bounds (default: the robot's drive-speed and steering-rate bounds).
-    jump_factor: a commanded wheel angle that moves by more than
-        jump_factor * max_steer_rate * dt between two updates (a corner, or an exact
-        singular pass without wheel reversal) makes the robot stop and steer first.
+    jump_factor, angle_tolerance [rad]: a desired wheel angle further than
+        max(angle_tolerance, jump_factor * max_steer_rate * dt) from the wheel's set-point
+        (a corner, an exact singular pass without wheel reversal, a jump of the pose) makes
+        the robot stop and steer first; smaller differences (pose noise) are steered out
+        at up to max_steer_rate while driving.
     look_ahead: bound the actuator rates averaged over the coming period (extrapolated
         from the last period) rather than only at its start, which keeps the realised
         motion within the bounds to O(dt^2) instead of O(dt) under a zero-order hold.
@@ -216,16 +218,19 @@ class PathFollower:
 
     def __init__(self, robot: Robot, path: Path, heading: HeadingProfile,
                  gains: Gains | None = None, bounds: Sequence[ActuatorBound] | None = None,
-                 jump_factor: float = 1.5, look_ahead: bool = True, stop_at_junctions: bool = True):
+                 jump_factor: float = 1.5, angle_tolerance: float = 0.05, look_ahead: bool = True,
+                 stop_at_junctions: bool = True):
         self.robot = robot
         self.path = path
         self.heading = heading
         self.gains = gains or Gains()
         self.bounds = tuple(bounds) if bounds is not None else robot_bounds(robot)
         self.jump_factor = float(jump_factor)
+        self.angle_tolerance = float(angle_tolerance)
         self.look_ahead = bool(look_ahead)
         self.stop_at_junctions = bool(stop_at_junctions)
         self._next_stop = self._plan_stops()
+        self._segment_end = [path.segment_start(k + 1) for k in range(len(path.segments) - 1)] + [math.inf]
         self._s = 0.0
         self._floor = 0.0
         self._segment = 0
@@ -233,7 +238,7 @@ class PathFollower:
         self._phases: list = []       # pending manoeuvre: ("steer", targets) / ("turn", remaining, omega)
         self._at_junction = False
         self._finished = False
-        self._last_unit: tuple[UnitRates, float] | None = None  # last period's rates per unit v, distance
+        self._last_unit: tuple[WheelRates, float] | None = None  # last period's rates per unit v, distance
 
     def _plan_stops(self) -> list[tuple[float, int | None]]:
         """For each segment, the next place the target must land on exactly: the next
@@ -310,16 +315,16 @@ class PathFollower:
         frame = self.path.frame(s, self._segment)
         terms = control_terms(pose, frame, self.heading.evaluate(s, frame), self.gains)
         rates = wheel_rates(self.robot.wheels, terms, pose.theta)
-        angles, signs = self._wheel_angles(rates)
+        angles, signs = self._wheel_angles(rates, terms, pose.theta)
         prev = self._angles
         if prev is not None:
-            limit = self.jump_factor * self.robot.max_steer_rate * dt
+            limit = max(self.angle_tolerance, self.jump_factor * self.robot.max_steer_rate * dt)
             for a, p in zip(angles, prev):
                 if abs(a - p) > limit:
                     self._phases = [("steer", angles)]
                     return self._manoeuvre(pose, dt)
 
-        unit = UnitRates(rates.drive, rates.steer)
+        unit = rates  # has .drive and .steer, as the bounds expect
         v = self._admissible(unit)
         last = self._last_unit
         if self.look_ahead and last is not None and v > 0.0:
@@ -327,8 +332,9 @@ class PathFollower:
             # so bound their mean over the period (extrapolated from the last period's change
             # per metre travelled), not only their value at its start
             half = 0.5 * v * dt / last[1]
-            unit = UnitRates([max(0.0, d + half * (d - p)) for d, p in zip(unit.drive, last[0].drive)],
-                             [r + half * (r - p) for r, p in zip(unit.steer, last[0].steer)])
+            prev_rates = last[0]
+            unit = UnitRates([max(0.0, d + half * (d - p)) for d, p in zip(rates.drive, prev_rates.drive)],
+                             [r + half * (r - p) for r, p in zip(rates.steer, prev_rates.steer)])
             v = min(v, self._admissible(unit))
         ks = terms.progress
         stop, stop_segment = self._next_stop[self._segment]
@@ -344,24 +350,36 @@ class PathFollower:
                                 v * terms.yaw, s, terms.errors, Mode.TRACK)
         self._s = s_new
         self._angles = [a + r * dt for a, r in zip(angles, steer_rates)]
-        self._last_unit = (UnitRates(rates.drive, rates.steer), v * dt) if v > 0.0 else None
+        self._last_unit = (rates, v * dt) if v > 0.0 else None
         if landed:
             self._floor = stop
             if stop_segment is None:
                 self._finished = True
             else:
                 self._at_junction = True
-        else:
-            self._segment = max(self._segment, self.path.segment_index(s_new))
+        elif s_new >= self._segment_end[self._segment]:
+            self._segment = self.path.segment_index(s_new)
         return command
 
     def _setpoints(self, terms: ControlTerms, pose: Pose2d, angles: list[float], signs: list[float],
                    unit: UnitRates, v: float, dt: float):
         """The wheel set-points for the period: angles, signed speeds, steering rates (tuples).
-        Baselines (:mod:`steerpath.baselines`) override this to command the way other
-        methods do."""
-        return (tuple(angles), tuple([sg * v * d for sg, d in zip(signs, unit.drive)]),
-                tuple([v * r for r in unit.steer]))
+
+        Each steering set-point continues from where the last period left it and moves at
+        v * phi_dot_i / v towards the desired angle at the end of the period, never faster
+        than max_steer_rate: the commanded angle trajectory is continuous and within the
+        bound even when the desired angles jitter (pose noise) or lag. Baselines
+        (:mod:`steerpath.baselines`) override this to command the way other methods do."""
+        speeds = tuple([sg * v * d for sg, d in zip(signs, unit.drive)])
+        prev = self._angles
+        if prev is None:
+            return tuple(angles), speeds, tuple([v * r for r in unit.steer])
+        cap = self.robot.max_steer_rate
+        rates = []
+        for a, p, r in zip(angles, prev, unit.steer):
+            want = (a - p) / dt + v * r
+            rates.append(cap if want > cap else -cap if want < -cap else want)
+        return tuple(prev), speeds, tuple(rates)
 
     def _admissible(self, unit: UnitRates) -> float:
         """The largest v all bounds admit; 0 when no actuator moves at all."""
@@ -372,17 +390,26 @@ class PathFollower:
                 v = c
         return v if v < math.inf else 0.0
 
-    def _wheel_angles(self, rates: WheelRates) -> tuple[list[float], list[float]]:
+    def _wheel_angles(self, rates: WheelRates, terms: ControlTerms, theta: float) -> tuple[list[float], list[float]]:
         """Each wheel's steering angle and drive sign: the direction of w_i, taken nearest
         the previous angle (modulo pi with reversal, the sign then -1 for the half turn).
-        A wheel exactly at the ICR keeps its previous angle."""
+        A wheel exactly at the ICR keeps its previous angle; with none (the run starts in
+        the singular configuration) it takes the direction it will leave in,
+        dw_i/dd = J g_i, g_i = (kv - kb) v_hat + kb' l_i, so the robot leaves deterministically."""
         prev = self._angles
         reversal = self.robot.wheel_reversal
         angles, signs = [], []
         for i, (wx, wy) in enumerate(rates.directions):
             p = prev[i] if prev is not None else None
             if wx * wx + wy * wy <= SINGULAR_D:
-                angles.append(p if p is not None else 0.0)
+                if p is None:
+                    lx, ly = self.robot.wheels[i]
+                    a = terms.velocity_direction - theta
+                    dk = terms.velocity_turn - terms.yaw
+                    gx = dk * math.cos(a) + terms.yaw_change * lx
+                    gy = dk * math.sin(a) + terms.yaw_change * ly
+                    p = math.atan2(gx, -gy) if gx * gx + gy * gy > SINGULAR_D else 0.0
+                angles.append(p)
                 signs.append(1.0)
                 continue
             a = math.atan2(wy, wx)
@@ -408,8 +435,9 @@ class PathFollower:
         jump = self.heading.evaluate(self._s, right).theta - self.heading.evaluate(self._s, left).theta
         if abs(jump) > 1e-9:
             sign = 1.0 if jump > 0 else -1.0
-            setup = [math.atan2(lx, -ly) if sign > 0 else math.atan2(-lx, ly)
-                     for lx, ly in self.robot.wheels]  # direction of sign * J l_i
+            current = self._angles or [0.0] * self.robot.n_wheels
+            setup = [math.atan2(sign * lx, -sign * ly) if lx or ly else c  # direction of sign J l_i
+                     for (lx, ly), c in zip(self.robot.wheels, current)]
             self._phases = [("steer", self._nearest(setup)),
                             ("turn", jump, sign * self.robot.max_drive_speed / self.robot.max_wheel_distance)]
 
