@@ -13,37 +13,50 @@ def contact_points(robot, x, y, theta) -> np.ndarray:
     return np.stack([x[:, None] + c * lx - s * ly, y[:, None] + s * lx + c * ly], axis=-1)
 
 
-def pose_measured_rates(result, min_motion: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+def measured_rates(robot, t, x, y, theta, min_motion: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
     """Wheel ground speeds [m/s] per period and steering rates [rad/s] between periods,
-    by finite differences of the simulated poses.
+    by finite differences of poses (x, y, theta) at times t.
 
-    Speed: |r_i(t+dt) - r_i(t)| / dt. Steering angle over a period: direction of that
-    displacement in the body frame at the mid-period heading, modulo pi (a wheel's axis;
-    a reversal of the drive is not a steering motion). The rate between two periods is
-    the wrapped difference over dt, NaN where a wheel moved less than
-    ``min_motion * max_drive_speed * dt`` in either period (direction undefined).
+    Speed: |r_i(t_k+1) - r_i(t_k)| / (t_k+1 - t_k). Steering angle over a period: the
+    direction of that displacement in the body frame at the mid-period heading, modulo pi
+    (a wheel's axis; a reversal of the drive is not a steering motion). The rate between two
+    periods is the wrapped difference over the time between their midpoints, NaN where a
+    wheel moved less than ``min_motion * max_drive_speed * dt`` in either period (direction
+    undefined).
     """
-    d = result.data
-    dt = result.dt
-    x, y, th = d[:, 1], d[:, 2], d[:, 3]
-    r = contact_points(result.robot, x, y, th)
+    t, x, y, theta = (np.asarray(a, dtype=float) for a in (t, x, y, theta))
+    r = contact_points(robot, x, y, theta)
     dr = np.diff(r, axis=0)
+    dt = np.diff(t)[:, None]
     speed = np.hypot(dr[..., 0], dr[..., 1]) / dt
-    th_mid = 0.5 * (th[1:] + th[:-1])[:, None]
+    th_mid = 0.5 * (theta[1:] + theta[:-1])[:, None]
     phi = np.arctan2(dr[..., 1], dr[..., 0]) - th_mid
     dphi = np.diff(phi, axis=0)
     dphi = (dphi + 0.5 * np.pi) % np.pi - 0.5 * np.pi
-    moving = speed > min_motion * result.robot.max_drive_speed
+    moving = speed > min_motion * robot.max_drive_speed
     ok = moving[1:] & moving[:-1]
-    rate = np.where(ok, np.abs(dphi) / dt, np.nan)
+    gap = 0.5 * (dt[1:] + dt[:-1])
+    rate = np.where(ok, np.abs(dphi) / gap, np.nan)
     return speed, rate
 
 
-def measured_bound_ratios(result) -> dict:
-    """Largest pose-measured drive-speed and steering-rate ratios to the robot's bounds."""
-    if len(result.data) < 3:
+def pose_measured_rates(result, min_motion: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`measured_rates` of a :class:`~steerpath.sim.SimulationResult`'s logged poses."""
+    d = result.data
+    return measured_rates(result.robot, d[:, 0], d[:, 1], d[:, 2], d[:, 3], min_motion)
+
+
+def peak_ratios(robot, rows: np.ndarray) -> dict:
+    """Largest pose-measured drive-speed and steering-rate ratios to the robot's bounds
+    over consecutive log ``rows`` (t, x, y, theta first)."""
+    if len(rows) < 3:
         return {"drive": 0.0, "steer": 0.0}
-    speed, rate = pose_measured_rates(result)
+    speed, rate = measured_rates(robot, rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3])
     steer = np.nanmax(rate) if np.any(np.isfinite(rate)) else 0.0
-    return {"drive": float(speed.max() / result.robot.max_drive_speed),
-            "steer": float(steer / result.robot.max_steer_rate)}
+    return {"drive": float(speed.max() / robot.max_drive_speed),
+            "steer": float(steer / robot.max_steer_rate)}
+
+
+def measured_bound_ratios(result) -> dict:
+    """Largest pose-measured drive-speed and steering-rate ratios over a run's logged poses."""
+    return peak_ratios(result.robot, result.data)

@@ -2,17 +2,24 @@
 and ``steerpath bound SCENARIO.toml [--json] [--ds DS]``.
 
 Exit status: 0 the path end was reached; 3 ``t_max`` ran out first (outputs still
-written); 2 a usage error or an invalid scenario (one line on stderr, no outputs).
+written); 2 a usage error or an invalid scenario (one line on stderr, no outputs);
+130 interrupted by Ctrl-C or SIGTERM (the steps done are written, summary.json says
+``"complete": false``).
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
+from pathlib import Path
 from typing import Sequence
 
-EXIT_OK, EXIT_INVALID, EXIT_TIMEOUT = 0, 2, 3
+EXIT_OK, EXIT_INVALID, EXIT_TIMEOUT, EXIT_INTERRUPTED = 0, 2, 3, 130
+
+#: rows a run keeps in memory for its figures (the log file gets every row)
+MAX_ROWS_IN_MEMORY = 50_000
 
 
 class _Progress:
@@ -82,20 +89,53 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "bound":
         return _bound(scenario, args.ds, args.json)
 
-    from .record import write_outputs
-
-    progress = _Progress()
-    try:
-        result = scenario.run(progress=progress)
-    finally:
-        progress.close()
-    write_outputs(result, scenario, args.out)
+    result = _run(scenario, Path(args.out))
     s = result.summary()
+    if not result.complete:
+        print(f"{scenario.name}: interrupted after {s['traversal_time']:.2f} s ({s['steps']} steps); "
+              f"the steps done are in {args.out}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     print(f"{scenario.name}: {'end reached' if s['reached_end'] else 't_max reached'} after "
           f"{s['traversal_time']:.2f} s ({s['steps']} steps); final position error "
           f"{1000 * s['final_position_error']:.3f} mm; max drive ratio {s['max_drive_ratio']:.4f}, "
           f"max steer ratio {s['max_steer_ratio']:.4f}; outputs in {args.out}")
     return EXIT_OK if result.reached_end else EXIT_TIMEOUT
+
+
+class _Terminated(Exception):
+    """SIGTERM received."""
+
+
+def _run(scenario, out: Path):
+    """Run ``scenario``, streaming log.csv into ``out``, then write the other outputs. On
+    Ctrl-C or SIGTERM the rows done so far are kept and the summary says incomplete."""
+    from .record import StreamingLog, write_outputs
+    from .sim import Recorder, log_columns, result_from
+
+    out.mkdir(parents=True, exist_ok=True)
+    log = StreamingLog(out / "log.csv", log_columns(scenario.robot.n_wheels))
+    recorder = Recorder(scenario.robot, sink=log.write, max_rows=MAX_ROWS_IN_MEMORY)
+    progress = _Progress()
+
+    def terminate(signum, frame):
+        raise _Terminated()
+
+    previous = signal.signal(signal.SIGTERM, terminate)
+    wall0 = time.perf_counter()
+    try:
+        result = scenario.run(progress=progress, recorder=recorder)
+    except (KeyboardInterrupt, _Terminated):
+        result = result_from(recorder, scenario.robot, scenario.path, scenario.heading, scenario.dt,
+                             False, scenario.name, time.perf_counter() - wall0, complete=False)
+    except BaseException:
+        log.discard()
+        raise
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        progress.close()
+    log.finish()
+    write_outputs(result, scenario, out, log=False)
+    return result
 
 
 def _bound(scenario, ds: float, as_json: bool) -> int:

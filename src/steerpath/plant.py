@@ -17,10 +17,12 @@ from .robot import Robot
 
 
 class PlantState(NamedTuple):
-    """Pose of Q in the world frame and each wheel's actual steering angle [rad] (body frame)."""
+    """Pose of Q in the world frame, each wheel's actual steering angle [rad] (body frame)
+    and, for a plant with actuator lag, each wheel's actual ground speed [m/s]."""
 
     pose: Pose2d
     wheel_angles: tuple[float, ...]
+    wheel_speeds: tuple[float, ...] | None = None
 
 
 class KinematicPlant:
@@ -30,11 +32,16 @@ class KinematicPlant:
     (angle + rate * dt), at most ``max_steer_rate``; each drive holds the commanded
     speed, saturated at ``max_drive_speed``. The body twist is the least-squares fit
     to the wheel velocities, integrated exactly over ``substeps`` sub-intervals.
+
+    ``lag`` [s] > 0 makes every actuator a first-order lag with that time constant: over a
+    period each drive speed and steering angle moves the fraction 1 - exp(-dt / lag) of the
+    way to its command (the steering still at most max_steer_rate), linearly in time.
     """
 
-    def __init__(self, robot: Robot, substeps: int = 1):
+    def __init__(self, robot: Robot, substeps: int = 1, lag: float = 0.0):
         self.robot = robot
         self.substeps = int(substeps)
+        self.lag = float(lag)
         self._fk = ForwardKinematics(robot.wheels)
 
     def step(self, state: PlantState, command: WheelCommands, dt: float) -> PlantState:
@@ -42,11 +49,21 @@ class KinematicPlant:
         cap_rate = self.robot.max_steer_rate * dt
         vmax = self.robot.max_drive_speed
         angles0 = state.wheel_angles
-        rates, speeds = [], []
-        for actual, angle, speed, rate in zip(angles0, command.angles, command.speeds, command.steer_rates):
-            delta = wrap_angle(angle + rate * dt - actual)
+        follow = 1.0 - math.exp(-dt / self.lag) if self.lag > 0.0 else 1.0
+        rates, speeds, speeds_end = [], [], []
+        for i, (actual, angle, speed, rate) in enumerate(
+                zip(angles0, command.angles, command.speeds, command.steer_rates)):
+            delta = follow * wrap_angle(angle + rate * dt - actual)
             rates.append(max(-cap_rate, min(cap_rate, delta)) / dt)
-            speeds.append(max(-vmax, min(vmax, speed)))
+            target = max(-vmax, min(vmax, speed))
+            if follow < 1.0 and state.wheel_speeds is not None:
+                start = state.wheel_speeds[i]
+                end = start + follow * (target - start)
+                speeds.append(0.5 * (start + end))  # mean over the period
+                speeds_end.append(end)
+            else:
+                speeds.append(target)
+                speeds_end.append(target)
         h = dt / self.substeps
         pose = state.pose
         cos, sin = math.cos, math.sin
@@ -55,4 +72,4 @@ class KinematicPlant:
             vel = [(sp * cos(a0 + r * tau), sp * sin(a0 + r * tau))
                    for a0, r, sp in zip(angles0, rates, speeds)]
             pose = pose.exp(self._fk.twist_from_velocities(vel), h)
-        return PlantState(pose, tuple([a0 + r * dt for a0, r in zip(angles0, rates)]))
+        return PlantState(pose, tuple([a0 + r * dt for a0, r in zip(angles0, rates)]), tuple(speeds_end))

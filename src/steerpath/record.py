@@ -32,6 +32,35 @@ def atomic_open(path: str | os.PathLike, mode: str = "w") -> Iterator[TextIO]:
         raise
 
 
+class StreamingLog:
+    """log.csv written row by row while a run goes on: into a temporary sibling file,
+    renamed to ``path`` by :meth:`finish` (also after an interruption, with every row
+    completed so far), deleted by :meth:`discard`. Memory stays flat however long the run."""
+
+    def __init__(self, path: str | os.PathLike, columns: list[str]):
+        self.path = Path(path)
+        fd, self._tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
+        self._fh = os.fdopen(fd, "w", newline="")
+        self._fh.write(",".join(columns) + "\n")
+        self.rows = 0
+
+    def write(self, row: list[float]) -> None:
+        self._fh.write(",".join(map(repr, row)) + "\n")
+        self.rows += 1
+
+    def finish(self) -> Path:
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+        self._fh.close()
+        os.replace(self._tmp, self.path)
+        return self.path
+
+    def discard(self) -> None:
+        self._fh.close()
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(self._tmp)
+
+
 def write_log(result, path: str | os.PathLike) -> Path:
     """log.csv: header, then one row per control period, floats as ``repr`` (exact)."""
     path = Path(path)
@@ -58,14 +87,16 @@ def write_text(text: str, path: str | os.PathLike) -> Path:
     return path
 
 
-def write_outputs(result, scenario, out_dir: str | os.PathLike, figures: bool = True) -> list[Path]:
-    """All outputs of a run into ``out_dir`` (created if needed): log.csv, summary.json,
-    scenario.toml and, with ``figures``, the four PNGs. Returns the paths written."""
+def write_outputs(result, scenario, out_dir: str | os.PathLike, figures: bool = True,
+                  log: bool = True) -> list[Path]:
+    """The outputs of a run into ``out_dir`` (created if needed): log.csv (unless ``log`` is
+    False, e.g. when it was streamed), summary.json, scenario.toml and, with ``figures``, the
+    four PNGs. Returns the paths written."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    written = [write_log(result, out / "log.csv"),
-               write_json(result.summary(), out / "summary.json"),
-               write_text(scenario.to_toml(), out / "scenario.toml")]
-    if figures:
+    written = [write_log(result, out / "log.csv")] if log else []
+    written += [write_json(result.summary(), out / "summary.json"),
+                write_text(scenario.to_toml(), out / "scenario.toml")]
+    if figures and len(result.data) >= 2:
         written += result.plot(out)
     return written

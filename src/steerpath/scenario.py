@@ -438,12 +438,14 @@ class Scenario:
         equal scenario (floats are written with ``repr``, so they round-trip exactly)."""
         return spec_to_toml(self.spec)
 
-    def run(self, progress: Callable[[float, float], None] | None = None):
-        """Simulate the closed loop (:func:`steerpath.sim.simulate`) -> SimulationResult."""
+    def run(self, progress: Callable[[float, float], None] | None = None, recorder=None):
+        """Simulate the closed loop (:func:`steerpath.sim.simulate`) -> SimulationResult.
+        ``recorder``: a :class:`steerpath.sim.Recorder` to stream the rows into."""
         from .sim import simulate
 
         return simulate(self.robot, self.path, self.heading, self.gains, self.start,
-                        self.dt, self.t_max, self.name, progress)
+                        self.dt, self.t_max, self.name, progress, recorder=recorder,
+                        faults=getattr(self, "faults", None))
 
 
 # -- writing --------------------------------------------------------------------

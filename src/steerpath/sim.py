@@ -1,4 +1,4 @@
-"""Fixed-period closed-loop simulation: follower -> kinematic plant -> next pose."""
+"""Closed-loop simulation: follower -> kinematic plant -> next pose, recorded row by row."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from typing import Callable
 
 import numpy as np
 
+from .faults import FaultInjector, Faults
 from .follower import Gains, Mode, PathFollower
 from .geometry import Pose2d, wrap_angle
 from .heading import HeadingProfile
@@ -32,12 +33,89 @@ def log_columns(n_wheels: int) -> list[str]:
     return cols
 
 
+class Recorder:
+    """Collects a run's log rows as they come.
+
+    Every row goes to ``sink(row)`` when one is given (e.g. a streaming CSV writer), and
+    into the run statistics at full resolution: the largest commanded and pose-measured
+    bound ratios, and the time spent re-orienting and spot-turning. In memory it keeps every
+    row, or, with ``max_rows``, about that many (halving the resolution whenever the store
+    fills), so a long run's memory stays flat while its log on disk is complete.
+    """
+
+    CHUNK = 2048
+
+    def __init__(self, robot: Robot, sink: Callable[[list[float]], None] | None = None,
+                 max_rows: int | None = None):
+        self.robot = robot
+        self.sink = sink
+        self.max_rows = max_rows
+        self.rows: list[list[float]] = []
+        self.modes: list[str] = []
+        self.count = 0
+        self._stride = 1
+        self._chunk: list[list[float]] = []
+        self._chunk_modes: list[str] = []
+        self._tail: list[list[float]] = []
+        self.first: list[float] | None = None
+        self.last: list[float] | None = None
+        self.stats = {"max_speed": 0.0, "max_steer_rate": 0.0, "measured_drive": 0.0,
+                      "measured_steer": 0.0, "reorientation_time": 0.0, "spot_turn_time": 0.0}
+        self._last_mode: str | None = None
+
+    def add(self, row: list[float], mode: str) -> None:
+        if self.sink is not None:
+            self.sink(row)
+        if self.last is not None and self._last_mode in (Mode.REORIENT, Mode.SPOT_TURN):
+            key = "reorientation_time" if self._last_mode == Mode.REORIENT else "spot_turn_time"
+            self.stats[key] += row[0] - self.last[0]
+        if self.first is None:
+            self.first = row
+        self.last, self._last_mode = row, mode
+        if self.count % self._stride == 0:
+            self.rows.append(row)
+            self.modes.append(mode)
+            if self.max_rows is not None and len(self.rows) > self.max_rows:
+                self.rows, self.modes = self.rows[::2], self.modes[::2]
+                self._stride *= 2
+        self.count += 1
+        self._chunk.append(row)
+        if len(self._chunk) >= self.CHUNK:
+            self._flush()
+
+    def _flush(self) -> None:
+        if not self._chunk:
+            return
+        from .analysis import peak_ratios
+
+        n = self.robot.n_wheels
+        block = np.array(self._tail + self._chunk, dtype=float)
+        base = len(BASE_COLUMNS)
+        st = self.stats
+        st["max_speed"] = max(st["max_speed"], float(np.max(np.abs(block[:, base + n:base + 2 * n]))))
+        st["max_steer_rate"] = max(st["max_steer_rate"], float(np.max(np.abs(block[:, base + 2 * n:]))))
+        peaks = peak_ratios(self.robot, block)
+        st["measured_drive"] = max(st["measured_drive"], peaks["drive"])
+        st["measured_steer"] = max(st["measured_steer"], peaks["steer"])
+        self._tail = (self._tail + self._chunk)[-2:]
+        self._chunk = []
+
+    def close(self) -> None:
+        """Fold the rows still pending into the statistics; keep the final row in memory."""
+        self._flush()
+        if self.last is not None and (not self.rows or self.rows[-1] is not self.last):
+            self.rows.append(self.last)
+            self.modes.append(self._last_mode)
+
+
 @dataclass
 class SimulationResult:
-    """A finished run. ``data`` has one row per control period, columns as :func:`log_columns`;
-    the row at time t holds the pose at t and the commands in force from t to t + dt. The
+    """A run. ``data`` has one row per control period, columns as :func:`log_columns`; the
+    row at time t holds the pose at t and the commands in force from t to the next row. The
     last row is the final pose with the stopped command. ``modes`` is each row's
-    :class:`~steerpath.follower.Mode`."""
+    :class:`~steerpath.follower.Mode`. For a long run recorded with ``max_rows``, ``data``
+    holds every ``stride``-th row (the log file has them all); ``stats`` and the summary are
+    always computed from every row. ``complete`` is False for an interrupted run."""
 
     robot: Robot
     path: Path
@@ -48,6 +126,10 @@ class SimulationResult:
     reached_end: bool
     name: str = "scenario"
     wall_time: float = 0.0
+    stats: dict = field(default_factory=dict)
+    rows: int = 0
+    stride: int = 1
+    complete: bool = True
     extra: dict = field(default_factory=dict)
 
     @property
@@ -79,38 +161,34 @@ class SimulationResult:
     @property
     def steps(self) -> int:
         """Control periods run (rows less the final one)."""
-        return len(self.data) - 1
+        return self.rows - 1
 
     def summary(self) -> dict:
         """The summary.json content (INTERFACE.md), plus pose-measured bound ratios."""
-        from .analysis import measured_bound_ratios
-
-        r = self.robot
-        speeds = np.abs(self.wheel_columns("speed"))
-        rates = np.abs(self.wheel_columns("steer_rate"))
+        r, st = self.robot, self.stats
         x, y, theta = self.data[-1, 1:4]
         end = self.path.frame(self.path.length)
         theta_d = self.heading.evaluate(self.path.length, end).theta
-        measured = measured_bound_ratios(self)
         out = {
             "name": self.name,
+            "complete": self.complete,
             "reached_end": bool(self.reached_end),
             "traversal_time": self.traversal_time,
             "steps": self.steps,
             "dt": self.dt,
             "path_length": float(self.path.length),
-            "max_drive_ratio": float(speeds.max() / r.max_drive_speed),
-            "max_steer_ratio": float(rates.max() / r.max_steer_rate),
-            "measured_max_drive_ratio": measured["drive"],
-            "measured_max_steer_ratio": measured["steer"],
+            "max_drive_ratio": st["max_speed"] / r.max_drive_speed,
+            "max_steer_ratio": st["max_steer_rate"] / r.max_steer_rate,
+            "measured_max_drive_ratio": st["measured_drive"],
+            "measured_max_steer_ratio": st["measured_steer"],
             "final_position_error": float(math.hypot(x - end.x, y - end.y)),
             "final_heading_error": float(abs(wrap_angle(theta_d - theta))),
             "final_s": float(self.data[-1, 4]),
             "lower_bound_time": self.lower_bound.time,
             "lower_bound_ds": LOWER_BOUND_DS,
             "wheel_reversal": r.wheel_reversal,
-            "reorientation_time": float(self.dt * sum(m == Mode.REORIENT for m in self.modes)),
-            "spot_turn_time": float(self.dt * sum(m == Mode.SPOT_TURN for m in self.modes)),
+            "reorientation_time": st["reorientation_time"],
+            "spot_turn_time": st["spot_turn_time"],
             "wall_time": self.wall_time,
         }
         out.update(self.extra)
@@ -127,45 +205,66 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
              start: Pose2d | None = None, dt: float = 0.01, t_max: float = 600.0,
              name: str = "scenario",
              progress: Callable[[float, float], None] | None = None,
-             controller: PathFollower | None = None) -> SimulationResult:
+             controller: PathFollower | None = None, faults: Faults | None = None,
+             recorder: Recorder | None = None) -> SimulationResult:
     """Run the closed loop from ``start`` (default: on the path start with theta_d(0))
     until the virtual target reaches the path end or ``t_max`` [s] runs out.
 
-    ``progress(s, length)`` is called about every 1000 steps. ``controller`` replaces the
-    default ``PathFollower(robot, path, heading, gains)``: any object with
-    ``update(pose, dt) -> WheelCommands``, ``finished`` and ``path_parameter``.
+    progress: ``progress(s, length)`` is called about every 1000 steps.
+    controller: replaces the default ``PathFollower(robot, path, heading, gains)``: any
+        object with ``update(pose, dt) -> WheelCommands``, ``finished`` and ``path_parameter``.
+    faults: pose noise, actuator lag, period jitter, pose jumps, invalid poses
+        (:class:`~steerpath.faults.Faults`). The log holds the true pose; the controller
+        sees the measured one.
+    recorder: where the rows go (default: kept in memory). A run interrupted by an
+        exception (e.g. KeyboardInterrupt) leaves every completed row in the recorder, so
+        :func:`result_from` can still build the result of the steps done.
     """
     wall0 = time.perf_counter()
     follower = controller if controller is not None else PathFollower(robot, path, heading, gains)
-    plant = KinematicPlant(robot)
+    faults = faults or Faults()
+    plant = KinematicPlant(robot, lag=faults.actuator_lag)
+    injector = FaultInjector(faults, dt)
     if start is None:
         f0 = path.frame(0.0)
         start = Pose2d(f0.x, f0.y, heading.evaluate(0.0, f0).theta)
-    n = robot.n_wheels
-    rows: list[list[float]] = []
-    modes: list[str] = []
+    rec = recorder if recorder is not None else Recorder(robot)
     state = None
     t = 0.0
     k = 0
+    jitter = faults.dt_min is not None
     max_steps = int(math.floor(t_max / dt + 1e-9))
     pose = Pose2d(*start)
     while True:
-        cmd = follower.update(pose, dt)
+        pose = injector.displace(pose, t)
+        if state is not None and pose is not state.pose:
+            state = state._replace(pose=pose)
+        period = injector.period()
+        cmd = follower.update(injector.measure(pose, t), period)
         if state is None:
-            state = PlantState(pose, cmd.angles)  # wheels start aligned with the first command
+            # the wheels start aligned with the first command, drives at rest
+            state = PlantState(pose, cmd.angles, (0.0,) * robot.n_wheels)
         e = cmd.errors
-        rows.append([t, pose.x, pose.y, pose.theta, cmd.path_parameter, cmd.base_speed, cmd.yaw_rate,
-                     e.along_track_error, e.cross_track_error, e.heading_error, e.velocity_direction_error,
-                     *cmd.angles, *cmd.speeds, *cmd.steer_rates])
-        modes.append(cmd.mode)
-        if cmd.mode == Mode.DONE or k >= max_steps:
+        rec.add([t, pose.x, pose.y, pose.theta, cmd.path_parameter, cmd.base_speed, cmd.yaw_rate,
+                 e.along_track_error, e.cross_track_error, e.heading_error, e.velocity_direction_error,
+                 *cmd.angles, *cmd.speeds, *cmd.steer_rates], cmd.mode)
+        if cmd.mode == Mode.DONE or (k >= max_steps if not jitter else t >= t_max - 1e-9):
             break
-        state = plant.step(state, cmd, dt)
+        state = plant.step(state, cmd, period)
         pose = state.pose
         k += 1
-        t = k * dt
+        t = t + period if jitter else k * dt
         if progress is not None and k % 1000 == 0:
             progress(follower.path_parameter, path.length)
-    data = np.array(rows, dtype=float).reshape(len(rows), len(BASE_COLUMNS) + 3 * n)
-    return SimulationResult(robot, path, heading, dt, data, modes, follower.finished, name,
-                            time.perf_counter() - wall0)
+    return result_from(rec, robot, path, heading, dt, follower.finished, name, time.perf_counter() - wall0)
+
+
+def result_from(rec: Recorder, robot: Robot, path: Path, heading: HeadingProfile, dt: float,
+                reached_end: bool, name: str = "scenario", wall_time: float = 0.0,
+                complete: bool = True) -> SimulationResult:
+    """The :class:`SimulationResult` of what ``rec`` holds (also of an interrupted run)."""
+    rec.close()
+    n = robot.n_wheels
+    data = np.array(rec.rows, dtype=float).reshape(len(rec.rows), len(BASE_COLUMNS) + 3 * n)
+    return SimulationResult(robot, path, heading, dt, data, list(rec.modes), reached_end, name,
+                            wall_time, dict(rec.stats), rec.count, rec._stride, complete)
