@@ -29,6 +29,8 @@ from .robot import Robot
 
 #: below this |w_i|^2 a wheel is treated as exactly singular (ICR on its axis)
 SINGULAR_D = 1e-24
+#: a wheel rolling slower than this fraction of v (|w_i| < SLOW_WHEEL) is not stopped for
+SLOW_WHEEL = 0.3
 
 
 @dataclass(frozen=True)
@@ -202,11 +204,14 @@ class PathFollower:
     robot: the wheel layout and bounds.  path: the desired path P(s).
     heading: the desired heading profile theta_d(s).  gains: the control gains.
     bounds: actuator bounds (default: the robot's drive-speed and steering-rate bounds).
-    jump_factor, angle_tolerance [rad]: a desired wheel angle further than
-        max(angle_tolerance, jump_factor * max_steer_rate * dt) from the wheel's set-point
-        (a corner, an exact singular pass without wheel reversal, a jump of the pose) makes
-        the robot stop and steer first; smaller differences (pose noise) are steered out
-        at up to max_steer_rate while driving.
+    jump_factor, angle_tolerance [rad]: at a junction the robot stops and steers to the next
+        segment's wheel configuration whenever a wheel must turn by more than
+        jump_factor * max_steer_rate * dt. Elsewhere it stops and steers first when a desired
+        wheel angle is more than angle_tolerance from the wheel's set-point (a jump of the
+        pose), or half a turn away (an exact singular pass without wheel reversal); smaller
+        differences (pose noise), and those of a wheel rolling at under SLOW_WHEEL * v (whose
+        direction is ill-conditioned near the ICR), are steered out at up to max_steer_rate
+        while driving.
     look_ahead: bound the actuator rates averaged over the coming period (extrapolated
         from the last period) rather than only at its start, which keeps the realised
         motion within the bounds to O(dt^2) instead of O(dt) under a zero-order hold.
@@ -218,7 +223,7 @@ class PathFollower:
 
     def __init__(self, robot: Robot, path: Path, heading: HeadingProfile,
                  gains: Gains | None = None, bounds: Sequence[ActuatorBound] | None = None,
-                 jump_factor: float = 1.5, angle_tolerance: float = 0.05, look_ahead: bool = True,
+                 jump_factor: float = 1.5, angle_tolerance: float = 0.5, look_ahead: bool = True,
                  stop_at_junctions: bool = True):
         self.robot = robot
         self.path = path
@@ -237,6 +242,7 @@ class PathFollower:
         self._angles: list[float] | None = None
         self._phases: list = []       # pending manoeuvre: ("steer", targets) / ("turn", remaining, omega)
         self._at_junction = False
+        self._align = False
         self._finished = False
         self._last_unit: tuple[WheelRates, float] | None = None  # last period's rates per unit v, distance
 
@@ -284,7 +290,7 @@ class PathFollower:
         self._angles = None if wheel_angles is None else [float(a) for a in wheel_angles]
         self._phases = []
         self._last_unit = None
-        self._at_junction = False
+        self._at_junction = self._align = False
         self._finished = s >= self.path.length
 
     # -- the control step -------------------------------------------------
@@ -319,8 +325,14 @@ class PathFollower:
         prev = self._angles
         if prev is not None:
             limit = max(self.angle_tolerance, self.jump_factor * self.robot.max_steer_rate * dt)
-            for a, p in zip(angles, prev):
-                if abs(a - p) > limit:
+            if self._align:  # just past a junction: steer to the new configuration first
+                limit, self._align = self.jump_factor * self.robot.max_steer_rate * dt, False
+            for a, p, d in zip(angles, prev, rates.drive):
+                # a wheel that barely rolls (near the ICR) scrubs little however it points, and
+                # its direction is ill-conditioned (noise swings it): it is steered while
+                # driving, unless it needs a half turn (a cusp without reversal)
+                jump = abs(a - p)
+                if jump > limit and (d >= SLOW_WHEEL or jump > 0.5 * math.pi):
                     self._phases = [("steer", angles)]
                     return self._manoeuvre(pose, dt)
 
@@ -428,6 +440,7 @@ class PathFollower:
         the desired heading jumps there. Re-orientation to the next segment's wheel
         configuration follows from the jump check in :meth:`_track`."""
         self._at_junction = False
+        self._align = True
         self._last_unit = None
         left = self.path.frame(self._s, self._segment)
         self._segment = self._next_stop[self._segment][1]
