@@ -170,9 +170,9 @@ class WheelRates(NamedTuple):
     """Per wheel at one state: body-frame velocity direction per unit v (w_i),
     drive speed per unit v (sqrt D_i) and steering rate per unit v (N_i / D_i [rad/m])."""
 
-    directions: tuple[tuple[float, float], ...]
-    drive: tuple[float, ...]
-    steer: tuple[float, ...]
+    directions: Sequence[tuple[float, float]]
+    drive: Sequence[float]
+    steer: Sequence[float]
 
 
 def wheel_rates(wheels: Sequence[tuple[float, float]], terms: ControlTerms, theta: float) -> WheelRates:
@@ -195,7 +195,7 @@ def wheel_rates(wheels: Sequence[tuple[float, float]], terms: ControlTerms, thet
             steer.append((wx * (dk * ca + kbp * lx) + wy * (dk * sa + kbp * ly)) / d)
         else:
             steer.append(0.0)
-    return WheelRates(tuple(dirs), tuple(drive), tuple(steer))
+    return WheelRates(dirs, drive, steer)
 
 
 class PathFollower:
@@ -303,9 +303,10 @@ class PathFollower:
 
     def update(self, pose: Pose2d, dt: float) -> WheelCommands:
         """The wheel commands for the next ``dt`` seconds, given the measured ``pose``."""
-        if not (isinstance(pose, tuple) and len(pose) == 3):
-            raise InvalidParameter("pose", "a Pose2d (x, y, theta)", pose)
-        pose = Pose2d(*pose)
+        if type(pose) is not Pose2d:
+            if not (isinstance(pose, tuple) and len(pose) == 3):
+                raise InvalidParameter("pose", "a Pose2d (x, y, theta)", pose)
+            pose = Pose2d(*pose)
         if not (pose.is_finite() and math.isfinite(dt) and dt > 0.0):
             return self._hold(pose, Mode.FAULT)
         if self._finished:
