@@ -77,13 +77,14 @@ def test_pose_measured_bounds_hold(offset_run, zero_error_run):
 
 
 def test_look_ahead_removes_the_zero_order_hold_overshoot():
-    """Without the look-ahead the start-of-period speed choice overshoots the steering
-    bound by O(dt) (MATH.md 12: about 0.3 % at 10 ms); with it the overshoot is O(dt^2)."""
+    """With a plain zero-order hold (no look-ahead, no catch-up) the start-of-period speed
+    choice overshoots the steering bound by O(dt) (MATH.md 12: about 0.3 % at 10 ms); with
+    them the overshoot is O(dt^2)."""
     path, heading = bezier_spin()
     robot = imoro()
     ratios = {}
     for look_ahead in (False, True):
-        follower = PathFollower(robot, path, heading, look_ahead=look_ahead)
+        follower = PathFollower(robot, path, heading, look_ahead=look_ahead, catch_up=look_ahead)
         res = simulate(robot, path, heading, controller=follower)
         ratios[look_ahead] = res.summary()["measured_max_steer_ratio"]
     assert 1.001 < ratios[False] < 1.01

@@ -334,8 +334,12 @@ def test_start_in_singular_configuration_leaves(reversal):
     first = res.data[0]
     assert np.all(np.isfinite(first))
     assert res.modes[0] == Mode.TRACK and res.column("v")[0] > 0.0
-    assert abs(res.wheel_columns("speed")[0, 0]) <= 1e-12  # front-left: singular
     a, _ = CASES["start"]
+    # front-left is singular at the start; its speed grows linearly from 0 over the first
+    # period, and the command holds the period's mean: half the end value (rigid body)
+    v0 = res.column("v")[0]
+    end = v0 * np.linalg.norm(contact_velocity(W4[0], a + 2.0 * v0 * DT, 2.0))
+    assert abs(res.wheel_columns("speed")[0, 0]) == pytest.approx(0.5 * end, rel=1e-2)
     assert same_axis(res.wheel_columns("phi")[0, 0], leave_direction(W4[0], a, 2.0), reversal) < 1e-6
     assert res.modes[1] == Mode.TRACK
     again = simulate(robot4(reversal), line(), LinearHeading(*CASES["start"], LENGTH), dt=DT, t_max=60.0)
@@ -368,7 +372,9 @@ def test_stopped_mid_path_in_singular_configuration_leaves(which, reversal):
     assert np.all(np.isfinite(res.data[0]))
     assert res.modes[0] == Mode.TRACK and res.column("v")[0] > 0.0
     assert res.column("s")[0] == s0
-    assert abs(res.wheel_columns("speed")[0, wheel]) <= 1e-12  # singular up to rounding
+    v0 = res.column("v")[0]  # singular wheel: the mean of a speed growing from 0 (as above)
+    end = v0 * np.linalg.norm(contact_velocity(W4[wheel], theta0 + 2.0 * v0 * DT, 2.0))
+    assert abs(res.wheel_columns("speed")[0, wheel]) == pytest.approx(0.5 * end, rel=1e-2)
     assert same_axis(res.wheel_columns("phi")[0, wheel], leave_direction(W4[wheel], theta0, 2.0),
                      reversal) < 1e-6
     assert_clean_run(res)
@@ -431,7 +437,7 @@ def test_near_singular_pass(gap, reversal):
         passes.append((w, s_pass))
 
     res = simulate(robot4(reversal), line(), heading, dt=DT, t_max=60.0)
-    assert_clean_run(res, measured=1.02)  # see test_near_singular_pose_overshoot_is_second_order
+    assert_clean_run(res)
     assert res.summary()["reorientation_time"] == 0.0
     t_flip, v_min = analytic_tstar(W4, VMAX, WMAX, start, rate, LENGTH)
     assert v_min == pytest.approx(WMAX * abs(gap), rel=1e-4)
@@ -448,23 +454,24 @@ def test_near_singular_pass(gap, reversal):
         assert v[k] == pytest.approx(WMAX * abs(gap), rel=0.02)
         assert abs(s[k] - s_pass) < abs(gap)
         assert steer[k, w] >= 0.999 * WMAX
-    # wherever it is slow it is steering-limited; the look-ahead bounds the larger of the
-    # start-of-period and mean rates, so on the falling side of a peak it sits a little below
+    # wherever it is slow it is steering-limited; the look-ahead bounds the start-of-period,
+    # mean and (where the rates change fast, as here) end-of-period rates, so off the peak it
+    # sits a little below the bound (>= 0.945 seen)
     slow = v < 0.2 * v.max()
     assert slow.sum() > 100
-    assert np.all(steer[slow].max(axis=1) >= 0.95 * WMAX)
+    assert np.all(steer[slow].max(axis=1) >= 0.94 * WMAX)
     assert np.mean(steer[slow].max(axis=1) >= 0.999 * WMAX) > 0.5
 
 
-def test_near_singular_pose_overshoot_is_second_order():
-    """At a 1 mm pass the pose-measured steering rate overshoots its bound by about 1 % at
-    dt = 10 ms: a zero-order-hold effect, which the look-ahead makes O(dt^2), so halving dt
-    cuts it by well over the factor 2 an O(dt) error would give."""
+def test_near_singular_pose_overshoot():
+    """At a 1 mm pass the rates per metre change fast; the look-ahead then also bounds the
+    state each period ends in, so the pose-measured steering rate stays within 0.1 % of its
+    bound at dt = 10 ms and 5 ms (a plain zero-order hold overshoots by about 1 %)."""
     start, _ = near_heading(1e-3)
     heading = LinearHeading(start, math.pi, LENGTH)
-    over = []
     for dt in (0.01, 0.005):
         res = simulate(robot4(False), line(), heading, dt=dt, t_max=60.0)
-        over.append(res.summary()["measured_max_steer_ratio"] - 1.0)
-    assert over[0] < 0.02
-    assert over[1] < over[0] / 3.0
+        assert res.summary()["measured_max_steer_ratio"] <= 1.001
+    plain = PathFollower(robot4(False), line(), heading, look_ahead=False, catch_up=False)
+    res = simulate(robot4(False), line(), heading, dt=0.01, t_max=60.0, controller=plain)
+    assert res.summary()["measured_max_steer_ratio"] > 1.005

@@ -111,7 +111,8 @@ def constant_speed(robot: Robot, path: Path, heading: HeadingProfile, gains: Gai
     """The steerpath follower at the largest constant base speed that keeps every bound on
     the zero-error path (the minimum of the lower-bound profile v*(s))."""
     v = lower_bound(robot, path, heading, ds).min_speed
-    return PathFollower(robot, path, heading, gains, bounds=[BaseSpeedBound(v)], look_ahead=False)
+    return PathFollower(robot, path, heading, gains, bounds=[BaseSpeedBound(v)], look_ahead=False,
+                        catch_up=False)
 
 
 class DesaturateFollower(PathFollower):
@@ -123,7 +124,7 @@ class DesaturateFollower(PathFollower):
         self.nominal_speed = robot.max_drive_speed if nominal_speed is None else float(nominal_speed)
         super().__init__(robot, path, heading, gains,
                          bounds=[BaseSpeedBound(self.nominal_speed), DriveSpeedBound(robot.max_drive_speed)],
-                         jump_factor=math.inf, look_ahead=False, stop_at_junctions=False)
+                         jump_factor=math.inf, look_ahead=False, catch_up=False, stop_at_junctions=False)
         self.backend = swerve_backend(robot.wheels, prefer_wpimath)
 
     def _module_states(self, terms: ControlTerms, pose: Pose2d):

@@ -15,6 +15,7 @@ actuator bound (so at least one actuator works at its limit).
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from typing import NamedTuple, Sequence
@@ -31,6 +32,11 @@ from .robot import Robot
 SINGULAR_D = 1e-24
 #: a wheel rolling slower than this fraction of v (|w_i| < SLOW_WHEEL) is not stopped for
 SLOW_WHEEL = 0.3
+#: when the look-ahead lowers v by more than this fraction, the end state is checked too
+FAST_CHANGE = 0.05
+#: a steering set-point lagging its desired angle by up to this many steering steps
+#: (max_steer_rate * dt) is caught up by slowing down; beyond, it is steered out while driving
+CATCH_UP = 1.5
 
 
 @dataclass(frozen=True)
@@ -215,6 +221,9 @@ class PathFollower:
     look_ahead: bound the actuator rates averaged over the coming period (extrapolated
         from the last period) rather than only at its start, which keeps the realised
         motion within the bounds to O(dt^2) instead of O(dt) under a zero-order hold.
+    catch_up: slow down for a period when a steering set-point lags its desired angle by a
+        few steering steps (after a step in the steering demand), so that it catches up and
+        the wheel velocities stay those of one rigid motion.
     stop_at_junctions: land on corners and jumps of theta_d' to re-orient and spot-turn
         there (the junction state machine); False drives through them (for baselines).
 
@@ -224,7 +233,7 @@ class PathFollower:
     def __init__(self, robot: Robot, path: Path, heading: HeadingProfile,
                  gains: Gains | None = None, bounds: Sequence[ActuatorBound] | None = None,
                  jump_factor: float = 1.5, angle_tolerance: float = 0.5, look_ahead: bool = True,
-                 stop_at_junctions: bool = True):
+                 catch_up: bool = True, stop_at_junctions: bool = True):
         self.robot = robot
         self.path = path
         self.heading = heading
@@ -233,9 +242,13 @@ class PathFollower:
         self.jump_factor = float(jump_factor)
         self.angle_tolerance = float(angle_tolerance)
         self.look_ahead = bool(look_ahead)
+        self.catch_up = bool(catch_up)
         self.stop_at_junctions = bool(stop_at_junctions)
-        self._next_stop = self._plan_stops()
+        self._stops = self._plan_stops()
+        self._stop_index = 0
+        self._next_segment = 0
         self._segment_end = [path.segment_start(k + 1) for k in range(len(path.segments) - 1)] + [math.inf]
+        self._kinks = sorted(set(self._segment_end[:-1]) | set(getattr(heading, "kinks", ())))
         self._s = 0.0
         self._floor = 0.0
         self._segment = 0
@@ -247,23 +260,24 @@ class PathFollower:
         self._last_unit: tuple[WheelRates, float] | None = None  # last period's rates per unit v, distance
 
     def _plan_stops(self) -> list[tuple[float, int | None]]:
-        """For each segment, the next place the target must land on exactly: the next
-        junction where the tangent, the desired heading or its rate jumps (there the wheel
-        configuration can jump), else the path end (segment None). Smooth junctions, where
-        only the curvature changes, are crossed without stopping."""
+        """The places the target must land on exactly, in order, each with the segment that
+        follows it: every junction where the tangent, the desired heading or its rate jumps
+        and every breakpoint of the heading profile (there the wheel configuration can jump),
+        then the path end (segment None). Smooth junctions, where only the curvature
+        changes, are crossed without stopping."""
         path, stops = self.path, []
-        for k in range(len(path.segments)):
-            stop: tuple[float, int | None] = (path.length, None)
-            for j in range(k + 1, len(path.segments) if self.stop_at_junctions else 0):
+        if self.stop_at_junctions:
+            for j in range(1, len(path.segments)):
                 s = path.segment_start(j)
                 left, right = path.frame(s, j - 1), path.frame(s, j)
-                h_l, h_r = self.heading.evaluate(s, left), self.heading.evaluate(s, right)
+                h_l, h_r = self.heading.evaluate(s, left), self.heading.evaluate(math.nextafter(s, math.inf), right)
                 if (abs(right.tangent_angle - left.tangent_angle) > 1e-12
                         or abs(h_r.theta - h_l.theta) > 1e-12 or abs(h_r.rate - h_l.rate) > 1e-9):
-                    stop = (s, j)
-                    break
-            stops.append(stop)
-        return stops
+                    stops.append((s, j))
+            for s in getattr(self.heading, "breakpoints", ()):
+                if 0.0 < s < path.length and all(abs(s - t) > 1e-12 for t, _ in stops):
+                    stops.append((s, path.segment_index(s)))
+        return sorted(stops) + [(path.length, None)]
 
     # -- state ----------------------------------------------------------
     @property
@@ -287,6 +301,7 @@ class PathFollower:
             raise InvalidParameter("s", f"a number in [0, {self.path.length}]", s)
         self._s = self._floor = float(s)
         self._segment = self.path.segment_index(s)
+        self._stop_index = next(i for i, (t, _) in enumerate(self._stops) if t > s or t == self.path.length)
         self._angles = None if wheel_angles is None else [float(a) for a in wheel_angles]
         self._phases = []
         self._last_unit = None
@@ -298,8 +313,13 @@ class PathFollower:
         """Path frame, desired heading and control terms at the current target for ``pose``."""
         seg = self._segment if segment is None else segment
         frame = self.path.frame(self._s, seg)
-        heading = self.heading.evaluate(self._s, frame)
+        heading = self.heading.evaluate(self._heading_s(), frame)
         return frame, heading, control_terms(pose, frame, heading, self.gains)
+
+    def _heading_s(self) -> float:
+        """Where to evaluate the heading profile: at s, or just past it while the target
+        stands on a stop (a heading breakpoint answers with its right-hand side there)."""
+        return math.nextafter(self._s, math.inf) if self._s == self._floor else self._s
 
     def update(self, pose: Pose2d, dt: float) -> WheelCommands:
         """The wheel commands for the next ``dt`` seconds, given the measured ``pose``."""
@@ -320,7 +340,7 @@ class PathFollower:
     def _track(self, pose: Pose2d, dt: float) -> WheelCommands:
         s = self._s
         frame = self.path.frame(s, self._segment)
-        terms = control_terms(pose, frame, self.heading.evaluate(s, frame), self.gains)
+        terms = control_terms(pose, frame, self.heading.evaluate(self._heading_s(), frame), self.gains)
         rates = wheel_rates(self.robot.wheels, terms, pose.theta)
         angles, signs = self._wheel_angles(rates, terms, pose.theta)
         prev = self._angles
@@ -339,18 +359,35 @@ class PathFollower:
 
         unit = rates  # has .drive and .steer, as the bounds expect
         v = self._admissible(unit)
-        last = self._last_unit
-        if self.look_ahead and last is not None and v > 0.0:
+        crossing = False
+        if self.look_ahead and v > 0.0:
             # look ahead over the period: the actuator rates per unit v change along the way,
-            # so bound their mean over the period (extrapolated from the last period's change
-            # per metre travelled), not only their value at its start
-            half = 0.5 * v * dt / last[1]
-            prev_rates = last[0]
-            unit = UnitRates([max(0.0, d + half * (d - p)) for d, p in zip(rates.drive, prev_rates.drive)],
-                             [r + half * (r - p) for r, p in zip(rates.steer, prev_rates.steer)])
-            v = min(v, self._admissible(unit))
+            # so bound their mean over the period, not only their value at its start. Their
+            # change per metre comes from the last period, or (first period, or after a stop)
+            # from the rates at the state the period would end in.
+            # A period that crosses a kink (a junction, where the rates jump with the curvature,
+            # or a jump of theta_d'') also bounds the rates by the state it ends in.
+            # kinks: segment boundaries and jumps of theta_d'' (except the stop it lands on)
+            k = bisect.bisect_right(self._kinks, s)
+            crossing = (k < len(self._kinks) and self._kinks[k] < s + terms.progress * v * dt
+                        and self._kinks[k] < self._stops[self._stop_index][0])
+            if self._last_unit is not None and not crossing:
+                other, distance = self._last_unit            # rates `distance` metres behind
+            else:
+                other, distance = self._probe(pose, terms, v, dt), -v * dt   # ... or ahead
+            half = 0.5 * v * dt / distance
+            unit = UnitRates([max(0.0, d + half * (d - p)) for d, p in zip(rates.drive, other.drive)],
+                             [r + half * (r - p) for r, p in zip(rates.steer, other.steer)])
+            v_mean = self._admissible(unit)
+            if not crossing and v_mean < (1.0 - FAST_CHANGE) * v:
+                # the rates grow fast (the ICR nears a wheel): extrapolation is not to be
+                # trusted that far, so bound the state the period ends in as well
+                other, crossing = self._probe(pose, terms, v, dt), True
+            v = min(v, v_mean, self._admissible(other) if crossing else v)
+        if self.catch_up and prev is not None and v > 0.0:
+            v = self._catch_up(v, angles, prev, unit.steer, dt)
         ks = terms.progress
-        stop, stop_segment = self._next_stop[self._segment]
+        stop, stop_segment = self._stops[self._stop_index]
         s_new = s + ks * v * dt
         landed = False
         if ks > 0.0 and s_new >= stop:
@@ -363,9 +400,12 @@ class PathFollower:
                                 v * terms.yaw, s, terms.errors, Mode.TRACK)
         self._s = s_new
         self._angles = [a + r * dt for a, r in zip(angles, steer_rates)]
-        self._last_unit = (rates, v * dt) if v > 0.0 else None
+        # the next period extrapolates from this one, unless this one crossed a kink
+        self._last_unit = (rates, v * dt) if v > 0.0 and not crossing else None
         if landed:
             self._floor = stop
+            self._stop_index += 1
+            self._next_segment = stop_segment
             if stop_segment is None:
                 self._finished = True
             else:
@@ -393,6 +433,30 @@ class PathFollower:
             want = (a - p) / dt + v * r
             rates.append(cap if want > cap else -cap if want < -cap else want)
         return tuple(prev), speeds, tuple(rates)
+
+    def _probe(self, pose: Pose2d, terms: ControlTerms, v: float, dt: float) -> WheelRates:
+        """The wheel rates per unit v at the state one period at speed v ahead."""
+        a = terms.velocity_direction - pose.theta
+        ahead = pose.exp(Twist2d(v * math.cos(a), v * math.sin(a), v * terms.yaw), dt)
+        stop = self._stops[self._stop_index][0]
+        s = min(max(self._s + terms.progress * v * dt, self._floor), stop)
+        # the segment the period ends on; at a stop, still the current one (its left limit)
+        seg = self._segment if s >= stop or s <= self._s else self.path.segment_index(s)
+        frame = self.path.frame(s, seg)
+        later = control_terms(ahead, frame, self.heading.evaluate(s, frame), self.gains)
+        return wheel_rates(self.robot.wheels, later, ahead.theta)
+
+    def _catch_up(self, v: float, angles, prev, steer, dt: float) -> float:
+        """Slow down so that every steering set-point that lags its desired angle by a few
+        steering steps (a step in the steering demand) catches up within the period:
+        |lag_i + v phi_dot_i/v dt| <= max_steer_rate dt. Larger lags (pose noise, a wheel
+        near the ICR) are steered out without slowing down."""
+        step = self.robot.max_steer_rate * dt
+        for a, p, r in zip(angles, prev, steer):
+            lag = a - p
+            if abs(lag) <= CATCH_UP * step and lag * r > 0.0:
+                v = min(v, max(0.0, (step - abs(lag)) / (abs(r) * dt)))
+        return v
 
     def _admissible(self, unit: UnitRates) -> float:
         """The largest v all bounds admit; 0 when no actuator moves at all."""
@@ -437,16 +501,17 @@ class PathFollower:
 
     # -- junctions and manoeuvres ---------------------------------------
     def _enter_junction(self, pose: Pose2d) -> None:
-        """At a segment boundary: switch to the next segment, and plan a spot turn if
-        the desired heading jumps there. Re-orientation to the next segment's wheel
-        configuration follows from the jump check in :meth:`_track`."""
+        """At a stop: switch to the segment that follows, and plan a spot turn if the desired
+        heading jumps there. Re-orientation to the new wheel configuration follows from the
+        jump check in :meth:`_track`."""
         self._at_junction = False
         self._align = True
         self._last_unit = None
         left = self.path.frame(self._s, self._segment)
-        self._segment = self._next_stop[self._segment][1]
+        self._segment = self._next_segment
         right = self.path.frame(self._s, self._segment)
-        jump = self.heading.evaluate(self._s, right).theta - self.heading.evaluate(self._s, left).theta
+        jump = (self.heading.evaluate(self._heading_s(), right).theta
+                - self.heading.evaluate(self._s, left).theta)
         if abs(jump) > 1e-9:
             sign = 1.0 if jump > 0 else -1.0
             current = self._angles or [0.0] * self.robot.n_wheels

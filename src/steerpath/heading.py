@@ -8,12 +8,11 @@ and it is computed from the path when omitted.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 
-from .errors import InvalidParameter
+from .errors import InvalidParameter, check_number, describe
 from .paths import Path, PathFrame
 
 
@@ -25,18 +24,21 @@ class HeadingSample(NamedTuple):
     acceleration: float
 
 
-def _finite(value: float, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidParameter(name, "a number", value) from None
-    if not math.isfinite(v):
-        raise InvalidParameter(name, "a finite number", value)
-    return v
+def _finite(value: float, name: str, rule: str = "") -> float:
+    """A finite number obeying ``rule`` (see :func:`steerpath.errors.check_number`)."""
+    return check_number(value, name, rule)
 
 
 class HeadingProfile:
-    """Base class: subclasses implement ``evaluate(s, frame=None)``."""
+    """Base class: subclasses implement ``evaluate(s, frame=None)``.
+
+    ``breakpoints``: the s [m] where theta_d or theta_d' jumps inside the profile; the
+    follower stops there to re-orient (evaluate answers the left-hand side at a breakpoint).
+    ``kinks``: the s [m] where theta_d'' jumps (the steering rates jump there).
+    """
+
+    breakpoints: tuple[float, ...] = ()
+    kinks: tuple[float, ...] = ()
 
     def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:  # pragma: no cover
         raise NotImplementedError
@@ -64,15 +66,17 @@ class _Blend(HeadingProfile):
     """theta_d = start + (end - start) * b(u), u = s / length in [0, 1]; constant beyond."""
 
     def __init__(self, start: float, end: float, length: float):
-        self.start = _finite(start, "from")
-        self.end = _finite(end, "to")
-        self.length = _finite(length, "length")
-        if self.length <= 0.0:
-            raise InvalidParameter("length", "a path length > 0", length)
+        self.start = _finite(start, "start")
+        self.end = _finite(end, "end")
+        self.length = _finite(length, "length", "> 0")
 
     @staticmethod
     def _blend(u: float) -> tuple[float, float, float]:  # pragma: no cover - interface
         raise NotImplementedError
+
+    @property
+    def kinks(self) -> tuple[float, ...]:
+        return (self.length,) if self.start != self.end else ()
 
     def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
         u = s / self.length
@@ -87,7 +91,12 @@ class _Blend(HeadingProfile):
 
 
 class LinearHeading(_Blend):
-    """theta_d = start + (end - start) s / length."""
+    """theta_d = start + (end - start) s / length; constant beyond, so theta_d' jumps at
+    s = length (a breakpoint)."""
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return (self.length,) if self.start != self.end else ()
 
     @staticmethod
     def _blend(u: float) -> tuple[float, float, float]:
@@ -110,6 +119,8 @@ class TangentHeading(HeadingProfile):
     """
 
     def __init__(self, path: Path, offset: float = 0.0):
+        if not isinstance(path, Path):
+            raise InvalidParameter("path", "a Path", describe(path))
         self.path = path
         self.offset = _finite(offset, "offset")
 

@@ -16,7 +16,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .errors import InvalidParameter
+from .errors import InvalidParameter, check_array, check_number, check_point, describe
 from .geometry import TWO_PI, nearest_equivalent, wrap_angle
 
 Point = tuple[float, float]
@@ -34,23 +34,17 @@ class PathFrame(NamedTuple):
 
 
 def _point(value: Sequence[float], name: str) -> Point:
-    try:
-        x, y = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise InvalidParameter(name, "a pair of numbers [x, y]", value) from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise InvalidParameter(name, "finite numbers", value)
-    return (x, y)
+    """A finite (x, y) [m] (see :func:`steerpath.errors.check_point`)."""
+    return check_point(value, name)
 
 
-def _number(value: float, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidParameter(name, "a number", value) from None
-    if not math.isfinite(v):
-        raise InvalidParameter(name, "a finite number", value)
-    return v
+def _number(value: float, name: str, rule: str = "") -> float:
+    """A finite number obeying ``rule`` (see :func:`steerpath.errors.check_number`)."""
+    return check_number(value, name, rule)
+
+
+#: shortest segment [m] accepted (a shorter one is degenerate)
+MIN_SEGMENT_LENGTH = 1e-9
 
 
 class Segment:
@@ -76,8 +70,9 @@ class Line(Segment):
         self.end = _point(end, "end")
         dx, dy = self.end[0] - self.start[0], self.end[1] - self.start[1]
         self.length = math.hypot(dx, dy)
-        if self.length < 1e-9:
-            raise InvalidParameter("to", "a point different from the line's start", list(self.end))
+        if self.length < MIN_SEGMENT_LENGTH:
+            raise InvalidParameter("end", f"a point different from the line's start {describe(list(self.start))}",
+                                   describe(list(self.end)))
         self._ux, self._uy = dx / self.length, dy / self.length
         self.start_direction = self.end_direction = math.atan2(dy, dx)
 
@@ -94,14 +89,13 @@ class Arc(Segment):
     ``radius`` [m] > 0 and signed turning ``angle`` [rad] != 0 (> 0 turns left)."""
 
     def __init__(self, start: Sequence[float], direction: float, radius: float, angle: float):
-        self.start = _point(start, "from")
+        self.start = _point(start, "start")
         direction = _number(direction, "direction")
-        self.radius = _number(radius, "radius")
-        self.angle = _number(angle, "angle")
-        if self.radius <= 0.0:
-            raise InvalidParameter("radius", "a number > 0", radius)
-        if abs(self.angle) < 1e-12:
-            raise InvalidParameter("angle", "a non-zero turning angle", angle)
+        self.radius = _number(radius, "radius", "> 0")
+        self.angle = _number(angle, "angle", "!= 0")
+        if self.radius * abs(self.angle) < MIN_SEGMENT_LENGTH:
+            raise InvalidParameter("angle", f"a turning angle with radius * |angle| >= {MIN_SEGMENT_LENGTH} m",
+                                   describe(angle))
         self.direction = direction
         self.length = self.radius * abs(self.angle)
         self._k = math.copysign(1.0 / self.radius, self.angle)
@@ -148,12 +142,12 @@ class Bezier(Segment):
     """
 
     def __init__(self, points: Sequence[Sequence[float]], tolerance: float = 1e-9):
-        try:
-            pts = [_point(p, f"points[{i}]") for i, p in enumerate(points)]
-        except TypeError:
-            raise InvalidParameter("points", "a list of [x, y] pairs", points) from None
+        items = check_array(points, "points", "an array of [x, y] pairs")
+        pts = [_point(p, f"points[{i}]") for i, p in enumerate(items)]
         if len(pts) < 2:
-            raise InvalidParameter("points", "at least 2 control points", len(pts))
+            raise InvalidParameter("points", "at least 2 control points",
+                                   f"{len(pts)} point{'' if len(pts) == 1 else 's'}")
+        tolerance = _number(tolerance, "tolerance", "> 0")
         self.points = tuple(pts)
         self.start, self.end = pts[0], pts[-1]
         self.degree = len(pts) - 1
@@ -190,8 +184,9 @@ class Bezier(Segment):
         speeds = np.array([self._speed(t) for t in ts])
         chord = max(math.hypot(q[0] - self.points[0][0], q[1] - self.points[0][1])
                     for q in self.points)
-        if chord < 1e-9:
-            raise InvalidParameter("points", "control points that are not all equal", list(self.points))
+        if chord < MIN_SEGMENT_LENGTH:
+            raise InvalidParameter("points", "control points that are not all equal",
+                                   describe([list(p) for p in self.points]))
         k = int(np.argmin(speeds))
         # refine the minimum of |B'| by golden-section search around the coarse minimum
         a, b = ts[max(k - 1, 0)], ts[min(k + 1, len(ts) - 1)]
@@ -204,9 +199,11 @@ class Bezier(Segment):
                 a = c
         tmin = 0.5 * (a + b)
         if self._speed(tmin) < 1e-6 * chord:
+            t, x, y = (round(v, 9) + 0.0 for v in (tmin, *self._d(0, tmin)))  # + 0.0: no "-0"
             raise InvalidParameter(
-                "points", "a regular curve (B'(t) != 0); split it at the cusp into two segments",
-                f"derivative vanishing at t = {tmin:.6g}")
+                "points", "a regular curve (B'(t) != 0)",
+                f"derivative vanishing at t = {t:.6g}, point [{x:.6g}, {y:.6g}] "
+                "(a cusp: split the curve there into two segments)")
 
     def _arc(self, t0: float, t1: float) -> float:
         h = t1 - t0
@@ -322,9 +319,14 @@ class Path:
     """
 
     def __init__(self, segments: Sequence[Segment], continuity_tolerance: float = 1e-9):
-        if not segments:
-            raise InvalidParameter("path", "at least one segment", 0)
-        self.segments = tuple(segments)
+        items = check_array(segments, "segments", "an array of segments (Line, Arc, Bezier)")
+        if not items:
+            raise InvalidParameter("segments", "at least one segment", describe(items))
+        for i, seg in enumerate(items):
+            if not isinstance(seg, Segment):
+                raise InvalidParameter(f"segments[{i}]", "a segment (Line, Arc, Bezier)", describe(seg))
+        continuity_tolerance = _number(continuity_tolerance, "continuity_tolerance", ">= 0")
+        self.segments = tuple(items)
         starts, offsets, junctions = [], [], []
         s = 0.0
         prev_end_dir = None
@@ -336,8 +338,9 @@ class Path:
                                  seg.start[1] - self.segments[i - 1].end[1])
                 if gap > continuity_tolerance:
                     raise InvalidParameter(
-                        f"path[{i}]", f"a start at the previous segment's end {list(self.segments[i - 1].end)}",
-                        f"{list(seg.start)} ({gap:.3g} m away)")
+                        f"segments[{i}]",
+                        f"a start at the previous segment's end {describe(list(self.segments[i - 1].end))}",
+                        f"{describe(list(seg.start))} ({gap:.3g} m away)")
                 target = nearest_equivalent(seg.start_direction, prev_end_dir)
                 offset = target - seg.start_direction
                 junctions.append(Junction(s, i, target - prev_end_dir))

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-from .errors import InvalidParameter
+from .errors import InvalidParameter, check_bool, check_number, check_points, describe
 
 
 @dataclass(frozen=True)
@@ -29,17 +29,10 @@ class Robot:
     wheel_reversal: bool = True
 
     def __post_init__(self) -> None:
-        wheels = _wheels(self.wheels)
-        object.__setattr__(self, "wheels", wheels)
+        object.__setattr__(self, "wheels", _wheels(self.wheels))
         for name in ("wheel_radius", "max_drive_speed", "max_steer_rate"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise InvalidParameter(name, "a number", value)
-            if not math.isfinite(value) or value <= 0.0:
-                raise InvalidParameter(name, "a finite number > 0", value)
-            object.__setattr__(self, name, float(value))
-        if not isinstance(self.wheel_reversal, bool):
-            raise InvalidParameter("wheel_reversal", "true or false", self.wheel_reversal)
+            object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
+        object.__setattr__(self, "wheel_reversal", check_bool(self.wheel_reversal, "wheel_reversal"))
 
     @property
     def n_wheels(self) -> int:
@@ -73,27 +66,13 @@ class Robot:
 
 
 def _wheels(value: Sequence[Sequence[float]]) -> tuple[tuple[float, float], ...]:
-    try:
-        items = list(value)
-    except TypeError:
-        raise InvalidParameter("wheels", "a list of [x, y] pairs", value) from None
-    out = []
-    for i, w in enumerate(items):
-        if isinstance(w, (str, bytes)):
-            raise InvalidParameter(f"wheels[{i}]", "a pair of numbers [x, y]", w)
-        try:
-            pair = list(w)
-        except TypeError:
-            raise InvalidParameter(f"wheels[{i}]", "a pair of numbers [x, y]", w) from None
-        if len(pair) != 2 or any(isinstance(c, bool) or not isinstance(c, (int, float)) for c in pair):
-            raise InvalidParameter(f"wheels[{i}]", "a pair of numbers [x, y]", w)
-        if not all(math.isfinite(c) for c in pair):
-            raise InvalidParameter(f"wheels[{i}]", "finite numbers", w)
-        out.append((float(pair[0]), float(pair[1])))
+    """At least 2 distinct wheel positions [m], as a tuple of (x, y) float pairs."""
+    out = check_points(value, "wheels")
     if len(out) < 2:
-        raise InvalidParameter("wheels", "at least 2 wheels", len(out))
+        raise InvalidParameter("wheels", "at least 2 wheels", f"{len(out)} wheel{'' if len(out) == 1 else 's'}")
     for i in range(len(out)):
         for j in range(i):
             if math.hypot(out[i][0] - out[j][0], out[i][1] - out[j][1]) < 1e-9:
-                raise InvalidParameter(f"wheels[{i}]", f"a position distinct from wheels[{j}]", list(out[i]))
+                raise InvalidParameter(f"wheels[{i}]", f"a position distinct from wheels[{j}]",
+                                       describe(list(out[i])))
     return tuple(out)

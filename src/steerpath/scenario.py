@@ -1,17 +1,22 @@
 """Scenario files: TOML -> validated objects, and back (INTERFACE.md "Scenario file").
 
 A scenario names a robot, a path of one or more segments, a desired heading profile
-theta_d(s), an optional start pose, controller gains and simulation settings. Units are
-SI (m, rad, s), frames REP-103 (x forward, y left, angles counter-clockwise).
+theta_d(s), an optional start pose, controller gains, simulation settings and optional
+faults (the ``[faults]`` table, :class:`~steerpath.faults.Faults`). Units are SI (m, rad,
+s), frames REP-103 (x forward, y left, angles counter-clockwise).
 
 Validation is strict: unknown keys (with the nearest valid key suggested), missing keys,
 wrong types (a boolean is not a number), NaN/inf and out-of-range values are refused with
 a :class:`ScenarioError` whose one-line message names the file and the key path, e.g.
 ``robot.max_drive_speed``, ``path[2].radius`` (0-based index of the ``[[path]]`` table),
-``heading.to``, ``controller.k2``, ``start.pose``, ``sim.dt``. This module checks the
-structure and the types; the range and geometry rules are those of the core constructors
-(:class:`~steerpath.robot.Robot`, :class:`~steerpath.follower.Gains`, the segments and
-:class:`~steerpath.paths.Path`), whose errors are re-raised under the key path.
+``heading.to``, ``controller.k2``, ``start.pose``, ``sim.dt``, ``faults.pose_jumps[0]``.
+This module checks the structure (tables, required and unknown keys); the values are
+checked by the core constructors (:class:`~steerpath.robot.Robot`, the segments,
+:class:`~steerpath.paths.Path`, the heading profiles, :class:`~steerpath.follower.Gains`,
+:class:`~steerpath.faults.Faults`) with the shared checks of :mod:`steerpath.errors`, and
+their errors are re-raised under the key path, so a file and the Python API word the same
+mistake alike. (Gains and Faults check ranges only, so the types of ``[controller]`` and
+``[faults]`` values are checked here.)
 
 Path building: the first segment starts at its ``from`` (default [0, 0]); a first arc also
 takes ``direction``, its start tangent angle [rad] (default 0). Every later segment starts
@@ -29,7 +34,9 @@ Repeated ``from`` / ``direction`` keys of later segments carry no information, s
 normalised :attr:`Scenario.spec` leaves them out, and later segments are built from the
 previous end exactly. The spec holds every default filled in (first segment ``from`` and
 ``direction``, ``robot.wheel_reversal``, the tangent heading ``offset``, ``controller``,
-``sim`` and ``name``) with all numbers as floats; ``start`` is absent when not given.
+``sim`` and ``name``) with all numbers as floats (but ``faults.seed``); ``start`` and
+``faults`` are absent when not given. A given ``faults`` holds every default filled in
+(``dt_min`` / ``dt_max`` only when given) and the pose jumps in time order.
 """
 
 from __future__ import annotations
@@ -42,7 +49,9 @@ from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 from typing import Any, Callable
 
-from .errors import InvalidParameter
+from .errors import (POINT, InvalidParameter, check_array, check_integer, check_number, check_numbers,
+                     check_point, describe)
+from .faults import Faults
 from .follower import Gains
 from .geometry import Pose2d, wrap_angle
 from .heading import (ConstantHeading, HeadingProfile, LinearHeading, SmoothstepHeading,
@@ -54,8 +63,9 @@ from .robot import Robot
 CONTINUITY_TOLERANCE = 1e-9
 
 _MISSING = object()
+_MISSING_TEXT = "no value (required key missing)"
 
-_TOP_KEYS = ("name", "robot", "path", "heading", "start", "controller", "sim")
+_TOP_KEYS = ("name", "robot", "path", "heading", "start", "controller", "sim", "faults")
 _ROBOT_KEYS = ("wheels", "wheel_radius", "max_drive_speed", "max_steer_rate", "wheel_reversal")
 _SEGMENT_KEYS = {
     "line": ("type", "from", "to"),
@@ -70,6 +80,11 @@ _HEADING_KEYS = {
 }
 _CONTROLLER_DEFAULTS = {"k1": 1.0, "k2": 0.5, "k3": 1.0, "epsilon": 0.05}
 _SIM_DEFAULTS = {"dt": 0.01, "t_max": 600.0}
+_FAULT_KEYS = ("position_noise", "heading_noise", "actuator_lag", "dt_min", "dt_max",
+               "pose_jumps", "invalid_poses", "seed")
+_POSE = "[x, y, theta] (three finite numbers)"
+_JUMP = "[t, dx, dy, dtheta] (four finite numbers)"
+_SPAN = "[t_start, t_end] (two finite numbers)"
 
 
 # -- errors -------------------------------------------------------------------
@@ -88,8 +103,7 @@ class ScenarioError(InvalidParameter):
         self.args = (str(self),)
 
     def __str__(self) -> str:
-        body = self.message if self.message is not None else (
-            f"expected {self.expected}, found {self.found if isinstance(self.found, str) else _show(self.found)}")
+        body = self.message if self.message is not None else self.detail
         return f"{self.source}: {self.key}: {body}" if self.key else f"{self.source}: {body}"
 
     def __reduce__(self):
@@ -101,44 +115,6 @@ class ScenarioError(InvalidParameter):
         return ScenarioError(self.source, key, self.expected, self.found, self.message)
 
 
-def _show(value: object) -> str:
-    """A short TOML-like description of a value found in a file."""
-    if value is _MISSING:
-        return "no value (required key missing)"
-    if isinstance(value, str):
-        return f"{_toml_string(value)} (a string)"
-    if isinstance(value, bool):
-        return f"{str(value).lower()} (a boolean)"
-    if isinstance(value, float):
-        return _toml_float(value) if math.isfinite(value) else str(value)
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, dict):
-        return "a table"
-    if isinstance(value, (list, tuple)):
-        inner = ", ".join(_show(v) if isinstance(v, (list, tuple)) else _show_plain(v) for v in value)
-        return f"[{inner}]"
-    return f"{value} (a {type(value).__name__})"
-
-
-def _show_plain(value: object) -> str:
-    if isinstance(value, str):
-        return _toml_string(value)
-    if isinstance(value, bool):
-        return str(value).lower()
-    if isinstance(value, dict):
-        return "{...}"
-    return _show(value)
-
-
-def _float(value: int | float) -> float:
-    """float(value), with an integer too large for a float read as +-inf (refused later)."""
-    try:
-        return float(value)
-    except OverflowError:
-        return math.inf if value > 0 else -math.inf
-
-
 class _Context:
     """Error factory for one source."""
 
@@ -146,12 +122,25 @@ class _Context:
         self.source = source
 
     def error(self, key: str, expected: str, found: object) -> ScenarioError:
-        return ScenarioError(self.source, key, expected, _show(found))
+        """``found`` is the value found in the file, or :data:`_MISSING`."""
+        return ScenarioError(self.source, key, expected, _MISSING_TEXT if found is _MISSING else describe(found))
 
-    def wrap(self, err: InvalidParameter, prefix: str | None) -> ScenarioError:
-        key = err.within(prefix).key if prefix else err.key
-        found = err.found if isinstance(err.found, str) else _show(err.found)
-        return ScenarioError(self.source, key, err.expected, found)
+    def wrap(self, err: InvalidParameter, prefix: str | None, rename: dict[str, str] | None = None
+             ) -> ScenarioError:
+        """``err`` (of a constructor) under the key path ``prefix``; ``rename`` maps the
+        constructor's parameter names to the file's keys (e.g. ``end`` -> ``to``)."""
+        if isinstance(err, ScenarioError):
+            return err
+        key = (rename or {}).get(err.key, err.key)
+        key = InvalidParameter(key, "", "").within(prefix).key if prefix else key
+        return ScenarioError(self.source, key, err.expected, err.found_text)
+
+    def build(self, prefix: str | None, make: Callable[[], Any], rename: dict[str, str] | None = None):
+        """``make()``, with an :class:`InvalidParameter` re-raised under ``prefix``."""
+        try:
+            return make()
+        except InvalidParameter as err:
+            raise self.wrap(err, prefix, rename) from None
 
     def table(self, value: object, key: str, allowed: tuple[str, ...], what: str) -> dict:
         """``value`` as a table whose keys are all in ``allowed``."""
@@ -166,25 +155,11 @@ class _Context:
                                     message=f"unknown key ({hint})")
         return value
 
-    def number(self, table: dict, key: str, path: str, expected: str, default: object = _MISSING) -> float:
-        """A number (int or float, not bool) at ``table[key]``; finiteness is left to the caller."""
-        value = table.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error(path, expected, value)
-        return _float(value)
-
-    def finite_positive(self, table: dict, key: str, path: str, unit: str, default: object = _MISSING) -> float:
-        v = self.number(table, key, path, f"a number > 0 [{unit}]", default)
-        if not math.isfinite(v) or v <= 0.0:
-            raise self.error(path, f"a finite number > 0 [{unit}]", v)
-        return v
-
-    def numbers(self, value: object, path: str, count: int, expected: str) -> list[float]:
-        """A list of ``count`` numbers (finiteness left to the caller)."""
-        if (not isinstance(value, (list, tuple)) or len(value) != count
-                or any(isinstance(c, bool) or not isinstance(c, (int, float)) for c in value)):
-            raise self.error(path, expected, value)
-        return [_float(c) for c in value]
+    def require(self, table: dict, key: str, path: str, expected: str) -> Any:
+        """``table[key]``, refused as missing when absent."""
+        if key not in table:
+            raise self.error(path, expected, _MISSING)
+        return table[key]
 
 
 # -- parsing ------------------------------------------------------------------
@@ -231,71 +206,58 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
     if not isinstance(name, str):
         raise ctx.error("name", "a string", name)
 
-    robot, robot_spec = _robot(ctx, data.get("robot", _MISSING))
-    path, path_spec = _path(ctx, data.get("path", _MISSING))
-    heading, heading_spec = _heading(ctx, data.get("heading", _MISSING), path)
+    robot, robot_spec = _robot(ctx, ctx.require(data, "robot", "robot", "a table [robot]"))
+    path, path_spec = _path(ctx, ctx.require(data, "path", "path", "one or more [[path]] tables"))
+    heading, heading_spec = _heading(ctx, ctx.require(data, "heading", "heading", "a table [heading]"), path)
 
     spec: dict[str, Any] = {"name": name, "robot": robot_spec, "path": path_spec, "heading": heading_spec}
     start = None
     if "start" in data:
         t = ctx.table(data["start"], "start", ("pose",), "[start]")
-        pose = ctx.numbers(t.get("pose", _MISSING), "start.pose", 3, "[x, y, theta] (three numbers)")
-        if not all(math.isfinite(c) for c in pose):
-            raise ctx.error("start.pose", "finite numbers [x, y, theta]", pose)
+        pose = ctx.build("start", lambda: check_numbers(ctx.require(t, "pose", "start.pose", _POSE),
+                                                        "pose", 3, _POSE))
         start = Pose2d(*pose)
         spec["start"] = {"pose": pose}
 
     t = ctx.table(data.get("controller", {}), "controller", tuple(_CONTROLLER_DEFAULTS), "[controller]")
-    k = {key: ctx.number(t, key, f"controller.{key}", "a number", default)
-         for key, default in _CONTROLLER_DEFAULTS.items()}
-    try:
-        gains = Gains(along_track=k["k1"], approach_sine=k["k2"], heading=k["k3"], boundary_layer=k["epsilon"])
-    except InvalidParameter as err:
-        raise ctx.wrap(err, "controller") from None
-    spec["controller"] = k
+    # Gains (follower.py) checks the ranges; the types are checked here because Gains does
+    # not describe e.g. a string as one (drop this once Gains uses errors.check_number)
+    k = {key: ctx.build("controller", lambda key=key, d=d: check_number(t.get(key, d), key))
+         for key, d in _CONTROLLER_DEFAULTS.items()}
+    gains = ctx.build("controller", lambda: Gains(along_track=k["k1"], approach_sine=k["k2"],
+                                                  heading=k["k3"], boundary_layer=k["epsilon"]))
+    spec["controller"] = {"k1": gains.along_track, "k2": gains.approach_sine, "k3": gains.heading,
+                          "epsilon": gains.boundary_layer}
 
     t = ctx.table(data.get("sim", {}), "sim", tuple(_SIM_DEFAULTS), "[sim]")
-    dt = ctx.finite_positive(t, "dt", "sim.dt", "s", _SIM_DEFAULTS["dt"])
-    t_max = ctx.finite_positive(t, "t_max", "sim.t_max", "s", _SIM_DEFAULTS["t_max"])
+    dt, t_max = (ctx.build("sim", lambda key=key, d=d: check_number(t.get(key, d), key, "> 0"))
+                 for key, d in _SIM_DEFAULTS.items())
     spec["sim"] = {"dt": dt, "t_max": t_max}
 
-    return Scenario(name, robot, path, heading, gains, start, dt, t_max, spec)
+    faults = None
+    if "faults" in data:
+        faults, spec["faults"] = _faults(ctx, data["faults"])
+
+    return Scenario(name, robot, path, heading, gains, start, dt, t_max, spec, faults)
 
 
 def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
     t = ctx.table(value, "robot", _ROBOT_KEYS, "[robot]")
-    wheels = t.get("wheels", _MISSING)
-    if not isinstance(wheels, (list, tuple)):
-        raise ctx.error("robot.wheels", "an array of [x, y] pairs [m]", wheels)
-    for i, w in enumerate(wheels):
-        ctx.numbers(w, f"robot.wheels[{i}]", 2, "a pair of numbers [x, y] [m]")
-    args = {}
-    for key, unit in (("wheel_radius", "m"), ("max_drive_speed", "m/s"), ("max_steer_rate", "rad/s")):
-        args[key] = ctx.number(t, key, f"robot.{key}", f"a number > 0 [{unit}]")
-    reversal = t.get("wheel_reversal", True)
-    if not isinstance(reversal, bool):
-        raise ctx.error("robot.wheel_reversal", "true or false", reversal)
-    try:
-        robot = Robot(wheels=wheels, wheel_reversal=reversal, **args)
-    except InvalidParameter as err:
-        raise ctx.wrap(err, "robot") from None
+    args = {"wheels": ctx.require(t, "wheels", "robot.wheels", "an array of [x, y] pairs")}
+    for key in ("wheel_radius", "max_drive_speed", "max_steer_rate"):
+        args[key] = ctx.require(t, key, f"robot.{key}", "a finite number > 0")
+    robot = ctx.build("robot", lambda: Robot(wheel_reversal=t.get("wheel_reversal", True), **args))
     spec = {"wheels": [list(w) for w in robot.wheels], "wheel_radius": robot.wheel_radius,
             "max_drive_speed": robot.max_drive_speed, "max_steer_rate": robot.max_steer_rate,
             "wheel_reversal": robot.wheel_reversal}
     return robot, spec
 
 
-def _point(ctx: _Context, value: object, path: str) -> list[float]:
-    return ctx.numbers(value, path, 2, "a pair of numbers [x, y] [m]")
-
-
 def _path(ctx: _Context, value: object) -> tuple[Path, list[dict]]:
-    if value is _MISSING:
-        raise ctx.error("path", "one or more [[path]] tables", value)
     if not isinstance(value, (list, tuple)):
         raise ctx.error("path", "an array of tables [[path]]", value)
     if not value:
-        raise ctx.error("path", "at least one [[path]] segment", "an empty array")
+        raise ctx.error("path", "at least one [[path]] segment", [])
     segments: list[Segment] = []
     specs: list[dict] = []
     for i, item in enumerate(value):
@@ -303,80 +265,74 @@ def _path(ctx: _Context, value: object) -> tuple[Path, list[dict]]:
         if not isinstance(item, dict):
             raise ctx.error(key, "a table [[path]]", item)
         kind = item.get("type", _MISSING)
-        if kind not in _SEGMENT_KEYS:
+        if not isinstance(kind, str) or kind not in _SEGMENT_KEYS:
             raise ctx.error(f"{key}.type", 'one of "line", "arc", "bezier"', kind)
         ctx.table(item, key, _SEGMENT_KEYS[kind], f"[[path]] of type {kind}")
-        prev = segments[-1] if segments else None
-        try:
-            seg, spec = _segment(ctx, kind, item, key, prev)
-        except InvalidParameter as err:
-            if isinstance(err, ScenarioError):
-                raise
-            raise ctx.wrap(err, key) from None
+        seg, spec = _segment(ctx, kind, item, key, segments[-1] if segments else None)
         segments.append(seg)
         specs.append(spec)
+
+    def rename(err: InvalidParameter) -> InvalidParameter:
+        # the only rule Path adds: a later segment starts where the previous one ends;
+        # for the segments built here only a later Bezier's first point can break it
+        m = re.fullmatch(r"segments\[(\d+)\]", err.key)
+        if not m:
+            return err
+        i = int(m.group(1))
+        return InvalidParameter(f"[{i}]" + (".points[0]" if specs[i]["type"] == "bezier" else ""),
+                                err.expected, err.found)
+
     try:
         path = Path(segments, CONTINUITY_TOLERANCE)
     except InvalidParameter as err:
-        # the only rule Path adds: a later segment starts where the previous one ends;
-        # for the segments built here only a later Bezier's first point can break it
-        m = re.fullmatch(r"path\[(\d+)\]", err.key)
-        key = f"{err.key}.points[0]" if m and specs[int(m.group(1))]["type"] == "bezier" else err.key
-        raise ScenarioError(ctx.source, key, err.expected, err.found) from None
+        raise ctx.wrap(rename(err), "path") from None
     return path, specs
 
 
 def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | None) -> tuple[Segment, dict]:
+    """One [[path]] table -> segment and its spec. The constructors check the values;
+    their errors are re-raised under ``key`` with their parameter names as file keys."""
+    rename = {"start": "from", "end": "to"}
     if kind == "bezier":
-        points = item.get("points", _MISSING)
-        if not isinstance(points, (list, tuple)):
-            raise ctx.error(f"{key}.points", "an array of [x, y] control points [m]", points)
-        pts = [_point(ctx, p, f"{key}.points[{j}]") for j, p in enumerate(points)]
-        return Bezier(pts), {"type": "bezier", "points": pts}
+        points = ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs")
+        seg = ctx.build(key, lambda: Bezier(points), rename)
+        return seg, {"type": "bezier", "points": [list(p) for p in seg.points]}
 
-    start = None
-    if "from" in item:
-        start = _point(ctx, item["from"], f"{key}.from")
-    if prev is not None:
-        end = list(prev.end)
-        if start is not None:
-            if not all(math.isfinite(c) for c in start):
-                raise ctx.error(f"{key}.from", "finite numbers", start)
-            gap = math.hypot(start[0] - end[0], start[1] - end[1])
+    start: object = [0.0, 0.0]
+    if prev is None:
+        start = item.get("from", start)
+    else:
+        start = list(prev.end)
+        if "from" in item:  # accepted only when it repeats the previous end
+            given = ctx.build(key, lambda: check_point(item["from"], "from"))
+            gap = math.hypot(given[0] - start[0], given[1] - start[1])
             if gap > CONTINUITY_TOLERANCE:
-                raise ScenarioError(ctx.source, f"{key}.from", f"the previous segment's end {_show(end)}",
-                                    f"{_show(start)} ({gap:.3g} m away)")
-        start = end
-    elif start is None:
-        start = [0.0, 0.0]
+                raise ScenarioError(ctx.source, f"{key}.from", f"the previous segment's end {describe(start)}",
+                                    f"{describe(list(given))} ({gap:.3g} m away)")
 
     if kind == "line":
-        to = _point(ctx, item.get("to", _MISSING), f"{key}.to")
-        try:
-            seg = Line(start, to)
-        except InvalidParameter as err:  # Line names its points start / end
-            raise ctx.wrap(InvalidParameter({"start": "from", "end": "to"}.get(err.key, err.key),
-                                            err.expected, err.found), key) from None
+        to = ctx.require(item, "to", f"{key}.to", POINT)
+        seg = ctx.build(key, lambda: Line(start, to), rename)
         spec = {"type": "line", "from": list(seg.start), "to": list(seg.end)}
         if prev is not None:
             del spec["from"]
         return seg, spec
 
     # arc
-    radius = ctx.number(item, "radius", f"{key}.radius", "a number > 0 [m]")
-    angle = ctx.number(item, "angle", f"{key}.angle", "a number != 0 [rad] (the signed turning angle)")
+    radius = ctx.require(item, "radius", f"{key}.radius", "a finite number > 0")
+    angle = ctx.require(item, "angle", f"{key}.angle", "a finite number != 0")
     if prev is None:
-        direction = ctx.number(item, "direction", f"{key}.direction", "a number [rad]", 0.0)
+        direction = item.get("direction", 0.0)
     else:
         direction = prev.end_direction
-        if "direction" in item:
-            given = ctx.number(item, "direction", f"{key}.direction", "a number [rad]")
-            if not (math.isfinite(given) and abs(wrap_angle(given - direction)) <= CONTINUITY_TOLERANCE):
+        if "direction" in item:  # accepted only when it repeats the previous end direction
+            given = ctx.build(key, lambda: check_number(item["direction"], "direction"))
+            if abs(wrap_angle(given - direction)) > CONTINUITY_TOLERANCE:
                 raise ScenarioError(
                     ctx.source, f"{key}.direction",
                     f"the previous segment's end direction {wrap_angle(direction)!r} "
-                    "(a later arc continues tangentially; leave direction out)", _show(given))
-    seg = Arc(start, direction, radius, angle)
+                    "(a later arc continues tangentially; leave direction out)", describe(item["direction"]))
+    seg = ctx.build(key, lambda: Arc(start, direction, radius, angle), rename)
     spec = {"type": "arc", "from": list(seg.start), "direction": seg.direction,
             "radius": seg.radius, "angle": seg.angle}
     if prev is not None:
@@ -388,24 +344,51 @@ def _heading(ctx: _Context, value: object, path: Path) -> tuple[HeadingProfile, 
     if not isinstance(value, dict):
         raise ctx.error("heading", "a table [heading]", value)
     kind = value.get("type", _MISSING)
-    if kind not in _HEADING_KEYS:
+    if not isinstance(kind, str) or kind not in _HEADING_KEYS:
         raise ctx.error("heading.type", 'one of "constant", "linear", "smoothstep", "tangent"', kind)
     ctx.table(value, "heading", _HEADING_KEYS[kind], f"[heading] of type {kind}")
-    try:
-        if kind == "constant":
-            v = ctx.number(value, "value", "heading.value", "a number [rad]")
-            return ConstantHeading(v), {"type": kind, "value": v}
-        if kind == "tangent":
-            offset = ctx.number(value, "offset", "heading.offset", "a number [rad]", 0.0)
-            return TangentHeading(path, offset), {"type": kind, "offset": offset}
-        a = ctx.number(value, "from", "heading.from", "a number [rad]")
-        b = ctx.number(value, "to", "heading.to", "a number [rad]")
-        cls = LinearHeading if kind == "linear" else SmoothstepHeading
-        return cls(a, b, path.length), {"type": kind, "from": a, "to": b}
-    except InvalidParameter as err:
-        if isinstance(err, ScenarioError):
-            raise
-        raise ctx.wrap(err, "heading") from None
+    rename = {"start": "from", "end": "to"}
+    if kind == "constant":
+        v = ctx.require(value, "value", "heading.value", "a finite number")
+        h = ctx.build("heading", lambda: ConstantHeading(v))
+        return h, {"type": kind, "value": h.value}
+    if kind == "tangent":
+        h = ctx.build("heading", lambda: TangentHeading(path, value.get("offset", 0.0)))
+        return h, {"type": kind, "offset": h.offset}
+    a = ctx.require(value, "from", "heading.from", "a finite number")
+    b = ctx.require(value, "to", "heading.to", "a finite number")
+    cls = LinearHeading if kind == "linear" else SmoothstepHeading
+    h = ctx.build("heading", lambda: cls(a, b, path.length), rename)
+    return h, {"type": kind, "from": h.start, "to": h.end}
+
+
+def _faults(ctx: _Context, value: object) -> tuple[Faults, dict]:
+    """The optional [faults] table -> Faults and its spec (defaults filled in; dt_min and
+    dt_max only when given)."""
+    t = ctx.table(value, "faults", _FAULT_KEYS, "[faults]")
+    # Faults (faults.py) checks the ranges; the types are checked here because Faults
+    # does not describe e.g. a string as one (drop this once Faults uses errors.check_*)
+    args: dict[str, Any] = {}
+    for key in ("position_noise", "heading_noise", "actuator_lag", "dt_min", "dt_max"):
+        if key in t:
+            args[key] = ctx.build("faults", lambda key=key: check_number(t[key], key))
+    for key, count, what in (("pose_jumps", 4, _JUMP), ("invalid_poses", 2, _SPAN)):
+        if key in t:
+            items = ctx.build("faults", lambda key=key, what=what: check_array(t[key], key, f"an array of {what}"))
+            args[key] = tuple(ctx.build("faults", lambda i=i, v=v, key=key, count=count, what=what:
+                                        tuple(check_numbers(v, f"{key}[{i}]", count, what)))
+                              for i, v in enumerate(items))
+    if "seed" in t:
+        args["seed"] = ctx.build("faults", lambda: check_integer(t["seed"], "seed"))
+    faults = ctx.build("faults", lambda: Faults(**args))
+    spec: dict[str, Any] = {"position_noise": faults.position_noise, "heading_noise": faults.heading_noise,
+                            "actuator_lag": faults.actuator_lag}
+    if faults.dt_min is not None:
+        spec["dt_min"], spec["dt_max"] = faults.dt_min, faults.dt_max
+    spec["pose_jumps"] = [[float(v) for v in j] for j in faults.pose_jumps]
+    spec["invalid_poses"] = [[float(v) for v in span] for span in faults.invalid_poses]
+    spec["seed"] = faults.seed
+    return faults, spec
 
 
 # -- the scenario ---------------------------------------------------------------
@@ -417,7 +400,8 @@ class Scenario:
     filled in, numbers as floats); two scenarios are equal when their specs are.
 
     dt: control period [s]; t_max: simulated time limit [s]; start: pose of Q in the
-    world frame, or None for the path start with theta_d(0).
+    world frame, or None for the path start with theta_d(0); faults: the ``[faults]``
+    table, or None when the file has none.
     """
 
     name: str
@@ -429,6 +413,7 @@ class Scenario:
     dt: float = field(compare=False)
     t_max: float = field(compare=False)
     spec: dict = field(repr=False)
+    faults: Faults | None = field(default=None, compare=False)
 
     def __hash__(self) -> int:
         return hash(self.to_toml())
@@ -445,7 +430,7 @@ class Scenario:
 
         return simulate(self.robot, self.path, self.heading, self.gains, self.start,
                         self.dt, self.t_max, self.name, progress, recorder=recorder,
-                        faults=getattr(self, "faults", None))
+                        faults=self.faults)
 
 
 # -- writing --------------------------------------------------------------------
@@ -497,7 +482,7 @@ def spec_to_toml(spec: dict) -> str:
     for seg in spec["path"]:
         lines += _toml_table("[[path]]", seg) + [""]
     lines += _toml_table("[heading]", spec["heading"]) + [""]
-    for section in ("start", "controller", "sim"):
+    for section in ("start", "controller", "sim", "faults"):
         if section in spec:
             lines += _toml_table(f"[{section}]", spec[section]) + [""]
     return "\n".join(lines[:-1]) + "\n"
