@@ -12,7 +12,6 @@ import time
 import numpy as np
 import pytest
 
-import steerpath
 from steerpath import (Bezier, ConstantHeading, Gains, Line, Path, Pose2d, Robot, SimulationResult,
                        SmoothstepHeading, simulate)
 from steerpath import plots

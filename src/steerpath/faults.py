@@ -23,8 +23,12 @@ import random
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from .errors import InvalidParameter
+from .errors import InvalidParameter, check_array, check_integer, check_number, check_numbers
 from .geometry import Pose2d
+
+
+_JUMP = "[t, dx, dy, dtheta] (four finite numbers)"
+_SPAN = "[t_start, t_end] (two finite numbers)"
 
 
 class PoseJump(NamedTuple):
@@ -34,14 +38,6 @@ class PoseJump(NamedTuple):
     dx: float
     dy: float
     dtheta: float
-
-
-def _check(name: str, value, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InvalidParameter(name, "a finite number", value)
-    if value < 0 or (positive and value == 0):
-        raise InvalidParameter(name, "a number > 0" if positive else "a number >= 0", value)
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -59,46 +55,31 @@ class Faults:
 
     def __post_init__(self) -> None:
         for name in ("position_noise", "heading_noise", "actuator_lag"):
-            object.__setattr__(self, name, _check(name, getattr(self, name)))
+            object.__setattr__(self, name, check_number(getattr(self, name), name, ">= 0"))
         if (self.dt_min is None) != (self.dt_max is None):
             raise InvalidParameter("dt_min" if self.dt_min is None else "dt_max",
                                    "dt_min and dt_max given together", "only one of them")
         if self.dt_min is not None:
-            lo, hi = _check("dt_min", self.dt_min, True), _check("dt_max", self.dt_max, True)
+            lo, hi = check_number(self.dt_min, "dt_min", "> 0"), check_number(self.dt_max, "dt_max", "> 0")
             if hi < lo:
                 raise InvalidParameter("dt_max", f"a number >= dt_min = {lo}", hi)
             object.__setattr__(self, "dt_min", lo)
             object.__setattr__(self, "dt_max", hi)
         jumps = []
-        for i, j in enumerate(self.pose_jumps):
-            try:
-                vals = [_check(f"pose_jumps[{i}]", v) if k == 0 else _signed(f"pose_jumps[{i}]", v)
-                        for k, v in enumerate(j)]
-            except TypeError:
-                raise InvalidParameter(f"pose_jumps[{i}]", "[t, dx, dy, dtheta]", j) from None
-            if len(vals) != 4:
-                raise InvalidParameter(f"pose_jumps[{i}]", "[t, dx, dy, dtheta]", list(j))
-            jumps.append(PoseJump(*vals))
+        for i, j in enumerate(check_array(self.pose_jumps, "pose_jumps", f"an array of {_JUMP}")):
+            t, dx, dy, dth = check_numbers(j, f"pose_jumps[{i}]", 4, _JUMP)
+            if t < 0.0:
+                raise InvalidParameter(f"pose_jumps[{i}]", "a time t >= 0", t)
+            jumps.append(PoseJump(t, dx, dy, dth))
         object.__setattr__(self, "pose_jumps", tuple(sorted(jumps)))
         spans = []
-        for i, span in enumerate(self.invalid_poses):
-            try:
-                a, b = (_check(f"invalid_poses[{i}]", v) for v in span)
-            except (TypeError, ValueError):
-                raise InvalidParameter(f"invalid_poses[{i}]", "[t_start, t_end] with 0 <= t_start <= t_end",
-                                       span) from None
-            if b < a:
-                raise InvalidParameter(f"invalid_poses[{i}]", "t_end >= t_start", list(span))
+        for i, span in enumerate(check_array(self.invalid_poses, "invalid_poses", f"an array of {_SPAN}")):
+            a, b = check_numbers(span, f"invalid_poses[{i}]", 2, _SPAN)
+            if not 0.0 <= a <= b:
+                raise InvalidParameter(f"invalid_poses[{i}]", "0 <= t_start <= t_end", [a, b])
             spans.append((a, b))
         object.__setattr__(self, "invalid_poses", tuple(spans))
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
-            raise InvalidParameter("seed", "an integer", self.seed)
-
-
-def _signed(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InvalidParameter(name, "finite numbers", value)
-    return float(value)
+        object.__setattr__(self, "seed", check_integer(self.seed, "seed"))
 
 
 class FaultInjector:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
 from .bounds import ActuatorBound, UnitRates, robot_bounds
-from .errors import InvalidParameter
+from .errors import InvalidParameter, check_number
 from .geometry import Pose2d, Twist2d, WheelState, wrap_angle
 from .heading import HeadingProfile, HeadingSample
 from .kinematics import nearest_wheel_direction
@@ -56,17 +56,9 @@ class Gains:
     boundary_layer: float = 0.05
 
     def __post_init__(self) -> None:
-        checks = (("along_track", "k1", lambda v: v > 0, "a number > 0"),
-                  ("approach_sine", "k2", lambda v: 0 < v <= 1, "a number in (0, 1]"),
-                  ("heading", "k3", lambda v: v > 0, "a number > 0"),
-                  ("boundary_layer", "epsilon", lambda v: v > 0, "a number > 0"))
-        for name, symbol, ok, expected in checks:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise InvalidParameter(symbol, "a finite number", value)
-            if not ok(value):
-                raise InvalidParameter(symbol, expected, value)
-            object.__setattr__(self, name, float(value))
+        for name, symbol, rule in (("along_track", "k1", "> 0"), ("approach_sine", "k2", "in (0, 1]"),
+                                   ("heading", "k3", "> 0"), ("boundary_layer", "epsilon", "> 0")):
+            object.__setattr__(self, name, check_number(getattr(self, name), symbol, rule))
 
 
 class TrackingErrors(NamedTuple):

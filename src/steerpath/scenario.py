@@ -15,8 +15,7 @@ checked by the core constructors (:class:`~steerpath.robot.Robot`, the segments,
 :class:`~steerpath.paths.Path`, the heading profiles, :class:`~steerpath.follower.Gains`,
 :class:`~steerpath.faults.Faults`) with the shared checks of :mod:`steerpath.errors`, and
 their errors are re-raised under the key path, so a file and the Python API word the same
-mistake alike. (Gains and Faults check ranges only, so the types of ``[controller]`` and
-``[faults]`` values are checked here.)
+mistake alike.
 
 Path building: the first segment starts at its ``from`` (default [0, 0]); a first arc also
 takes ``direction``, its start tangent angle [rad] (default 0). Every later segment starts
@@ -49,8 +48,7 @@ from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 from typing import Any, Callable
 
-from .errors import (POINT, InvalidParameter, check_array, check_integer, check_number, check_numbers,
-                     check_point, describe)
+from .errors import POINT, InvalidParameter, check_number, check_numbers, check_point, describe
 from .faults import Faults
 from .follower import Gains
 from .geometry import Pose2d, wrap_angle
@@ -83,8 +81,6 @@ _SIM_DEFAULTS = {"dt": 0.01, "t_max": 600.0}
 _FAULT_KEYS = ("position_noise", "heading_noise", "actuator_lag", "dt_min", "dt_max",
                "pose_jumps", "invalid_poses", "seed")
 _POSE = "[x, y, theta] (three finite numbers)"
-_JUMP = "[t, dx, dy, dtheta] (four finite numbers)"
-_SPAN = "[t_start, t_end] (two finite numbers)"
 
 
 # -- errors -------------------------------------------------------------------
@@ -220,10 +216,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
         spec["start"] = {"pose": pose}
 
     t = ctx.table(data.get("controller", {}), "controller", tuple(_CONTROLLER_DEFAULTS), "[controller]")
-    # Gains (follower.py) checks the ranges; the types are checked here because Gains does
-    # not describe e.g. a string as one (drop this once Gains uses errors.check_number)
-    k = {key: ctx.build("controller", lambda key=key, d=d: check_number(t.get(key, d), key))
-         for key, d in _CONTROLLER_DEFAULTS.items()}
+    k = {key: t.get(key, d) for key, d in _CONTROLLER_DEFAULTS.items()}
     gains = ctx.build("controller", lambda: Gains(along_track=k["k1"], approach_sine=k["k2"],
                                                   heading=k["k3"], boundary_layer=k["epsilon"]))
     spec["controller"] = {"k1": gains.along_track, "k2": gains.approach_sine, "k3": gains.heading,
@@ -366,21 +359,7 @@ def _faults(ctx: _Context, value: object) -> tuple[Faults, dict]:
     """The optional [faults] table -> Faults and its spec (defaults filled in; dt_min and
     dt_max only when given)."""
     t = ctx.table(value, "faults", _FAULT_KEYS, "[faults]")
-    # Faults (faults.py) checks the ranges; the types are checked here because Faults
-    # does not describe e.g. a string as one (drop this once Faults uses errors.check_*)
-    args: dict[str, Any] = {}
-    for key in ("position_noise", "heading_noise", "actuator_lag", "dt_min", "dt_max"):
-        if key in t:
-            args[key] = ctx.build("faults", lambda key=key: check_number(t[key], key))
-    for key, count, what in (("pose_jumps", 4, _JUMP), ("invalid_poses", 2, _SPAN)):
-        if key in t:
-            items = ctx.build("faults", lambda key=key, what=what: check_array(t[key], key, f"an array of {what}"))
-            args[key] = tuple(ctx.build("faults", lambda i=i, v=v, key=key, count=count, what=what:
-                                        tuple(check_numbers(v, f"{key}[{i}]", count, what)))
-                              for i, v in enumerate(items))
-    if "seed" in t:
-        args["seed"] = ctx.build("faults", lambda: check_integer(t["seed"], "seed"))
-    faults = ctx.build("faults", lambda: Faults(**args))
+    faults = ctx.build("faults", lambda: Faults(**t))
     spec: dict[str, Any] = {"position_noise": faults.position_noise, "heading_noise": faults.heading_noise,
                             "actuator_lag": faults.actuator_lag}
     if faults.dt_min is not None:
