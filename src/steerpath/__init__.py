@@ -7,6 +7,7 @@ counter-clockwise).
 
 from .bounds import ActuatorBound, DriveSpeedBound, SteerRateBound, UnitRates
 from .errors import InvalidParameter
+from .faults import Faults
 from .follower import Gains, Mode, PathFollower, TrackingErrors, WheelCommands
 from .geometry import Pose2d, Twist2d, WheelState
 from .heading import ConstantHeading, LinearHeading, SmoothstepHeading, TangentHeading
@@ -19,7 +20,7 @@ from .sim import SimulationResult, simulate
 __version__ = "0.1.0"
 
 __all__ = [
-    "ActuatorBound", "Arc", "Bezier", "ConstantHeading", "DriveSpeedBound", "ForwardKinematics",
+    "ActuatorBound", "Arc", "Bezier", "ConstantHeading", "DriveSpeedBound", "Faults", "ForwardKinematics",
     "Gains", "InvalidParameter", "KinematicPlant", "Line", "LinearHeading", "Mode", "Path",
     "PathFollower", "PlantState", "Pose2d", "Robot", "SimulationResult", "SmoothstepHeading",
     "SteerRateBound", "TangentHeading", "TrackingErrors", "Twist2d", "UnitRates", "WheelCommands",
