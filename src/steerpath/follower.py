@@ -353,29 +353,7 @@ class PathFollower:
         v = self._admissible(unit)
         crossing = False
         if self.look_ahead and v > 0.0:
-            # look ahead over the period: the actuator rates per unit v change along the way,
-            # so bound their mean over the period, not only their value at its start. Their
-            # change per metre comes from the last period, or (first period, or after a stop)
-            # from the rates at the state the period would end in.
-            # A period that crosses a kink (a junction, where the rates jump with the curvature,
-            # or a jump of theta_d'') also bounds the rates by the state it ends in.
-            # kinks: segment boundaries and jumps of theta_d'' (except the stop it lands on)
-            k = bisect.bisect_right(self._kinks, s)
-            crossing = (k < len(self._kinks) and self._kinks[k] < s + terms.progress * v * dt
-                        and self._kinks[k] < self._stops[self._stop_index][0])
-            if self._last_unit is not None and not crossing:
-                other, distance = self._last_unit            # rates `distance` metres behind
-            else:
-                other, distance = self._probe(pose, terms, v, dt), -v * dt   # ... or ahead
-            half = 0.5 * v * dt / distance
-            unit = UnitRates([max(0.0, d + half * (d - p)) for d, p in zip(rates.drive, other.drive)],
-                             [r + half * (r - p) for r, p in zip(rates.steer, other.steer)])
-            v_mean = self._admissible(unit)
-            if not crossing and v_mean < (1.0 - FAST_CHANGE) * v:
-                # the rates grow fast (the ICR nears a wheel): extrapolation is not to be
-                # trusted that far, so bound the state the period ends in as well
-                other, crossing = self._probe(pose, terms, v, dt), True
-            v = min(v, v_mean, self._admissible(other) if crossing else v)
+            unit, v, crossing = self._look_ahead(pose, terms, rates, v, dt)
         if self.catch_up and prev is not None and v > 0.0:
             v = self._catch_up(v, angles, prev, unit.steer, dt)
         ks = terms.progress
@@ -425,6 +403,35 @@ class PathFollower:
             want = (a - p) / dt + v * r
             rates.append(cap if want > cap else -cap if want < -cap else want)
         return tuple(prev), speeds, tuple(rates)
+
+    def _look_ahead(self, pose: Pose2d, terms: ControlTerms, rates: WheelRates, v: float, dt: float):
+        """Bound the actuator rates over the coming period, not only at its start.
+
+        The rates per unit v change along the way; their mean over the period is
+        extrapolated from their change per metre over the last period. The state the period
+        ends in is evaluated instead (and bounded too) in the first period and after a stop,
+        in a period that crosses a kink (a segment boundary, where the rates jump with the
+        curvature, or a jump of theta_d''), and where the extrapolation lowers v by more
+        than FAST_CHANGE (the ICR nearing a wheel). Returns the mean rates, the speed and
+        whether the period crosses a kink (then the next period does not extrapolate)."""
+        s = self._s
+        k = bisect.bisect_right(self._kinks, s)
+        crossing = (k < len(self._kinks) and self._kinks[k] < s + terms.progress * v * dt
+                    and self._kinks[k] < self._stops[self._stop_index][0])
+        probed = crossing or self._last_unit is None
+        for _ in range(2):
+            if probed:
+                other, distance = self._probe(pose, terms, v, dt), -v * dt   # rates ahead
+            else:
+                other, distance = self._last_unit                             # ... or behind
+            half = 0.5 * v * dt / distance
+            unit = UnitRates([max(0.0, d + half * (d - p)) for d, p in zip(rates.drive, other.drive)],
+                             [r + half * (r - p) for r, p in zip(rates.steer, other.steer)])
+            v_mean = self._admissible(unit)
+            if probed or v_mean >= (1.0 - FAST_CHANGE) * v:
+                break
+            probed = True
+        return unit, min(v, v_mean, self._admissible(other) if probed else v), crossing
 
     def _probe(self, pose: Pose2d, terms: ControlTerms, v: float, dt: float) -> WheelRates:
         """The wheel rates per unit v at the state one period at speed v ahead."""
