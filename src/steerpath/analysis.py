@@ -6,7 +6,11 @@ import numpy as np
 
 
 def contact_points(robot, x, y, theta) -> np.ndarray:
-    """World positions of every steering axis, shape (rows, n, 2), for pose arrays."""
+    """World positions [m] of every steering axis, shape (rows, n, 2), for pose arrays.
+
+    ``robot``: a :class:`~steerpath.robot.Robot` (its ``wheels``, body frame). ``x``, ``y``
+    [m], ``theta`` [rad]: arrays of world poses of the reference point, one per row.
+    """
     lx = np.array([w[0] for w in robot.wheels])
     ly = np.array([w[1] for w in robot.wheels])
     c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
@@ -15,7 +19,8 @@ def contact_points(robot, x, y, theta) -> np.ndarray:
 
 def measured_rates(robot, t, x, y, theta, min_motion: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
     """Wheel ground speeds [m/s] per period and steering rates [rad/s] between periods,
-    by finite differences of poses (x, y, theta) at times t.
+    by finite differences of poses (x, y, theta) [m, m, rad] at times t [s] (arrays, one
+    entry per logged row) of ``robot`` (its ``wheels`` and ``max_drive_speed``).
 
     Speed: |r_i(t_k+1) - r_i(t_k)| / (t_k+1 - t_k). Steering angle over a period: the
     direction of that displacement in the body frame at the mid-period heading, modulo pi
@@ -41,7 +46,10 @@ def measured_rates(robot, t, x, y, theta, min_motion: float = 1e-3) -> tuple[np.
 
 
 def pose_measured_rates(result, min_motion: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`measured_rates` of a :class:`~steerpath.sim.SimulationResult`'s logged poses."""
+    """:func:`measured_rates` of a :class:`~steerpath.sim.SimulationResult`'s logged poses.
+
+    ``result``: the finished run; ``min_motion``: as in :func:`measured_rates` [-].
+    """
     d = result.data
     return measured_rates(result.robot, d[:, 0], d[:, 1], d[:, 2], d[:, 3], min_motion)
 
@@ -58,5 +66,7 @@ def peak_ratios(robot, rows: np.ndarray) -> dict:
 
 
 def measured_bound_ratios(result) -> dict:
-    """Largest pose-measured drive-speed and steering-rate ratios over a run's logged poses."""
+    """Largest pose-measured drive-speed and steering-rate ratios to the bounds [-] over the
+    logged poses of ``result`` (a :class:`~steerpath.sim.SimulationResult`), as
+    :func:`peak_ratios`."""
     return peak_ratios(result.robot, result.data)

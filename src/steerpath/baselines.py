@@ -37,7 +37,11 @@ from .robot import Robot
 
 def desaturate_wheel_speeds(states: Sequence[WheelState], max_speed: float) -> tuple[WheelState, ...]:
     """Scale every wheel speed by max_speed / max|speed_i| when that is below 1 (WPILib's
-    ``desaturateWheelSpeeds``); returns new states, the input is untouched."""
+    ``desaturateWheelSpeeds``); returns new states, the input is untouched.
+
+    ``states``: per wheel, the (angle [rad], signed speed [m/s]) set-points; ``max_speed``:
+    the drive bound [m/s].
+    """
     top = max(abs(st.speed) for st in states)
     if top <= max_speed:
         return tuple(states)
@@ -46,8 +50,9 @@ def desaturate_wheel_speeds(states: Sequence[WheelState], max_speed: float) -> t
 
 
 def optimize_state(state: WheelState, current_angle: float) -> WheelState:
-    """WPILib's ``SwerveModuleState.optimize``: when the set-point is more than pi/2 from
-    ``current_angle`` [rad], drive backwards at angle + pi instead. The angle returned is the
+    """WPILib's ``SwerveModuleState.optimize``: when the set-point ``state`` (angle [rad],
+    signed speed [m/s], body frame) is more than pi/2 from the wheel's ``current_angle``
+    [rad], drive backwards at angle + pi instead. The angle returned is the
     equivalent nearest ``current_angle`` (WPILib wraps it to (-pi, pi]; steerpath keeps its
     angles continuous)."""
     angle, sign = nearest_wheel_direction(state.angle, current_angle, True)
@@ -97,7 +102,11 @@ class _WpilibSwerve:
 
 
 def swerve_backend(wheels, prefer_wpimath: bool = True):
-    """WPILib's kinematics for 4 wheels when robotpy-wpimath is importable, else steerpath's."""
+    """WPILib's kinematics for 4 wheels when robotpy-wpimath is importable, else steerpath's.
+
+    ``wheels``: the steering-axis positions (x, y) [m] in the body frame; ``prefer_wpimath``:
+    False always uses steerpath's own code.
+    """
     if prefer_wpimath and len(wheels) == 4:
         try:
             return _WpilibSwerve(wheels)
@@ -109,15 +118,26 @@ def swerve_backend(wheels, prefer_wpimath: bool = True):
 def constant_speed(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
                    ds: float = 1e-3) -> PathFollower:
     """The steerpath follower at the largest constant base speed that keeps every bound on
-    the zero-error path (the minimum of the lower-bound profile v*(s))."""
+    the zero-error path (the minimum of the lower-bound profile v*(s)).
+
+    ``robot``, ``path``, ``heading``, ``gains``: as :class:`~steerpath.follower.PathFollower`.
+    ``ds``: the arc-length step [m] of the lower-bound profile the speed is taken from.
+    """
     v = lower_bound(robot, path, heading, ds).min_speed
     return PathFollower(robot, path, heading, gains, bounds=[BaseSpeedBound(v)], look_ahead=False,
                         catch_up=False)
 
 
 class DesaturateFollower(PathFollower):
-    """WPILib-style drive-only desaturation (see the module docstring). ``nominal_speed``
-    [m/s] is the chassis speed asked for before desaturation (default max_drive_speed)."""
+    """WPILib-style drive-only desaturation (see the module docstring).
+
+    robot, path, heading, gains: as :class:`~steerpath.follower.PathFollower` (the same
+    feedback: errors, approach angle, heading law).
+    nominal_speed: the chassis speed [m/s] asked for before desaturation (default the
+        robot's max_drive_speed).
+    prefer_wpimath: use WPILib's ``SwerveDrive4Kinematics`` for a 4-wheel robot when
+        robotpy-wpimath is installed (default); False always uses steerpath's kinematics.
+    """
 
     def __init__(self, robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
                  nominal_speed: float | None = None, prefer_wpimath: bool = True):
@@ -142,7 +162,10 @@ class DesaturateFollower(PathFollower):
 
 class SlewLimitedFollower(DesaturateFollower):
     """Greedy steering slew limit: the desaturated module states, with each angle set-point
-    moved by at most max_steer_rate * dt per period towards its target; speeds kept."""
+    moved by at most max_steer_rate * dt per period towards its target; speeds kept.
+
+    Arguments as :class:`DesaturateFollower`.
+    """
 
     def _setpoints(self, terms, pose, angles, signs, unit, v, dt):
         states = self._module_states(terms, pose)

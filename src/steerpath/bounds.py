@@ -29,7 +29,10 @@ class ActuatorBound(Protocol):
     (``math.inf`` when this bound sets no limit). ``rates`` is a :class:`UnitRates` or any
     object with the same ``drive`` and ``steer`` sequences."""
 
-    def max_base_speed(self, rates: UnitRates) -> float: ...
+    def max_base_speed(self, rates: UnitRates) -> float:
+        """The largest base speed v [m/s] this bound admits at the state whose actuator
+        rates per unit v are ``rates`` (``math.inf``: no limit)."""
+        ...
 
 
 class DriveSpeedBound:
@@ -39,6 +42,7 @@ class DriveSpeedBound:
         self.limit = float(limit)
 
     def max_base_speed(self, rates: UnitRates) -> float:
+        """limit / max_i sqrt(D_i) [m/s] over ``rates.drive`` (inf when no wheel rolls)."""
         worst = max(rates.drive)
         return self.limit / worst if worst > 0.0 else math.inf
 
@@ -53,6 +57,7 @@ class SteerRateBound:
         self.limit = float(limit)
 
     def max_base_speed(self, rates: UnitRates) -> float:
+        """limit / max_i |N_i / D_i| [m/s] over ``rates.steer`` (inf when no wheel steers)."""
         worst = max(map(abs, rates.steer))
         return self.limit / worst if worst > 0.0 else math.inf
 
@@ -67,6 +72,7 @@ class BaseSpeedBound:
         self.limit = float(limit)
 
     def max_base_speed(self, rates: UnitRates) -> float:
+        """The limit [m/s], whatever the ``rates``."""
         return self.limit
 
     def __repr__(self) -> str:
@@ -79,5 +85,6 @@ def robot_bounds(robot) -> tuple[ActuatorBound, ...]:
 
 
 def admissible_speed(bounds: Sequence[ActuatorBound], rates: UnitRates) -> float:
-    """min over ``bounds`` of their candidate speeds [m/s]."""
+    """min over ``bounds`` of their candidate speeds [m/s] at the state whose actuator rates
+    per unit base speed are ``rates`` (a :class:`UnitRates`)."""
     return min(b.max_base_speed(rates) for b in bounds)

@@ -71,7 +71,8 @@ def _positive(text: str) -> float:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit status."""
+    """Entry point; returns the exit status. ``argv``: the command-line arguments without the
+    program name (default ``sys.argv[1:]``)."""
     args = _parser().parse_args(argv)
     from .scenario import ScenarioError, load_scenario
 

@@ -116,7 +116,8 @@ RULES: dict[str, Callable[[float], bool]] = {
 
 
 def is_number(value: object) -> bool:
-    """True for a real number (int, float, numpy scalar); False for a bool or a string."""
+    """True when ``value`` is a real number (int, float, numpy scalar); False for a bool or
+    a string."""
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
@@ -143,14 +144,16 @@ def check_number(value: object, key: str, rule: str = "") -> float:
 
 
 def check_integer(value: object, key: str) -> int:
-    """``value`` as an int, refused unless it is an integer (not a bool, not a float)."""
+    """``value`` as an int, refused unless it is an integer (not a bool, not a float);
+    ``key`` names it in the error."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
         raise InvalidParameter(key, "an integer", describe(value))
     return int(value)
 
 
 def check_bool(value: object, key: str) -> bool:
-    """``value`` as a bool, refused unless it is True or False (not 0 / 1, not a string)."""
+    """``value`` as a bool, refused unless it is True or False (not 0 / 1, not a string);
+    ``key`` names it in the error."""
     if not isinstance(value, (bool, np.bool_)):
         raise InvalidParameter(key, "a boolean (true or false)", describe(value))
     return bool(value)
@@ -165,7 +168,8 @@ def _is_array(value: object) -> bool:
 
 def check_array(value: object, key: str, expected: str) -> list:
     """``value`` as a list of its items, refused unless it is an array (a list, tuple,
-    numpy array or other non-string iterable that is not a mapping or a set)."""
+    numpy array or other non-string iterable that is not a mapping or a set). The error
+    names ``key`` and reads ``expected`` as its rule (e.g. ``"an array of [x, y] pairs"``)."""
     if _is_array(value):
         return list(value)
     if (isinstance(value, Iterable) and not isinstance(value, (str, bytes, bytearray, Mapping, Set))
@@ -176,7 +180,7 @@ def check_array(value: object, key: str, expected: str) -> list:
 
 def check_numbers(value: object, key: str, count: int, expected: str) -> list[float]:
     """``value`` as a list of ``count`` floats, refused unless it is an array of exactly
-    ``count`` finite numbers. ``expected`` describes it, e.g. ``"[x, y, theta] (three
+    ``count`` finite numbers. The error names ``key``; ``expected`` describes the rule, e.g. ``"[x, y, theta] (three
     finite numbers)"``."""
     if not _is_array(value):
         raise InvalidParameter(key, expected, describe(value))
@@ -195,13 +199,14 @@ POINT = "a pair of finite numbers [x, y]"
 
 def check_point(value: object, key: str) -> tuple[float, float]:
     """``value`` as an (x, y) tuple of floats, refused unless it is an array of two
-    finite numbers."""
+    finite numbers; ``key`` names it in the error."""
     x, y = check_numbers(value, key, 2, POINT)
     return (x, y)
 
 
 def check_points(value: object, key: str) -> list[tuple[float, float]]:
-    """An array of points: ``key`` for the array itself, ``key[i]`` for point i."""
+    """``value`` as a list of (x, y) tuples, refused unless it is an array of points. The
+    error names ``key`` for the array itself, ``key[i]`` for point i."""
     items = check_array(value, key, "an array of [x, y] pairs")
     return [check_point(p, f"{key}[{i}]") for i, p in enumerate(items)]
 

@@ -42,7 +42,18 @@ class PoseJump(NamedTuple):
 
 @dataclass(frozen=True)
 class Faults:
-    """Faults injected into a simulated run (see the module docstring)."""
+    """Faults injected into a simulated run (see the module docstring); all default to off.
+
+    position_noise: standard deviation [m] of the Gaussian noise on the measured x and y.
+    heading_noise: standard deviation [rad] of the noise on the measured heading.
+    actuator_lag: first-order time constant tau [s] of every actuator (0: none).
+    dt_min, dt_max: bounds [s] of the uniformly drawn control period (both or neither;
+        None: the run's fixed dt).
+    pose_jumps: :class:`PoseJump` ``(t, dx, dy, dtheta)`` [s, m, m, rad] displacements of
+        the true pose in the world frame (a relocalisation or kidnap).
+    invalid_poses: ``(t_start, t_end)`` [s] spans during which the measured pose is NaN.
+    seed: integer seed of the noise and jitter generator (repeatable runs).
+    """
 
     position_noise: float = 0.0
     heading_noise: float = 0.0
@@ -83,7 +94,10 @@ class Faults:
 
 
 class FaultInjector:
-    """Applies :class:`Faults` during one run: measured poses, periods, displacements."""
+    """Applies :class:`Faults` during one run: measured poses, periods, displacements.
+
+    faults: what to inject.  dt: the nominal control period [s], used when there is no jitter.
+    """
 
     def __init__(self, faults: Faults, dt: float):
         self.faults = faults
@@ -92,6 +106,7 @@ class FaultInjector:
         self._next_jump = 0
 
     def period(self) -> float:
+        """The next control period [s]: dt, or drawn uniformly from [dt_min, dt_max]."""
         f = self.faults
         return self.dt if f.dt_min is None else self._rng.uniform(f.dt_min, f.dt_max)
 

@@ -126,6 +126,7 @@ class ControlTerms(NamedTuple):
     progress: ks = s_dot / v.  yaw: kb = omega_b / v [rad/m].
     velocity_turn: kv = psi_v_dot / v [rad/m].  yaw_change: kb' = kb_dot / v [rad/m^2].
     velocity_direction: psi_v [rad].  approach_angle: sigma [rad].
+    errors: the :class:`TrackingErrors` at that state.
     """
 
     progress: float
@@ -138,7 +139,8 @@ class ControlTerms(NamedTuple):
 
 
 def control_terms(pose: Pose2d, frame: PathFrame, heading: HeadingSample, gains: Gains) -> ControlTerms:
-    """Errors and the per-metre control terms at ``pose`` against the target ``frame``."""
+    """Errors and the per-metre control terms at ``pose`` (world frame) against the target
+    ``frame``, with the desired ``heading`` sample there and the control ``gains``."""
     k1, k2, k3, eps = gains.along_track, gains.approach_sine, gains.heading, gains.boundary_layer
     psi_t, cc = frame.tangent_angle, frame.curvature
     c, sn = math.cos(psi_t), math.sin(psi_t)
@@ -165,8 +167,9 @@ def control_terms(pose: Pose2d, frame: PathFrame, heading: HeadingSample, gains:
 
 
 class WheelRates(NamedTuple):
-    """Per wheel at one state: body-frame velocity direction per unit v (w_i),
-    drive speed per unit v (sqrt D_i) and steering rate per unit v (N_i / D_i [rad/m])."""
+    """Per wheel at one state: ``directions``, the body-frame velocity direction per unit v
+    (w_i = (wx, wy)), ``drive``, the drive speed per unit v (sqrt D_i) and ``steer``, the
+    steering rate per unit v (N_i / D_i [rad/m])."""
 
     directions: Sequence[tuple[float, float]]
     drive: Sequence[float]
@@ -178,6 +181,9 @@ def wheel_rates(wheels: Sequence[tuple[float, float]], terms: ControlTerms, thet
 
     w_i = v_hat + kb J l_i, D_i = |w_i|^2, N_i = w_i . ((kv - kb) v_hat + kb' l_i).
     A wheel with D_i below SINGULAR_D sets no steering limit (rate 0).
+
+    ``wheels``: steering-axis positions l_i = (x, y) [m] in the body frame; ``terms``: the
+    :class:`ControlTerms` at the state; ``theta``: the body heading [rad] (world frame).
     """
     alpha = terms.velocity_direction - theta
     ca, sa = math.cos(alpha), math.sin(alpha)
@@ -288,7 +294,8 @@ class PathFollower:
         return None if self._angles is None else tuple(self._angles)
 
     def reset(self, s: float = 0.0, wheel_angles: Sequence[float] | None = None) -> None:
-        """Restart the virtual target at ``s`` [m], optionally with known wheel angles."""
+        """Restart the virtual target at ``s`` [m], optionally with known ``wheel_angles``
+        [rad] (body frame; None: taken from the first command)."""
         if not (math.isfinite(s) and 0.0 <= s <= self.path.length):
             raise InvalidParameter("s", f"a number in [0, {self.path.length}]", s)
         self._s = self._floor = float(s)
@@ -302,7 +309,9 @@ class PathFollower:
 
     # -- the control step -------------------------------------------------
     def target(self, pose: Pose2d, segment: int | None = None) -> tuple[PathFrame, HeadingSample, ControlTerms]:
-        """Path frame, desired heading and control terms at the current target for ``pose``."""
+        """Path frame, desired heading and control terms at the current target for ``pose``;
+        ``segment``: the index of the path segment to evaluate it on (default: the current
+        one, which matters at a junction)."""
         seg = self._segment if segment is None else segment
         frame = self.path.frame(self._s, seg)
         heading = self.heading.evaluate(self._heading_s(), frame)

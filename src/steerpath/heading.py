@@ -17,7 +17,8 @@ from .paths import Path, PathFrame
 
 
 class HeadingSample(NamedTuple):
-    """theta_d [rad], its first ``rate`` d/ds [rad/m] and second ``acceleration`` d2/ds2 [rad/m^2]."""
+    """The desired heading at one s: ``theta`` = theta_d [rad] (world frame, CCW), its first
+    ``rate`` d/ds [rad/m] and second ``acceleration`` d2/ds2 [rad/m^2]."""
 
     theta: float
     rate: float
@@ -41,10 +42,13 @@ class HeadingProfile:
     kinks: tuple[float, ...] = ()
 
     def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:  # pragma: no cover
+        """theta_d and its derivatives at arc length ``s`` [m]; ``frame``: the path frame
+        at s when the caller has it (only :class:`TangentHeading` needs it)."""
         raise NotImplementedError
 
     def samples(self, s) -> np.ndarray:
-        """Array form: shape (..., 3) of (theta_d, theta_d', theta_d'')."""
+        """Array form: shape (..., 3) of (theta_d, theta_d', theta_d'') at every arc length
+        in the array ``s`` [m]."""
         arr = np.asarray(s, dtype=float)
         return np.array([self.evaluate(v) for v in arr.ravel()], dtype=float).reshape(arr.shape + (3,))
 
@@ -56,6 +60,7 @@ class ConstantHeading(HeadingProfile):
         self.value = _finite(value, "value")
 
     def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
+        """(value, 0, 0) at every ``s`` [m]; ``frame`` is not used."""
         return HeadingSample(self.value, 0.0, 0.0)
 
     def __repr__(self) -> str:
@@ -96,6 +101,7 @@ class LinearHeading(_Blend):
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
+        """(length,) where theta_d' jumps to 0, or () when start == end."""
         return (self.length,) if self.start != self.end else ()
 
     @staticmethod
@@ -125,6 +131,8 @@ class TangentHeading(HeadingProfile):
         self.offset = _finite(offset, "offset")
 
     def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
+        """(psi_t + offset, Cc, Cc') at arc length ``s`` [m], from ``frame`` when given (it
+        must be the path's frame at s), else from the path."""
         f = self.path.frame(s) if frame is None else frame
         return HeadingSample(f.tangent_angle + self.offset, f.curvature, f.curvature_rate)
 

@@ -19,14 +19,19 @@ Wheels = Sequence[tuple[float, float]]
 
 
 def wheel_velocities(wheels: Wheels, twist: Twist2d) -> list[tuple[float, float]]:
-    """Body-frame ground velocity [m/s] of each steering axis: v + omega J l_i."""
+    """Body-frame ground velocity [m/s] of each steering axis: v + omega J l_i.
+
+    ``wheels``: the steering-axis positions l_i = (x, y) [m] in the body frame; ``twist``:
+    the body twist (vx, vy [m/s], omega [rad/s]) in the body frame.
+    """
     return [(twist.vx - twist.omega * ly, twist.vy + twist.omega * lx) for lx, ly in wheels]
 
 
 def inverse_kinematics(wheels: Wheels, twist: Twist2d,
                        previous: Sequence[float] | None = None,
                        reversal: bool = True) -> tuple[WheelState, ...]:
-    """Wheel states that realise ``twist`` (body frame).
+    """Wheel states that realise ``twist`` (body frame) for steering axes at ``wheels``
+    ((x, y) [m], body frame).
 
     Speeds are >= 0 unless ``reversal`` is on and ``previous`` angles are given:
     then each wheel takes whichever of phi, phi + pi is nearer its previous angle,
@@ -64,7 +69,8 @@ _TWO_PI, _HALF_PI = 2.0 * math.pi, 0.5 * math.pi
 
 
 class ForwardKinematics:
-    """Least-squares body twist from wheel states, for a fixed wheel layout.
+    """Least-squares body twist from wheel states, for a fixed wheel layout ``wheels``
+    (steering-axis positions l_i = (x, y) [m] in the body frame; at least 2 distinct).
 
     Solves min over (vx, vy, omega) of sum_i |v + omega J l_i - u_i|^2 with
     u_i = speed_i (cos angle_i, sin angle_i). The pseudo-inverse is precomputed.

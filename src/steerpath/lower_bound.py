@@ -49,6 +49,8 @@ class LowerBound:
         return float(self.speed.min())
 
     def to_dict(self) -> dict:
+        """The scalar results as JSON-ready numbers (lower_bound_time, length, ds, min_speed,
+        junction_time); the profile arrays are left out."""
         return {"lower_bound_time": self.time, "length": self.length, "ds": self.ds,
                 "min_speed": self.min_speed, "junction_time": self.junction_time}
 
@@ -157,7 +159,11 @@ def _junction_time(robot: Robot, left, right, period: float) -> float:
 def closed_form_time(robot: Robot, path: Path, heading: HeadingProfile, ds: float = 1e-4) -> float:
     """The controller's speed selection (eqs. 12a, 12b, 13) integrated along the zero-error
     path, T = integral ds / v(s) by the midpoint rule, junction stops excluded. A second,
-    independent derivation of T* on smooth paths (see :func:`lower_bound`)."""
+    independent derivation of T* on smooth paths (see :func:`lower_bound`).
+
+    ``robot``: wheel layout and bounds; ``heading``: the desired heading profile; ``ds``: the
+    largest midpoint step [m]. Returns T [s].
+    """
     from .bounds import UnitRates, robot_bounds
     from .follower import Gains, control_terms, wheel_rates
     from .geometry import Pose2d

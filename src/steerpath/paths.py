@@ -59,6 +59,7 @@ class Segment:
     end_direction: float
 
     def local(self, u: float) -> PathFrame:  # pragma: no cover - interface
+        """The frame (world frame) at arc length ``u`` [m] in [0, length] from the start."""
         raise NotImplementedError
 
 
@@ -77,6 +78,7 @@ class Line(Segment):
         self.start_direction = self.end_direction = math.atan2(dy, dx)
 
     def local(self, u: float) -> PathFrame:
+        """The frame at arc length ``u`` [m] from ``start``: constant tangent, zero curvature."""
         return PathFrame(self.start[0] + u * self._ux, self.start[1] + u * self._uy,
                          self.start_direction, 0.0, 0.0)
 
@@ -104,6 +106,8 @@ class Arc(Segment):
         self.end = self.local(self.length)[:2]
 
     def local(self, u: float) -> PathFrame:
+        """The frame at arc length ``u`` [m] from ``start``: psi_t = direction + Cc u,
+        Cc = +-1/radius (> 0 turning left), dCc/ds = 0."""
         psi = self.start_direction + self._k * u
         r = 1.0 / self._k
         x = self.start[0] + r * (math.sin(psi) - math.sin(self.start_direction))
@@ -264,6 +268,8 @@ class Bezier(Segment):
                 + (-2 * x3 + 3 * x2) * t1 + (x3 - x2) * m1)
 
     def local(self, u: float) -> PathFrame:
+        """The frame at arc length ``u`` [m] from the first control point, through the
+        Hermite table u -> t (see the class docstring)."""
         h = self._h
         k = min(max(int(u / h), 0), self._nodes - 1)
         x = u / h - k
@@ -384,7 +390,8 @@ class Path:
         raise ValueError(f"order: expected 0, 1 or 2, found {order!r}")
 
     def frames(self, s) -> np.ndarray:
-        """Array form of :meth:`frame`: shape (..., 5) of (x, y, psi_t, Cc, Cc')."""
+        """Array form of :meth:`frame`: shape (..., 5) of (x, y, psi_t, Cc, Cc') at every arc
+        length in the array ``s`` [m]."""
         arr = np.asarray(s, dtype=float)
         out = np.array([self.frame(v) for v in arr.ravel()], dtype=float).reshape(arr.shape + (5,))
         return out
@@ -403,10 +410,12 @@ class Path:
 
     @property
     def start_direction(self) -> float:
+        """Tangent angle psi_t [rad] (world frame, CCW from x) at s = 0."""
         return self.segments[0].start_direction
 
     @property
     def end(self) -> Point:
+        """The last point (x, y) [m] of the path, in the world frame."""
         return self.segments[-1].end
 
     def __repr__(self) -> str:

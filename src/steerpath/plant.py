@@ -17,8 +17,13 @@ from .robot import Robot
 
 
 class PlantState(NamedTuple):
-    """Pose of Q in the world frame, each wheel's actual steering angle [rad] (body frame)
-    and, for a plant with actuator lag, each wheel's actual ground speed [m/s]."""
+    """The true state of the robot.
+
+    pose: pose of Q in the world frame.
+    wheel_angles: each wheel's actual steering angle [rad] (body frame, unwrapped).
+    wheel_speeds: for a plant with actuator lag, each wheel's actual signed ground speed
+        [m/s]; None (default) when unknown or unused.
+    """
 
     pose: Pose2d
     wheel_angles: tuple[float, ...]
@@ -26,7 +31,8 @@ class PlantState(NamedTuple):
 
 
 class KinematicPlant:
-    """Integrates one control period under a zero-order hold of ``WheelCommands``.
+    """Integrates one control period under a zero-order hold of ``WheelCommands`` for
+    ``robot`` (its wheel layout and actuator bounds).
 
     Each steering actuator servos to the commanded angle at the end of the period
     (angle + rate * dt), at most ``max_steer_rate``; each drive holds the commanded

@@ -45,7 +45,8 @@ _STOP_MODES = ((Mode.REORIENT, "tab:orange", "re-orienting (stopped)"),
 # --------------------------------------------------------------------------- helpers
 
 def new_figure(nrows: int = 1, sharex: bool = True) -> tuple["Figure", list["Axes"]]:
-    """A new Agg-backed figure (FIGSIZE, DPI, constrained layout) with ``nrows`` axes."""
+    """A new Agg-backed figure (FIGSIZE, DPI, constrained layout) with ``nrows`` axes stacked
+    vertically; ``sharex``: whether they share their x axis (default True)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -91,8 +92,9 @@ def _step_line(ax: "Axes", t: np.ndarray, y: np.ndarray, dt: float, **kw) -> Non
 
 
 def mode_intervals(result: "SimulationResult", mode: str) -> list[tuple[float, float]]:
-    """(start, end) times [s] of each run of consecutive rows in ``mode``; a row at t
-    covers [t, t + dt)."""
+    """(start, end) times [s] of each run of consecutive rows of ``result`` (a
+    :class:`~steerpath.sim.SimulationResult`) in ``mode`` (a :class:`~steerpath.follower.Mode`
+    string); a row at t covers [t, t + dt)."""
     t = result.column("t")
     flags = np.fromiter((m == mode for m in result.modes), dtype=bool, count=len(result.modes))
     if not flags.any():
@@ -104,7 +106,9 @@ def mode_intervals(result: "SimulationResult", mode: str) -> list[tuple[float, f
 
 
 def shade_stops(result: "SimulationResult", ax: "Axes") -> None:
-    """Shade the periods where the robot is stopped re-orienting or spot-turning."""
+    """Shade, on the time axes ``ax``, the periods of ``result`` (a
+    :class:`~steerpath.sim.SimulationResult`) where the robot is stopped re-orienting or
+    spot-turning."""
     for mode, colour, label in _STOP_MODES:
         spans = mode_intervals(result, mode)
         if spans:
@@ -136,7 +140,8 @@ def _wheel_series(result: "SimulationResult", ax: "Axes", name: str) -> None:
 
 def outline_times(duration: float, lo: int = 10, hi: int = 20) -> np.ndarray:
     """Times [s] at which to draw the robot's outline: 0, multiples of a round step
-    (1, 2 or 5 x 10^k s) chosen so that about ``lo``..``hi`` outlines appear, and the end."""
+    (1, 2 or 5 x 10^k s) chosen so that about ``lo``..``hi`` outlines appear over a run of
+    ``duration`` [s], and the end."""
     if duration <= 0.0:
         return np.array([0.0])
     step = None
@@ -171,7 +176,10 @@ def _path_samples(path, n: int = 600) -> np.ndarray:
 
 def plot_footprint(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
     """The desired path, the wheel traces, the robot's outline at round times (darker is
-    later, black at the end), the start offset and any junctions; equal aspect, world frame."""
+    later, black at the end), the start offset and any junctions; equal aspect, world frame.
+
+    ``result``: the finished :class:`~steerpath.sim.SimulationResult`; ``ax``: the matplotlib axes to draw on (default: a new figure).
+    """
     from matplotlib.collections import LineCollection
     from matplotlib.lines import Line2D
 
@@ -241,7 +249,10 @@ def plot_footprint(result: "SimulationResult", ax: "Axes | None" = None) -> "Axe
 
 
 def plot_steer_angles(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
-    """Each wheel's commanded steering angle phi_i [rad] (body frame, unwrapped) vs time."""
+    """Each wheel's commanded steering angle phi_i [rad] (body frame, unwrapped) vs time.
+
+    ``result``: the finished :class:`~steerpath.sim.SimulationResult`; ``ax``: the matplotlib axes to draw on (default: a new figure).
+    """
     ax = _axes(ax)
     shade_stops(result, ax)
     _wheel_series(result, ax, "phi")
@@ -254,7 +265,10 @@ def plot_steer_angles(result: "SimulationResult", ax: "Axes | None" = None) -> "
 
 
 def plot_steer_rates(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
-    """Each wheel's commanded steering rate [rad/s] vs time, with the +-max_steer_rate bound."""
+    """Each wheel's commanded steering rate [rad/s] vs time, with the +-max_steer_rate bound.
+
+    ``result``: the finished :class:`~steerpath.sim.SimulationResult`; ``ax``: the matplotlib axes to draw on (default: a new figure).
+    """
     ax = _axes(ax)
     shade_stops(result, ax)
     _wheel_series(result, ax, "steer_rate")
@@ -269,7 +283,10 @@ def plot_steer_rates(result: "SimulationResult", ax: "Axes | None" = None) -> "A
 
 def plot_drive_speeds(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
     """Each wheel's signed ground speed [m/s] vs time, with the +-max_drive_speed bound; the
-    right axis reads the drive motor's angular speed speed / wheel_radius [rad/s]."""
+    right axis reads the drive motor's angular speed speed / wheel_radius [rad/s].
+
+    ``result``: the finished :class:`~steerpath.sim.SimulationResult`; ``ax``: the matplotlib axes to draw on (default: a new figure).
+    """
     own = ax is None
     ax = _axes(ax)
     robot = result.robot
@@ -304,9 +321,11 @@ def plot_speed(result: "SimulationResult", ax: "Axes | None" = None,
                reference_axis: str = "s", reference_label: str = "reference v*") -> "Axes":
     """The commanded base speed v [m/s] vs time, stops shaded.
 
+    ``result``: the finished :class:`~steerpath.sim.SimulationResult`; ``ax``: the matplotlib axes to draw on (default: a new figure).
     ``reference`` is an optional profile to overlay, ``(x, v)`` with x either the path
     parameter s [m] (``reference_axis="s"``: drawn at the time the run's virtual target
     passed each s, i.e. v*(s(t))) or time t [s] (``reference_axis="t"``).
+    ``reference_label``: its legend entry.
     """
     ax = _axes(ax)
     t, v = result.column("t"), result.column("v")
@@ -342,7 +361,10 @@ def plot_speed(result: "SimulationResult", ax: "Axes | None" = None,
 
 def plot_speed_profile(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
     """The commanded base speed over the virtual target's s [m], against the zero-error
-    speed bound v*(s) of :mod:`steerpath.lower_bound` (the fastest admissible profile)."""
+    speed bound v*(s) of :mod:`steerpath.lower_bound` (the fastest admissible profile).
+
+    ``result``: the finished :class:`~steerpath.sim.SimulationResult`; ``ax``: the matplotlib axes to draw on (default: a new figure).
+    """
     ax = _axes(ax)
     lb = result.lower_bound
     idx = decimate_indices(lb.speed)
@@ -365,7 +387,8 @@ def plot_speed_profile(result: "SimulationResult", ax: "Axes | None" = None) -> 
 # --------------------------------------------------------------------------- files
 
 def make_figures(result: "SimulationResult") -> dict[str, "Figure"]:
-    """The four standard figures, keyed by their file names (:data:`FIGURE_NAMES`).
+    """The four standard figures of ``result`` (a :class:`~steerpath.sim.SimulationResult`),
+    keyed by their file names (:data:`FIGURE_NAMES`).
     ``steer_rates.png`` has two panels: steering angles above, steering rates below."""
     out = {"footprint.png": plot_footprint(result).figure}
     fig, (top, bottom) = new_figure(2)
@@ -395,8 +418,9 @@ def save_png(fig: "Figure", target) -> pathlib.Path:
 
 
 def write_figures(result: "SimulationResult", out_dir) -> list[pathlib.Path]:
-    """Write footprint.png, steer_rates.png, drive_speeds.png and speed.png into
-    ``out_dir`` (created if needed); returns their paths in that order."""
+    """Write footprint.png, steer_rates.png, drive_speeds.png and speed.png of ``result`` (a
+    :class:`~steerpath.sim.SimulationResult`) into ``out_dir`` (created if needed); returns
+    their paths in that order."""
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []

@@ -17,7 +17,8 @@ from typing import Iterator, TextIO
 @contextlib.contextmanager
 def atomic_open(path: str | os.PathLike, mode: str = "w") -> Iterator[TextIO]:
     """Open a temporary sibling of ``path`` for writing; rename it to ``path`` on
-    success, delete it on error."""
+    success, delete it on error. ``mode``: the :func:`open` mode, ``"w"`` (text, default)
+    or ``"wb"`` (binary)."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -35,7 +36,10 @@ def atomic_open(path: str | os.PathLike, mode: str = "w") -> Iterator[TextIO]:
 class StreamingLog:
     """log.csv written row by row while a run goes on: into a temporary sibling file,
     renamed to ``path`` by :meth:`finish` (also after an interruption, with every row
-    completed so far), deleted by :meth:`discard`. Memory stays flat however long the run."""
+    completed so far), deleted by :meth:`discard`. Memory stays flat however long the run.
+
+    path: the final file name.  columns: the header, written at once.
+    """
 
     def __init__(self, path: str | os.PathLike, columns: list[str]):
         self.path = Path(path)
@@ -45,10 +49,12 @@ class StreamingLog:
         self.rows = 0
 
     def write(self, row: list[float]) -> None:
+        """Append one ``row`` of numbers (one per column), floats as ``repr`` (exact)."""
         self._fh.write(",".join(map(repr, row)) + "\n")
         self.rows += 1
 
     def finish(self) -> Path:
+        """Flush, close and rename the file to its final path; returns that path."""
         self._fh.flush()
         os.fsync(self._fh.fileno())
         self._fh.close()
@@ -56,13 +62,15 @@ class StreamingLog:
         return self.path
 
     def discard(self) -> None:
+        """Close and delete the temporary file; nothing is left under the final path."""
         self._fh.close()
         with contextlib.suppress(FileNotFoundError):
             os.unlink(self._tmp)
 
 
 def write_log(result, path: str | os.PathLike) -> Path:
-    """log.csv: header, then one row per control period, floats as ``repr`` (exact)."""
+    """log.csv of ``result`` (a :class:`~steerpath.sim.SimulationResult`) at ``path``: header,
+    then one row per control period, floats as ``repr`` (exact). Returns the path."""
     path = Path(path)
     with atomic_open(path) as fh:
         fh.write(",".join(result.columns) + "\n")
@@ -72,7 +80,8 @@ def write_log(result, path: str | os.PathLike) -> Path:
 
 
 def write_json(data: dict, path: str | os.PathLike) -> Path:
-    """A JSON file, indented, keys in insertion order."""
+    """``data`` as a JSON file at ``path``, indented, keys in insertion order (NaN and inf
+    written as JavaScript's ``NaN``/``Infinity``). Returns the path."""
     path = Path(path)
     with atomic_open(path) as fh:
         json.dump(data, fh, indent=2, allow_nan=True)
@@ -81,6 +90,7 @@ def write_json(data: dict, path: str | os.PathLike) -> Path:
 
 
 def write_text(text: str, path: str | os.PathLike) -> Path:
+    """``text`` as a file at ``path`` (atomically, newlines unchanged). Returns the path."""
     path = Path(path)
     with atomic_open(path) as fh:
         fh.write(text)
@@ -89,7 +99,9 @@ def write_text(text: str, path: str | os.PathLike) -> Path:
 
 def write_outputs(result, scenario, out_dir: str | os.PathLike, figures: bool = True,
                   log: bool = True) -> list[Path]:
-    """The outputs of a run into ``out_dir`` (created if needed): log.csv (unless ``log`` is
+    """The outputs of a run (``result``, a :class:`~steerpath.sim.SimulationResult`, of
+    ``scenario``, a :class:`~steerpath.scenario.Scenario`) into ``out_dir`` (created if
+    needed): log.csv (unless ``log`` is
     False, e.g. when it was streamed), summary.json, scenario.toml and, with ``figures``, the
     four PNGs. Returns the paths written."""
     out = Path(out_dir)

@@ -36,6 +36,7 @@ class Robot:
 
     @property
     def n_wheels(self) -> int:
+        """The number of steered wheels."""
         return len(self.wheels)
 
     @property

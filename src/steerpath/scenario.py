@@ -180,7 +180,8 @@ def load_scenario(path) -> Scenario:
 
 
 def parse_scenario(text: str, source: str = "<string>", *, default_name: str = "scenario") -> Scenario:
-    """Validate the TOML scenario ``text``; ``source`` names it in error messages."""
+    """Validate the TOML scenario ``text``; ``source`` names it in error messages;
+    ``default_name`` is the scenario's name when the text has no ``name`` key."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -195,7 +196,8 @@ def parse_scenario(text: str, source: str = "<string>", *, default_name: str = "
 
 
 def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str = "scenario") -> Scenario:
-    """Validate a scenario given as the dict a TOML file loads to."""
+    """Validate a scenario given as ``data``, the dict a TOML file loads to; ``source``
+    names it in error messages; ``default_name`` is its name when ``data`` has no ``name``."""
     ctx = _Context(source)
     ctx.table(data, "", _TOP_KEYS, "(the scenario)")
     name = data.get("name", default_name)
@@ -378,7 +380,9 @@ class Scenario:
     or :func:`scenario_from_dict`. ``spec`` is the normalised scenario (every default
     filled in, numbers as floats); two scenarios are equal when their specs are.
 
-    dt: control period [s]; t_max: simulated time limit [s]; start: pose of Q in the
+    name: the scenario's name (outputs, figure titles).  robot: wheel layout and bounds.
+    path: the desired path.  heading: the desired heading profile.  gains: the controller
+    gains.  dt: control period [s]; t_max: simulated time limit [s]; start: pose of Q in the
     world frame, or None for the path start with theta_d(0); faults: the ``[faults]``
     table, or None when the file has none.
     """
@@ -404,6 +408,7 @@ class Scenario:
 
     def run(self, progress: Callable[[float, float], None] | None = None, recorder=None):
         """Simulate the closed loop (:func:`steerpath.sim.simulate`) -> SimulationResult.
+        ``progress``: called as ``progress(s, length)`` [m] about every 1000 steps.
         ``recorder``: a :class:`steerpath.sim.Recorder` to stream the rows into."""
         from .sim import simulate
 

@@ -34,7 +34,8 @@ def log_columns(n_wheels: int) -> list[str]:
 
 
 class Recorder:
-    """Collects a run's log rows as they come.
+    """Collects a run's log rows as they come, for ``robot`` (its wheel count and bounds
+    set the columns and the bound ratios).
 
     Every row goes to ``sink(row)`` when one is given (e.g. a streaming CSV writer), and
     into the run statistics at full resolution: the largest commanded and pose-measured
@@ -64,6 +65,8 @@ class Recorder:
         self._last_mode: str | None = None
 
     def add(self, row: list[float], mode: str) -> None:
+        """Record one log ``row`` (values in :func:`log_columns` order) and the row's
+        ``mode`` (a :class:`~steerpath.follower.Mode` string)."""
         if self.sink is not None:
             self.sink(row)
         if self.last is not None and self._last_mode in (Mode.REORIENT, Mode.SPOT_TURN):
@@ -115,7 +118,14 @@ class SimulationResult:
     last row is the final pose with the stopped command. ``modes`` is each row's
     :class:`~steerpath.follower.Mode`. For a long run recorded with ``max_rows``, ``data``
     holds every ``stride``-th row (the log file has them all); ``stats`` and the summary are
-    always computed from every row. ``complete`` is False for an interrupted run."""
+    always computed from every row. ``complete`` is False for an interrupted run.
+
+    robot, path, heading: what was run.  dt: the nominal control period [s].
+    reached_end: whether the virtual target reached the path end.  name: the run's name
+    (summary, figure titles).  wall_time: the run's computing time [s].  rows: the number
+    of rows recorded (all of them, also those ``data`` skips).  extra: further summary.json
+    entries, added after the standard ones.
+    """
 
     robot: Robot
     path: Path
@@ -134,6 +144,7 @@ class SimulationResult:
 
     @property
     def columns(self) -> list[str]:
+        """The log.csv header, :func:`log_columns` of the robot's wheel count."""
         return log_columns(self.robot.n_wheels)
 
     def column(self, name: str) -> np.ndarray:
@@ -141,7 +152,8 @@ class SimulationResult:
         return self.data[:, self.columns.index(name)]
 
     def wheel_columns(self, name: str) -> np.ndarray:
-        """The per-wheel columns ``phi``, ``speed`` or ``steer_rate``, shape (rows, n)."""
+        """The per-wheel columns of ``name`` ``"phi"`` [rad], ``"speed"`` [m/s] or
+        ``"steer_rate"`` [rad/s], shape (rows, n)."""
         n = self.robot.n_wheels
         start = len(BASE_COLUMNS) + ("phi", "speed", "steer_rate").index(name) * n
         return self.data[:, start:start + n]
@@ -156,6 +168,7 @@ class SimulationResult:
 
     @property
     def traversal_time(self) -> float:
+        """Time [s] of the last row: when the run stopped (at the path end if reached_end)."""
         return float(self.data[-1, 0])
 
     @property
@@ -210,6 +223,10 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
     """Run the closed loop from ``start`` (default: on the path start with theta_d(0))
     until the virtual target reaches the path end or ``t_max`` [s] runs out.
 
+    robot, path, heading, gains: as :class:`~steerpath.follower.PathFollower` (gains
+        default to :class:`~steerpath.follower.Gains`).
+    dt: the control period [s] (the nominal one under period jitter).
+    name: the run's name in the summary and the figure titles.
     progress: ``progress(s, length)`` is called about every 1000 steps.
     controller: replaces the default ``PathFollower(robot, path, heading, gains)``: any
         object with ``update(pose, dt) -> WheelCommands``, ``finished`` and ``path_parameter``.
@@ -262,7 +279,11 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
 def result_from(rec: Recorder, robot: Robot, path: Path, heading: HeadingProfile, dt: float,
                 reached_end: bool, name: str = "scenario", wall_time: float = 0.0,
                 complete: bool = True) -> SimulationResult:
-    """The :class:`SimulationResult` of what ``rec`` holds (also of an interrupted run)."""
+    """The :class:`SimulationResult` of what ``rec`` holds (also of an interrupted run).
+
+    robot, path, heading, dt, reached_end, name, wall_time, complete: stored as the
+    result's fields of those names (see :class:`SimulationResult`); ``rec`` is closed first.
+    """
     rec.close()
     n = robot.n_wheels
     data = np.array(rec.rows, dtype=float).reshape(len(rec.rows), len(BASE_COLUMNS) + 3 * n)
