@@ -11,6 +11,7 @@ import pytest
 from steerpath import (Arc, Bezier, ConstantHeading, Gains, Line, LinearHeading, Mode, Path,
                        PathFollower, Pose2d, Robot, SmoothstepHeading, TangentHeading, simulate)
 from steerpath.analysis import pose_measured_rates
+from steerpath.lower_bound import lower_bound
 
 IMORO = [[0.3275, 0.1675], [-0.3275, 0.1675], [-0.3275, -0.1675], [0.3275, -0.1675]]
 SINGULAR = [[0.4, 0.3], [-0.4, 0.3], [-0.4, -0.3], [0.4, -0.3]]
@@ -226,9 +227,11 @@ def test_smooth_junction_needs_no_stop():
     assert res.reached_end
     assert Mode.REORIENT not in res.modes
     assert_commanded_bounds(res)
-    # the target crosses the joint within a period: no one-period dip of v there
-    v = res.column("v")[1:-2]
-    assert np.all(v[1:-1] >= 0.9 * np.minimum(v[:-2], v[2:]))
+    # the period that reaches the joint ends on it (no period straddles the jump of the
+    # steering rates), but the robot never stops: the joint costs less than one period
+    assert np.all(res.column("v")[:-1] > 0)
+    t_star = lower_bound(res.robot, path, res.heading, ds=1e-4).time
+    assert res.traversal_time <= t_star * 1.001 + 2 * res.dt
 
 
 def test_target_waits_when_far_behind():

@@ -17,7 +17,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 HOUR_RUN = textwrap.dedent("""
-    import json, math, resource, sys
+    import json, math, os, sys
     from steerpath import Arc, Line, Path, Robot, SmoothstepHeading, simulate
     from steerpath.record import StreamingLog
     from steerpath.sim import Recorder, log_columns
@@ -33,8 +33,10 @@ HOUR_RUN = textwrap.dedent("""
     log = StreamingLog(sys.argv[1], log_columns(4))
     rec = Recorder(robot, sink=log.write, max_rows=keep)
     peaks = []
-    def progress(s, length):
-        peaks.append((s / length, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss))
+    page_kib = os.sysconf("SC_PAGE_SIZE") / 1024
+    def progress(s, length):  # resident memory now [KiB] (the peak, ru_maxrss, is inherited from the parent)
+        with open("/proc/self/statm") as fh:
+            peaks.append((s / length, int(fh.read().split()[1]) * page_kib))
     res = simulate(robot, path, heading, t_max=float(sys.argv[3]), recorder=rec, progress=progress)
     log.finish()
     s = res.summary()
@@ -55,10 +57,11 @@ def _hour(tmp_path, keep: str, t_max: float) -> dict:
 
 
 def _peak_growth(summary: dict, a: float) -> float:
-    """Growth [MB] of the peak resident memory from the fraction ``a`` of the run's
-    progress reports to its last one."""
-    peaks = [m for _, m in summary["peaks"]]
-    return (peaks[-1] - peaks[int(a * len(peaks))]) / 1024.0  # ru_maxrss is in KiB on Linux
+    """Growth [MB] of the largest resident memory seen from the fraction ``a`` of the run's
+    progress reports on, over the resident memory at that point."""
+    rss = [m for _, m in summary["peaks"]]
+    start = int(a * len(rss))
+    return (max(rss[start:]) - rss[start]) / 1024.0
 
 
 def test_one_hour_run_no_drift_flat_memory(tmp_path):

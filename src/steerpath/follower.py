@@ -15,7 +15,6 @@ actuator bound (so at least one actuator works at its limit).
 
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass
 from typing import NamedTuple, Sequence
@@ -246,7 +245,6 @@ class PathFollower:
         self._stop_index = 0
         self._next_segment = 0
         self._segment_end = [path.segment_start(k + 1) for k in range(len(path.segments) - 1)] + [math.inf]
-        self._kinks = sorted(set(self._segment_end[:-1]) | set(getattr(heading, "kinks", ())))
         self._s = 0.0
         self._floor = 0.0
         self._segment = 0
@@ -259,20 +257,15 @@ class PathFollower:
 
     def _plan_stops(self) -> list[tuple[float, int | None]]:
         """The places the target must land on exactly, in order, each with the segment that
-        follows it: every junction where the tangent, the desired heading or its rate jumps
-        and every breakpoint of the heading profile (there the wheel configuration can jump),
-        then the path end (segment None). Smooth junctions, where only the curvature
-        changes, are crossed without stopping."""
+        follows it: every segment boundary and every breakpoint or kink of the heading
+        profile, then the path end (segment None). No period straddles a place where the
+        wheel configuration (a corner, a jump of theta_d') or its rates (a jump of the
+        curvature or of theta_d'') can jump; where only the rates jump, the robot does not
+        stop, the period that reaches it is just shorter."""
         path, stops = self.path, []
         if self.stop_at_junctions:
-            for j in range(1, len(path.segments)):
-                s = path.segment_start(j)
-                left, right = path.frame(s, j - 1), path.frame(s, j)
-                h_l, h_r = self.heading.evaluate(s, left), self.heading.evaluate(math.nextafter(s, math.inf), right)
-                if (abs(right.tangent_angle - left.tangent_angle) > 1e-12
-                        or abs(h_r.theta - h_l.theta) > 1e-12 or abs(h_r.rate - h_l.rate) > 1e-9):
-                    stops.append((s, j))
-            for s in getattr(self.heading, "breakpoints", ()):
+            stops = [(path.segment_start(j), j) for j in range(1, len(path.segments))]
+            for s in (*getattr(self.heading, "breakpoints", ()), *getattr(self.heading, "kinks", ())):
                 if 0.0 < s < path.length and all(abs(s - t) > 1e-12 for t, _ in stops):
                     stops.append((s, path.segment_index(s)))
         return sorted(stops) + [(path.length, None)]
@@ -360,9 +353,8 @@ class PathFollower:
 
         unit = rates  # has .drive and .steer, as the bounds expect
         v = self._admissible(unit)
-        crossing = False
         if self.look_ahead and v > 0.0:
-            unit, v, crossing = self._look_ahead(pose, terms, rates, v, dt)
+            unit, v = self._look_ahead(pose, terms, rates, v, dt)
         if self.catch_up and prev is not None and v > 0.0:
             v = self._catch_up(v, angles, prev, unit.steer, dt)
         ks = terms.progress
@@ -379,8 +371,7 @@ class PathFollower:
                                 v * terms.yaw, s, terms.errors, Mode.TRACK)
         self._s = s_new
         self._angles = [a + r * dt for a, r in zip(angles, steer_rates)]
-        # the next period extrapolates from this one, unless this one crossed a kink
-        self._last_unit = (rates, v * dt) if v > 0.0 and not crossing else None
+        self._last_unit = (rates, v * dt) if v > 0.0 else None
         if landed:
             self._floor = stop
             self._stop_index += 1
@@ -418,16 +409,11 @@ class PathFollower:
 
         The rates per unit v change along the way; their mean over the period is
         extrapolated from their change per metre over the last period. The state the period
-        ends in is evaluated instead (and bounded too) in the first period and after a stop,
-        in a period that crosses a kink (a segment boundary, where the rates jump with the
-        curvature, or a jump of theta_d''), and where the extrapolation lowers v by more
-        than FAST_CHANGE (the ICR nearing a wheel). Returns the mean rates, the speed and
-        whether the period crosses a kink (then the next period does not extrapolate)."""
-        s = self._s
-        k = bisect.bisect_right(self._kinks, s)
-        crossing = (k < len(self._kinks) and self._kinks[k] < s + terms.progress * v * dt
-                    and self._kinks[k] < self._stops[self._stop_index][0])
-        probed = crossing or self._last_unit is None
+        ends in is evaluated instead (and bounded too) in the first period after a stop or a
+        kink, and where the extrapolation lowers v by more than FAST_CHANGE (the ICR nearing
+        a wheel). ``pose``, ``terms``, ``rates``: the state now; ``v``: the speed its own
+        bounds admit; ``dt``: the period. Returns the mean rates and the speed."""
+        probed = self._last_unit is None
         for _ in range(2):
             if probed:
                 other, distance = self._probe(pose, terms, v, dt), -v * dt   # rates ahead
@@ -440,7 +426,7 @@ class PathFollower:
             if probed or v_mean >= (1.0 - FAST_CHANGE) * v:
                 break
             probed = True
-        return unit, min(v, v_mean, self._admissible(other) if probed else v), crossing
+        return unit, min(v, v_mean, self._admissible(other) if probed else v)
 
     def _probe(self, pose: Pose2d, terms: ControlTerms, v: float, dt: float) -> WheelRates:
         """The wheel rates per unit v at the state one period at speed v ahead."""
