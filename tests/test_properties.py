@@ -15,12 +15,12 @@ of ``simulate`` must
   path when started on it.
 
 The cases that first broke the last two (no look-ahead in the first period; set-points that
-lagged for good after a step in the steering demand; a kink of theta_d inside a segment) are
-kept as regression tests and pass. What remains is discretisation: where the steering demand
+lagged for good after a step in the steering demand; periods straddling a jump of the rates)
+are kept as regression tests and pass. What remains is discretisation: where the steering demand
 changes within one period faster than the look-ahead predicts (the period crossing a smooth
 junction where the curvature jumps, a wheel near the ICR, a wheel that barely rolls), the
-pose-measured ratio exceeds 1.01 in about 0.3 % of random cases at dt = 10-20 ms (worst seen
-1.07 in 1,000 cases). That property is an ``xfail(strict=True)`` test, with the case found.
+pose-measured ratio exceeds 1.01 in about 0.6 % of random cases at dt = 10-20 ms (worst seen
+1.024 in 1,000 cases, most near 1.011). That property is an ``xfail(strict=True)`` test.
 
 The cases are plain dicts of numbers, so a falsifying example can be pasted into
 ``@example(...)`` as it is printed. ``derandomize=True`` makes every CI run the same cases.
@@ -336,7 +336,7 @@ def test_enough_cases_ran():
 
 RESIDUAL = ("discretisation: the steering demand changes within one period faster than the "
             "look-ahead predicts (a wheel near the ICR, the sharp end of a Bezier, a smooth junction); "
-            "about 0.3 % of random cases exceed 1.01 at dt = 10-20 ms")
+            "about 0.6 % of random cases exceed 1.01 at dt = 10-20 ms (worst seen 1.024)")
 
 NO_SHRINK = dict(SETTINGS, phases=[Phase.explicit, Phase.generate])
 
