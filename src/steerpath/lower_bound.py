@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .analysis import contact_points
 from .heading import HeadingProfile
 from .paths import Path
 from .robot import Robot
@@ -68,12 +69,9 @@ def _segment_samples(path: Path, heading: HeadingProfile, index: int, ds: float)
 
 def _wheel_geometry(robot: Robot, frames: np.ndarray, head: np.ndarray):
     """Contact points (m, n, 2) and wheel directions dr_i/ds (m, n, 2) at the grid nodes."""
-    lx = np.array([w[0] for w in robot.wheels])[None, :]
-    ly = np.array([w[1] for w in robot.wheels])[None, :]
     th, dth = head[:, 0:1], head[:, 1:2]
-    c, sn = np.cos(th), np.sin(th)
-    bx, by = c * lx - sn * ly, sn * lx + c * ly            # R(theta_d) l_i
-    r = np.stack([frames[:, 0:1] + bx, frames[:, 1:2] + by], axis=-1)
+    r = contact_points(robot, frames[:, 0], frames[:, 1], head[:, 0])   # P + R(theta_d) l_i
+    bx, by = r[..., 0] - frames[:, 0:1], r[..., 1] - frames[:, 1:2]     # R(theta_d) l_i
     psi = frames[:, 2:3]
     d = np.stack([np.cos(psi) - dth * by, np.sin(psi) + dth * bx], axis=-1)  # t_hat + theta_d' R J l_i
     return r, d, th
