@@ -103,36 +103,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     return EXIT_OK if result.reached_end else EXIT_TIMEOUT
 
 
-class _Terminated(Exception):
-    """SIGTERM received."""
-
-
 def _run(scenario, out: Path):
-    """Run ``scenario``, streaming log.csv into ``out``, then write the other outputs. On
-    Ctrl-C or SIGTERM the rows done so far are kept and the summary says incomplete."""
+    """Run ``scenario``, streaming log.csv into ``out``, then write the other outputs. Ctrl-C
+    or SIGTERM ends the run after the period under way: the rows done so far are kept and the
+    summary says incomplete (no row is ever cut in half)."""
     from .record import StreamingLog, write_outputs
-    from .sim import Recorder, log_columns, result_from
+    from .sim import Recorder, log_columns
 
     out.mkdir(parents=True, exist_ok=True)
     log = StreamingLog(out / "log.csv", log_columns(scenario.robot.n_wheels))
     recorder = Recorder(scenario.robot, sink=log.write, max_rows=MAX_ROWS_IN_MEMORY)
     progress = _Progress()
+    stop = []
 
-    def terminate(signum, frame):
-        raise _Terminated()
+    def request_stop(signum, frame):
+        stop.append(signum)
 
-    previous = signal.signal(signal.SIGTERM, terminate)
-    wall0 = time.perf_counter()
+    previous = {sig: signal.signal(sig, request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        result = scenario.run(progress=progress, recorder=recorder)
-    except (KeyboardInterrupt, _Terminated):
-        result = result_from(recorder, scenario.robot, scenario.path, scenario.heading, scenario.dt,
-                             False, scenario.name, time.perf_counter() - wall0, complete=False)
+        result = scenario.run(progress=progress, recorder=recorder, should_stop=lambda: bool(stop))
     except BaseException:
         log.discard()
         raise
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         progress.close()
     log.finish()
     write_outputs(result, scenario, out, log=False)

@@ -406,15 +406,17 @@ class Scenario:
         equal scenario (floats are written with ``repr``, so they round-trip exactly)."""
         return spec_to_toml(self.spec)
 
-    def run(self, progress: Callable[[float, float], None] | None = None, recorder=None):
+    def run(self, progress: Callable[[float, float], None] | None = None, recorder=None,
+            should_stop: Callable[[], bool] | None = None):
         """Simulate the closed loop (:func:`steerpath.sim.simulate`) -> SimulationResult.
         ``progress``: called as ``progress(s, length)`` [m] about every 1000 steps.
-        ``recorder``: a :class:`steerpath.sim.Recorder` to stream the rows into."""
+        ``recorder``: a :class:`steerpath.sim.Recorder` to stream the rows into.
+        ``should_stop``: polled every period; True ends the run there, marked incomplete."""
         from .sim import simulate
 
         return simulate(self.robot, self.path, self.heading, self.gains, self.start,
                         self.dt, self.t_max, self.name, progress, recorder=recorder,
-                        faults=self.faults)
+                        faults=self.faults, should_stop=should_stop)
 
 
 # -- writing --------------------------------------------------------------------

@@ -219,7 +219,8 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
              name: str = "scenario",
              progress: Callable[[float, float], None] | None = None,
              controller: PathFollower | None = None, faults: Faults | None = None,
-             recorder: Recorder | None = None) -> SimulationResult:
+             recorder: Recorder | None = None,
+             should_stop: Callable[[], bool] | None = None) -> SimulationResult:
     """Run the closed loop from ``start`` (default: on the path start with theta_d(0))
     until the virtual target reaches the path end or ``t_max`` [s] runs out.
 
@@ -236,6 +237,8 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
     recorder: where the rows go (default: kept in memory). A run interrupted by an
         exception (e.g. KeyboardInterrupt) leaves every completed row in the recorder, so
         :func:`result_from` can still build the result of the steps done.
+    should_stop: polled once per period, after its row is recorded; when it returns True the
+        run ends there and the result is marked incomplete (e.g. on a signal).
     """
     wall0 = time.perf_counter()
     follower = controller if controller is not None else PathFollower(robot, path, heading, gains)
@@ -246,6 +249,7 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         f0 = path.frame(0.0)
         start = Pose2d(f0.x, f0.y, heading.evaluate(0.0, f0).theta)
     rec = recorder if recorder is not None else Recorder(robot)
+    complete = True
     state = None
     t = 0.0
     k = 0
@@ -267,13 +271,17 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
                  *cmd.angles, *cmd.speeds, *cmd.steer_rates], cmd.mode)
         if cmd.mode == Mode.DONE or (k >= max_steps if not jitter else t >= t_max - 1e-9):
             break
+        if should_stop is not None and should_stop():
+            complete = False
+            break
         state = plant.step(state, cmd, period)
         pose = state.pose
         k += 1
         t = t + period if jitter else k * dt
         if progress is not None and k % 1000 == 0:
             progress(follower.path_parameter, path.length)
-    return result_from(rec, robot, path, heading, dt, follower.finished, name, time.perf_counter() - wall0)
+    return result_from(rec, robot, path, heading, dt, follower.finished, name, time.perf_counter() - wall0,
+                       complete)
 
 
 def result_from(rec: Recorder, robot: Robot, path: Path, heading: HeadingProfile, dt: float,
