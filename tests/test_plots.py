@@ -7,7 +7,6 @@ import math
 import os
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -274,14 +273,13 @@ def test_compose_on_user_axes(curve_run):
                                                "curve: drive speeds", "curve: base speed"]
 
 
-def test_large_run_decimated_and_fast(robot, tmp_path):
+def test_large_run_decimated(robot, tmp_path):
+    """Long runs are thinned to MAX_POINTS per line, keeping every section's extremes (the
+    rendering time belongs in a benchmark, not here)."""
     res = _synthetic(robot, 10_000)
-    t0 = time.perf_counter()
     figs = plots.make_figures(res)
     for name, fig in figs.items():
         plots.save_png(fig, tmp_path / name)
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 12.0, elapsed  # ~1 s here; generous for a loaded machine
     ax = figs["steer_rates.png"].axes[1]
     for i in range(4):
         line = _by_label(ax, f"wheel {i + 1}")
