@@ -176,7 +176,7 @@ class SlewLimitedFollower(DesaturateFollower):
 
 
 BASELINES = {
-    "constant_speed": lambda robot, path, heading, gains: constant_speed(robot, path, heading, gains),
+    "constant_speed": constant_speed,
     "desaturate": DesaturateFollower,
     "slew_limit": SlewLimitedFollower,
 }

@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
-from .bounds import ActuatorBound, UnitRates, robot_bounds
+from .bounds import ActuatorBound, UnitRates, admissible_speed, robot_bounds
 from .errors import InvalidParameter, check_number
 from .geometry import Pose2d, Twist2d, WheelState, wrap_angle
 from .heading import HeadingProfile, HeadingSample
@@ -454,11 +454,7 @@ class PathFollower:
 
     def _admissible(self, unit: UnitRates) -> float:
         """The largest v all bounds admit; 0 when no actuator moves at all."""
-        v = math.inf
-        for b in self.bounds:
-            c = b.max_base_speed(unit)
-            if c < v:
-                v = c
+        v = admissible_speed(self.bounds, unit)
         return v if v < math.inf else 0.0
 
     def _wheel_angles(self, rates: WheelRates, terms: ControlTerms, theta: float) -> tuple[list[float], list[float]]:
@@ -530,7 +526,6 @@ class PathFollower:
             done = all(abs(t - c) <= cap * dt for t, c in zip(targets, current))
             new = list(targets) if done else [c + r * dt for c, r in zip(current, rates)]
             if done:
-                rates = [(t - c) / dt for t, c in zip(targets, current)]
                 self._phases.pop(0)
             self._angles = new
             return WheelCommands(tuple(current), (0.0,) * len(current), tuple(rates), 0.0,

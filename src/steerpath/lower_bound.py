@@ -162,7 +162,7 @@ def closed_form_time(robot: Robot, path: Path, heading: HeadingProfile, ds: floa
     ``robot``: wheel layout and bounds; ``heading``: the desired heading profile; ``ds``: the
     largest midpoint step [m]. Returns T [s].
     """
-    from .bounds import UnitRates, robot_bounds
+    from .bounds import UnitRates, admissible_speed, robot_bounds
     from .follower import Gains, control_terms, wheel_rates
     from .geometry import Pose2d
 
@@ -180,7 +180,7 @@ def closed_form_time(robot: Robot, path: Path, heading: HeadingProfile, ds: floa
             pose = Pose2d(f.x, f.y, hd.theta)
             terms = control_terms(pose, f, hd, gains)
             rates = wheel_rates(robot.wheels, terms, pose.theta)
-            v = min(b.max_base_speed(UnitRates(rates.drive, rates.steer)) for b in bounds)
+            v = admissible_speed(bounds, UnitRates(rates.drive, rates.steer))
             total += h / v
     return total
 

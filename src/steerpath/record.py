@@ -43,8 +43,8 @@ class StreamingLog:
 
     def __init__(self, path: str | os.PathLike, columns: list[str]):
         self.path = Path(path)
-        fd, self._tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
-        self._fh = os.fdopen(fd, "w", newline="")
+        self._file = atomic_open(self.path)
+        self._fh = self._file.__enter__()
         self._fh.write(",".join(columns) + "\n")
         self.rows = 0
 
@@ -55,28 +55,22 @@ class StreamingLog:
 
     def finish(self) -> Path:
         """Flush, close and rename the file to its final path; returns that path."""
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
-        self._fh.close()
-        os.replace(self._tmp, self.path)
+        self._file.__exit__(None, None, None)
         return self.path
 
     def discard(self) -> None:
         """Close and delete the temporary file; nothing is left under the final path."""
-        self._fh.close()
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(self._tmp)
+        discarded = RuntimeError("log discarded")
+        self._file.__exit__(RuntimeError, discarded, None)  # atomic_open deletes it
 
 
 def write_log(result, path: str | os.PathLike) -> Path:
     """log.csv of ``result`` (a :class:`~steerpath.sim.SimulationResult`) at ``path``: header,
     then one row per control period, floats as ``repr`` (exact). Returns the path."""
-    path = Path(path)
-    with atomic_open(path) as fh:
-        fh.write(",".join(result.columns) + "\n")
-        for row in result.data.tolist():
-            fh.write(",".join(map(repr, row)) + "\n")
-    return path
+    log = StreamingLog(path, result.columns)
+    for row in result.data.tolist():
+        log.write(row)
+    return log.finish()
 
 
 def write_json(data: dict, path: str | os.PathLike) -> Path:

@@ -54,11 +54,9 @@ class Recorder:
         self.rows: list[list[float]] = []
         self.modes: list[str] = []
         self.count = 0
-        self._stride = 1
+        self.stride = 1
         self._chunk: list[list[float]] = []
-        self._chunk_modes: list[str] = []
         self._tail: list[list[float]] = []
-        self.first: list[float] | None = None
         self.last: list[float] | None = None
         self.stats = {"max_speed": 0.0, "max_steer_rate": 0.0, "measured_drive": 0.0,
                       "measured_steer": 0.0, "reorientation_time": 0.0, "spot_turn_time": 0.0}
@@ -72,15 +70,13 @@ class Recorder:
         if self.last is not None and self._last_mode in (Mode.REORIENT, Mode.SPOT_TURN):
             key = "reorientation_time" if self._last_mode == Mode.REORIENT else "spot_turn_time"
             self.stats[key] += row[0] - self.last[0]
-        if self.first is None:
-            self.first = row
         self.last, self._last_mode = row, mode
-        if self.count % self._stride == 0:
+        if self.count % self.stride == 0:
             self.rows.append(row)
             self.modes.append(mode)
             if self.max_rows is not None and len(self.rows) > self.max_rows:
                 self.rows, self.modes = self.rows[::2], self.modes[::2]
-                self._stride *= 2
+                self.stride *= 2
         self.count += 1
         self._chunk.append(row)
         if len(self._chunk) >= self.CHUNK:
@@ -296,4 +292,4 @@ def result_from(rec: Recorder, robot: Robot, path: Path, heading: HeadingProfile
     n = robot.n_wheels
     data = np.array(rec.rows, dtype=float).reshape(len(rec.rows), len(BASE_COLUMNS) + 3 * n)
     return SimulationResult(robot, path, heading, dt, data, list(rec.modes), reached_end, name,
-                            wall_time, dict(rec.stats), rec.count, rec._stride, complete)
+                            wall_time, dict(rec.stats), rec.count, rec.stride, complete)
