@@ -38,6 +38,8 @@ class ActuatorBound(Protocol):
 class DriveSpeedBound:
     """|v_i| <= limit [m/s] for every wheel (eq. 12a: v = limit / sqrt(D_i))."""
 
+    uniform = "drive"  # one limit on every wheel's drive rate (see uniform_limits)
+
     def __init__(self, limit: float):
         self.limit = float(limit)
 
@@ -53,6 +55,8 @@ class DriveSpeedBound:
 class SteerRateBound:
     """|phi_dot_i| <= limit [rad/s] for every wheel (eq. 12b: v = limit D_i / |N_i|)."""
 
+    uniform = "steer"  # one limit on every wheel's steering rate (see uniform_limits)
+
     def __init__(self, limit: float):
         self.limit = float(limit)
 
@@ -67,6 +71,8 @@ class SteerRateBound:
 
 class BaseSpeedBound:
     """v <= limit [m/s]: a cap on the speed of the reference point Q itself."""
+
+    uniform = "base"  # a limit on v itself (see uniform_limits)
 
     def __init__(self, limit: float):
         self.limit = float(limit)
@@ -88,3 +94,23 @@ def admissible_speed(bounds: Sequence[ActuatorBound], rates: UnitRates) -> float
     """min over ``bounds`` of their candidate speeds [m/s] at the state whose actuator rates
     per unit base speed are ``rates`` (a :class:`UnitRates`)."""
     return min(b.max_base_speed(rates) for b in bounds)
+
+
+def uniform_limits(bounds: Sequence[ActuatorBound]) -> tuple[float, float, float, tuple[ActuatorBound, ...]]:
+    """Split ``bounds`` into the tightest uniform limits and the rest, for a control loop.
+
+    A bound whose class declares ``uniform = "drive"``, ``"steer"`` or ``"base"`` is one
+    ``limit`` on every wheel's drive speed [m/s], every steering rate [rad/s] or on v
+    itself: its candidate is that limit over the largest rate per unit v, so a loop that
+    tracks the peak rates needs no call per bound. Returns (drive limit, steer limit, base
+    limit, other bounds), ``math.inf`` where no such bound is given; the other bounds are
+    asked through ``max_base_speed`` as usual."""
+    limits = {"drive": math.inf, "steer": math.inf, "base": math.inf}
+    others = []
+    for b in bounds:
+        kind = getattr(type(b), "uniform", None)
+        if kind in limits:
+            limits[kind] = min(limits[kind], b.limit)
+        else:
+            others.append(b)
+    return limits["drive"], limits["steer"], limits["base"], tuple(others)

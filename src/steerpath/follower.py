@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
-from .bounds import ActuatorBound, UnitRates, admissible_speed, robot_bounds
+from .bounds import ActuatorBound, UnitRates, admissible_speed, robot_bounds, uniform_limits
 from .errors import InvalidParameter, check_number
 from .geometry import Pose2d, Twist2d, WheelState, wrap_angle
 from .heading import HeadingProfile, HeadingSample
@@ -36,6 +36,8 @@ FAST_CHANGE = 0.05
 #: a steering set-point lagging its desired angle by up to this many steering steps
 #: (max_steer_rate * dt) is caught up by slowing down; beyond, it is steered out while driving
 CATCH_UP = 1.5
+
+_TWO_PI, _HALF_PI = 2.0 * math.pi, 0.5 * math.pi
 
 
 @dataclass(frozen=True)
@@ -241,6 +243,11 @@ class PathFollower:
         self.look_ahead = bool(look_ahead)
         self.catch_up = bool(catch_up)
         self.stop_at_junctions = bool(stop_at_junctions)
+        self._wheels = tuple((float(lx), float(ly)) for lx, ly in robot.wheels)
+        self._no_lags = (0.0,) * robot.n_wheels
+        self._jump_step = self.jump_factor * robot.max_steer_rate  # [rad/s]
+        (self._drive_limit, self._steer_limit, self._base_limit,
+         self._other_bounds) = uniform_limits(self.bounds)
         self._stops = self._plan_stops()
         self._stop_index = 0
         self._next_segment = 0
@@ -253,7 +260,7 @@ class PathFollower:
         self._at_junction = False
         self._align = False
         self._finished = False
-        self._last_unit: tuple[WheelRates, float] | None = None  # last period's rates per unit v, distance
+        self._last_unit: tuple[list, list, float] | None = None  # last period's drive, steer per unit v, distance
 
     def _plan_stops(self) -> list[tuple[float, int | None]]:
         """The places the target must land on exactly, in order, each with the segment that
@@ -321,7 +328,8 @@ class PathFollower:
             if not (isinstance(pose, tuple) and len(pose) == 3):
                 raise InvalidParameter("pose", "a Pose2d (x, y, theta)", pose)
             pose = Pose2d(*pose)
-        if not (pose.is_finite() and math.isfinite(dt) and dt > 0.0):
+        if not (math.isfinite(pose[0]) and math.isfinite(pose[1]) and math.isfinite(pose[2])
+                and math.isfinite(dt) and dt > 0.0):
             return self._hold(pose, Mode.FAULT)
         if self._finished:
             return self._hold(pose, Mode.DONE)
@@ -332,31 +340,78 @@ class PathFollower:
         return self._track(pose, dt)
 
     def _track(self, pose: Pose2d, dt: float) -> WheelCommands:
+        # One fused pass in plain scalar math, as this runs every period: the errors and
+        # control terms, then per wheel w_i, D_i, N_i (as wheel_rates), its angle and drive
+        # sign nearest the previous angle (modulo pi with reversal), its lag behind the
+        # desired angle, and the peak rates the uniform bounds need.
         s = self._s
         frame = self.path.frame(s, self._segment)
-        terms = control_terms(pose, frame, self.heading.evaluate(self._heading_s(), frame), self.gains)
-        rates = wheel_rates(self.robot.wheels, terms, pose.theta)
-        angles, signs = self._wheel_angles(rates, terms, pose.theta)
+        terms = control_terms(pose, frame, self.heading.evaluate(
+            math.nextafter(s, math.inf) if s == self._floor else s, frame), self.gains)
+        theta = pose.theta
+        alpha = terms.velocity_direction - theta
+        ca, sa = math.cos(alpha), math.sin(alpha)
+        kb, kbp = terms.yaw, terms.yaw_change
+        dk = terms.velocity_turn - kb
+        gx, gy = dk * ca, dk * sa
         prev = self._angles
-        if prev is not None:
-            limit = max(self.angle_tolerance, self.jump_factor * self.robot.max_steer_rate * dt)
-            if self._align:  # just past a junction: steer to the new configuration first
-                limit, self._align = self.jump_factor * self.robot.max_steer_rate * dt, False
-            for a, p, d in zip(angles, prev, rates.drive):
-                # a wheel that barely rolls (near the ICR) scrubs little however it points, and
-                # its direction is ill-conditioned (noise swings it): it is steered while
+        if prev is None:  # the first command: every wheel points the way it is to go
+            prev = self._first_angles(terms, theta)
+            limit = math.inf
+        elif self._align:  # just past a junction: steer to the new configuration first
+            limit, self._align = self._jump_step * dt, False
+        else:
+            limit = max(self.angle_tolerance, self._jump_step * dt)
+        reversal = self.robot.wheel_reversal
+        drive, steer, angles, signs, lags = [], [], [], [], []
+        peak_drive = peak_steer = 0.0
+        jumped = False
+        for (lx, ly), p in zip(self._wheels, prev):
+            wx = ca - kb * ly
+            wy = sa + kb * lx
+            d = wx * wx + wy * wy
+            q = math.sqrt(d)
+            sign = 1.0
+            if d > SINGULAR_D:
+                r = (wx * (gx + kbp * lx) + wy * (gy + kbp * ly)) / d
+                a = p + ((math.atan2(wy, wx) - p + math.pi) % _TWO_PI - math.pi)
+                if reversal:
+                    if a - p > _HALF_PI:
+                        a -= math.pi
+                        sign = -1.0
+                    elif a - p < -_HALF_PI:
+                        a += math.pi
+                        sign = -1.0
+                lag = a - p
+                # a wheel that barely rolls (near the ICR) scrubs little however it points,
+                # and its direction is ill-conditioned (noise swings it): it is steered while
                 # driving, unless it needs a half turn (a cusp without reversal)
-                jump = abs(a - p)
-                if jump > limit and (d >= SLOW_WHEEL or jump > 0.5 * math.pi):
-                    self._phases = [("steer", angles)]
-                    return self._manoeuvre(pose, dt)
+                if (lag > limit or -lag > limit) and (q >= SLOW_WHEEL or lag > _HALF_PI or -lag > _HALF_PI):
+                    jumped = True
+                if r > peak_steer:
+                    peak_steer = r
+                elif -r > peak_steer:
+                    peak_steer = -r
+            else:  # exactly at the ICR: keep the angle
+                r = lag = 0.0
+                a = p
+            if q > peak_drive:
+                peak_drive = q
+            drive.append(q)
+            steer.append(r)
+            angles.append(a)
+            signs.append(sign)
+            lags.append(lag)
+        if jumped:
+            self._phases = [("steer", angles)]
+            return self._manoeuvre(pose, dt)
 
-        unit = rates  # has .drive and .steer, as the bounds expect
-        v = self._admissible(unit)
-        if self.look_ahead and v > 0.0:
-            unit, v = self._look_ahead(pose, terms, rates, v, dt)
-        if self.catch_up and prev is not None and v > 0.0:
-            v = self._catch_up(v, angles, prev, unit.steer, dt)
+        v = self._speed_from_peaks(drive, steer, peak_drive, peak_steer)
+        if v > 0.0 and (self.look_ahead or self.catch_up):
+            unit, v = self._look_ahead(pose, terms, drive, steer,
+                                       lags if self.catch_up and self._angles is not None else None, v, dt)
+        else:
+            unit = UnitRates(drive, steer)
         ks = terms.progress
         stop, stop_segment = self._stops[self._stop_index]
         s_new = s + ks * v * dt
@@ -368,10 +423,10 @@ class PathFollower:
             s_new = self._floor  # the target waits at the last stop, never runs back past it
         angles, speeds, steer_rates = self._setpoints(terms, pose, angles, signs, unit, v, dt)
         command = WheelCommands(angles, speeds, steer_rates, v, terms.velocity_direction,
-                                v * terms.yaw, s, terms.errors, Mode.TRACK)
+                                v * kb, s, terms.errors, Mode.TRACK)
         self._s = s_new
         self._angles = [a + r * dt for a, r in zip(angles, steer_rates)]
-        self._last_unit = (rates, v * dt) if v > 0.0 else None
+        self._last_unit = (drive, steer, v * dt) if v > 0.0 else None
         if landed:
             self._floor = stop
             self._stop_index += 1
@@ -383,6 +438,25 @@ class PathFollower:
         elif s_new >= self._segment_end[self._segment]:
             self._segment = self.path.segment_index(s_new)
         return command
+
+    def _first_angles(self, terms: ControlTerms, theta: float) -> list[float]:
+        """Steering angles [rad] for the first command (no previous ones): each wheel's
+        direction of w_i, or exactly at the ICR (the run starts in the singular configuration)
+        the direction it will leave in, dw_i/dd = J g_i, g_i = (kv - kb) v_hat + kb' l_i, so
+        the robot leaves deterministically (0 when that vanishes too). ``terms``: the control
+        terms now; ``theta``: the body heading [rad]."""
+        rates = wheel_rates(self._wheels, terms, theta)
+        a = terms.velocity_direction - theta
+        dk = terms.velocity_turn - terms.yaw
+        out = []
+        for (lx, ly), (wx, wy) in zip(self._wheels, rates.directions):
+            if wx * wx + wy * wy > SINGULAR_D:
+                out.append(math.atan2(wy, wx))
+                continue
+            gx = dk * math.cos(a) + terms.yaw_change * lx
+            gy = dk * math.sin(a) + terms.yaw_change * ly
+            out.append(math.atan2(gx, -gy) if gx * gx + gy * gy > SINGULAR_D else 0.0)
+        return out
 
     def _setpoints(self, terms: ControlTerms, pose: Pose2d, angles: list[float], signs: list[float],
                    unit: UnitRates, v: float, dt: float):
@@ -397,36 +471,76 @@ class PathFollower:
         prev = self._angles
         if prev is None:
             return tuple(angles), speeds, tuple([v * r for r in unit.steer])
-        cap = self.robot.max_steer_rate
-        rates = []
-        for a, p, r in zip(angles, prev, unit.steer):
-            want = (a - p) / dt + v * r
-            rates.append(cap if want > cap else -cap if want < -cap else want)
-        return tuple(prev), speeds, tuple(rates)
+        cap, inv_dt = self.robot.max_steer_rate, 1.0 / dt
+        rates = tuple([cap if w > cap else -cap if w < -cap else w
+                       for w in [(a - p) * inv_dt + v * r for a, p, r in zip(angles, prev, unit.steer)]])
+        return tuple(prev), speeds, rates
 
-    def _look_ahead(self, pose: Pose2d, terms: ControlTerms, rates: WheelRates, v: float, dt: float):
-        """Bound the actuator rates over the coming period, not only at its start.
+    def _look_ahead(self, pose: Pose2d, terms: ControlTerms, drive: list[float], steer: list[float],
+                    lags: list[float] | None, v: float, dt: float) -> tuple[UnitRates, float]:
+        """Bound the actuator rates over the coming period, not only at its start, and let
+        lagging steering set-points catch up.
 
         The rates per unit v change along the way; their mean over the period is
         extrapolated from their change per metre over the last period. The state the period
         ends in is evaluated instead (and bounded too) in the first period after a stop or a
         kink, and where the extrapolation lowers v by more than FAST_CHANGE (the ICR nearing
-        a wheel). ``pose``, ``terms``, ``rates``: the state now; ``v``: the speed its own
-        bounds admit; ``dt``: the period. Returns the mean rates and the speed."""
+        a wheel). Without ``look_ahead`` the rates now are the period's.
+        ``pose``, ``terms``, ``drive``, ``steer``: the state now and its rates per unit v;
+        ``lags``: the steering set-points' lags to catch up (None: none); ``v`` [m/s]: the
+        speed the state's own bounds admit; ``dt``: the period [s]. Returns the period's
+        rates per unit v and its speed."""
         probed = self._last_unit is None
         for _ in range(2):
-            if probed:
-                other, distance = self._probe(pose, terms, v, dt), -v * dt   # rates ahead
+            if not self.look_ahead:
+                other_drive, other_steer, distance = drive, steer, math.inf   # no extrapolation
+            elif probed:
+                other = self._probe(pose, terms, v, dt)
+                other_drive, other_steer, distance = other.drive, other.steer, -v * dt  # ahead
             else:
-                other, distance = self._last_unit                             # ... or behind
-            half = 0.5 * v * dt / distance
-            unit = UnitRates([max(0.0, d + half * (d - p)) for d, p in zip(rates.drive, other.drive)],
-                             [r + half * (r - p) for r, p in zip(rates.steer, other.steer)])
-            v_mean = self._admissible(unit)
-            if probed or v_mean >= (1.0 - FAST_CHANGE) * v:
+                other_drive, other_steer, distance = self._last_unit                   # behind
+            mean_drive, mean_steer, peak_drive, peak_steer, v_catch = self._period_rates(
+                drive, steer, other_drive, other_steer, 0.5 * v * dt / distance, lags, dt)
+            v_mean = self._speed_from_peaks(mean_drive, mean_steer, peak_drive, peak_steer)
+            if probed or not self.look_ahead or v_mean >= (1.0 - FAST_CHANGE) * v:
                 break
             probed = True
-        return unit, min(v, v_mean, self._admissible(other) if probed else v)
+        if probed and self.look_ahead:
+            v_mean = min(v_mean, self._admissible(other))
+        return UnitRates(mean_drive, mean_steer), min(v, v_mean, v_catch)
+
+    def _period_rates(self, drive, steer, other_drive, other_steer, half: float,
+                      lags: list[float] | None, dt: float):
+        """The rates per unit v over the period, extrapolated linearly from the state now
+        (``drive``, ``steer``) away from another (``other_drive``, ``other_steer``) by the
+        fraction ``half`` of their difference, their peak magnitudes, and the catch-up speed:
+        the largest v at which every steering set-point lagging its desired angle by a few
+        steering steps (``lags`` [rad], a step in the steering demand) catches up within the
+        period ``dt`` [s], |lag_i + v phi_dot_i/v dt| <= max_steer_rate dt. Larger lags (pose
+        noise, a wheel near the ICR) are steered out without slowing down.
+        Returns (drive, steer, peak drive, peak steer, catch-up speed [m/s])."""
+        step = self.robot.max_steer_rate * dt
+        near = CATCH_UP * step
+        mean_drive, mean_steer = [], []
+        peak_drive = peak_steer = 0.0
+        v_catch = math.inf
+        for d, p, r, q, lag in zip(drive, other_drive, steer, other_steer, lags or self._no_lags):
+            d += half * (d - p)
+            r += half * (r - q)
+            if d < 0.0:
+                d = 0.0
+            elif d > peak_drive:
+                peak_drive = d
+            size = abs(r)
+            if size > peak_steer:
+                peak_steer = size
+            if lag * r > 0.0 and abs(lag) <= near:
+                c = (step - abs(lag)) / (size * dt)
+                if c < v_catch:
+                    v_catch = c
+            mean_drive.append(d)
+            mean_steer.append(r)
+        return mean_drive, mean_steer, peak_drive, peak_steer, max(v_catch, 0.0)
 
     def _probe(self, pose: Pose2d, terms: ControlTerms, v: float, dt: float) -> WheelRates:
         """The wheel rates per unit v at the state one period at speed v ahead."""
@@ -440,54 +554,23 @@ class PathFollower:
         later = control_terms(ahead, frame, self.heading.evaluate(s, frame), self.gains)
         return wheel_rates(self.robot.wheels, later, ahead.theta)
 
-    def _catch_up(self, v: float, angles, prev, steer, dt: float) -> float:
-        """Slow down so that every steering set-point that lags its desired angle by a few
-        steering steps (a step in the steering demand) catches up within the period:
-        |lag_i + v phi_dot_i/v dt| <= max_steer_rate dt. Larger lags (pose noise, a wheel
-        near the ICR) are steered out without slowing down."""
-        step = self.robot.max_steer_rate * dt
-        for a, p, r in zip(angles, prev, steer):
-            lag = a - p
-            if abs(lag) <= CATCH_UP * step and lag * r > 0.0:
-                v = min(v, max(0.0, (step - abs(lag)) / (abs(r) * dt)))
-        return v
-
-    def _admissible(self, unit: UnitRates) -> float:
-        """The largest v all bounds admit; 0 when no actuator moves at all."""
-        v = admissible_speed(self.bounds, unit)
+    def _speed_from_peaks(self, drive: list[float], steer: list[float],
+                          peak_drive: float, peak_steer: float) -> float:
+        """The largest v all bounds admit at per-unit-v rates ``drive``, ``steer`` whose
+        largest magnitudes are ``peak_drive``, ``peak_steer``: the uniform bounds from the
+        peaks, any other bound from the rates; 0 when no actuator moves at all."""
+        v = self._base_limit
+        if peak_drive > 0.0 and self._drive_limit < v * peak_drive:
+            v = self._drive_limit / peak_drive
+        if peak_steer > 0.0 and self._steer_limit < v * peak_steer:
+            v = self._steer_limit / peak_steer
+        if self._other_bounds:
+            v = min(v, admissible_speed(self._other_bounds, UnitRates(drive, steer)))
         return v if v < math.inf else 0.0
 
-    def _wheel_angles(self, rates: WheelRates, terms: ControlTerms, theta: float) -> tuple[list[float], list[float]]:
-        """Each wheel's steering angle and drive sign: the direction of w_i, taken nearest
-        the previous angle (modulo pi with reversal, the sign then -1 for the half turn).
-        A wheel exactly at the ICR keeps its previous angle; with none (the run starts in
-        the singular configuration) it takes the direction it will leave in,
-        dw_i/dd = J g_i, g_i = (kv - kb) v_hat + kb' l_i, so the robot leaves deterministically."""
-        prev = self._angles
-        reversal = self.robot.wheel_reversal
-        angles, signs = [], []
-        for i, (wx, wy) in enumerate(rates.directions):
-            p = prev[i] if prev is not None else None
-            if wx * wx + wy * wy <= SINGULAR_D:
-                if p is None:
-                    lx, ly = self.robot.wheels[i]
-                    a = terms.velocity_direction - theta
-                    dk = terms.velocity_turn - terms.yaw
-                    gx = dk * math.cos(a) + terms.yaw_change * lx
-                    gy = dk * math.sin(a) + terms.yaw_change * ly
-                    p = math.atan2(gx, -gy) if gx * gx + gy * gy > SINGULAR_D else 0.0
-                angles.append(p)
-                signs.append(1.0)
-                continue
-            a = math.atan2(wy, wx)
-            if p is None:
-                angles.append(a)
-                signs.append(1.0)
-                continue
-            a, sign = nearest_wheel_direction(a, p, reversal)
-            angles.append(a)
-            signs.append(sign)
-        return angles, signs
+    def _admissible(self, unit: UnitRates) -> float:
+        """The largest v all bounds admit at per-unit-v rates ``unit``; 0 when none moves."""
+        return self._speed_from_peaks(unit.drive, unit.steer, max(unit.drive), max(map(abs, unit.steer)))
 
     # -- junctions and manoeuvres ---------------------------------------
     def _enter_junction(self, pose: Pose2d) -> None:

@@ -170,6 +170,9 @@ class Bezier(Segment):
                           for m in range(4)])
         self._px, self._py = polys
         self._coeffs = tuple(zip(polys[0][0], polys[1][0]))  # (cx, cy) per power, highest first
+        # degree <= 3: the cubic's coefficients (x then y, t^3 first), for an unrolled evaluation
+        self._cubic = (tuple(c for comp in polys for c in (0.0,) * (4 - len(comp[0])) + comp[0])
+                       if n <= 3 else None)
         self._check_regular()
         self._build_table(tolerance)
         self.start_direction = self._psi_nodes[0]  # atan2: already in [-pi, pi]
@@ -239,12 +242,12 @@ class Bezier(Segment):
             h = self.length / nodes
             ts = [exact_t(k * h) for k in range(nodes)] + [1.0]
             dts = [h / self._speed(t) for t in ts]  # dt/ds scaled by h
-            self._h, self._t_nodes, self._dt_nodes, self._nodes = h, ts, dts, nodes
+            self._set_table(h, ts, dts)
             worst = 0.0
             for k in range(nodes):
                 s_mid = (k + 0.5) * h
                 t_exact = exact_t(s_mid)
-                worst = max(worst, abs(self._t_of(s_mid) - t_exact) * self._speed(t_exact))
+                worst = max(worst, abs(self._t_of(s_mid)[0] - t_exact) * self._speed(t_exact))
             if worst < tolerance or nodes > 2**20:
                 break
             nodes *= 2
@@ -256,47 +259,60 @@ class Bezier(Segment):
             psi.append(a if not psi else nearest_equivalent(a, psi[-1]))
         self._psi_nodes = psi
 
-    def _t_of(self, u: float) -> float:
-        h = self._h
-        k = min(max(int(u / h), 0), self._nodes - 1)
-        x = u / h - k
-        t0, t1 = self._t_nodes[k], self._t_nodes[k + 1]
-        m0, m1 = self._dt_nodes[k], self._dt_nodes[k + 1]
-        x2 = x * x
-        x3 = x2 * x
-        return ((2 * x3 - 3 * x2 + 1) * t0 + (x3 - 2 * x2 + x) * m0
-                + (-2 * x3 + 3 * x2) * t1 + (x3 - x2) * m1)
+    def _set_table(self, h: float, ts: list[float], dts: list[float]) -> None:
+        """Store the Hermite table of t(s): node spacing ``h`` [m], t and h dt/ds at the nodes,
+        as one cubic t = t_k + x (c1 + x (c2 + x c3)) in x = s / h - k per interval k."""
+        self._h, self._inv_h, self._t_nodes, self._dt_nodes = h, 1.0 / h, ts, dts
+        self._nodes = len(ts) - 1
+        self._t_poly = [(t0, m0, 3.0 * (t1 - t0) - 2.0 * m0 - m1, 2.0 * (t0 - t1) + m0 + m1)
+                        for t0, t1, m0, m1 in zip(ts, ts[1:], dts, dts[1:])]
+
+    def _t_of(self, u: float) -> tuple[float, int]:
+        """The curve parameter t at arc length ``u`` [m] from the table, and the interval."""
+        x = u * self._inv_h
+        k = int(x)
+        if k < 0:
+            k = 0
+        elif k >= self._nodes:
+            k = self._nodes - 1
+        x -= k
+        t0, c1, c2, c3 = self._t_poly[k]
+        return t0 + x * (c1 + x * (c2 + x * c3)), k
 
     def local(self, u: float) -> PathFrame:
         """The frame at arc length ``u`` [m] from the first control point, through the
         Hermite table u -> t (see the class docstring)."""
-        h = self._h
-        k = min(max(int(u / h), 0), self._nodes - 1)
-        x = u / h - k
-        x2 = x * x
-        x3 = x2 * x
-        tn, mn = self._t_nodes, self._dt_nodes
-        t = ((2 * x3 - 3 * x2 + 1) * tn[k] + (x3 - 2 * x2 + x) * mn[k]
-             + (-2 * x3 + 3 * x2) * tn[k + 1] + (x3 - x2) * mn[k + 1])
-        # B and its first three derivatives in one Horner pass (d2, d3 scaled by 1/2, 1/6)
-        x = y = dx = dy = ddx = ddy = d3x = d3y = 0.0
-        for cx, cy in self._coeffs:
-            d3x = d3x * t + ddx
-            d3y = d3y * t + ddy
-            ddx = ddx * t + dx
-            ddy = ddy * t + dy
-            dx = dx * t + x
-            dy = dy * t + y
-            x = x * t + cx
-            y = y * t + cy
-        ddx, ddy, d3x, d3y = 2.0 * ddx, 2.0 * ddy, 6.0 * d3x, 6.0 * d3y
+        t, k = self._t_of(u)
+        cubic = self._cubic
+        if cubic is not None:  # degree <= 3, unrolled: B = ((a t + b) t + c) t + d
+            ax, bx, cx, ex, ay, by, cy, ey = cubic
+            x = ((ax * t + bx) * t + cx) * t + ex
+            y = ((ay * t + by) * t + cy) * t + ey
+            dx = (3.0 * ax * t + 2.0 * bx) * t + cx
+            dy = (3.0 * ay * t + 2.0 * by) * t + cy
+            ddx, ddy = 6.0 * ax * t + 2.0 * bx, 6.0 * ay * t + 2.0 * by
+            d3x, d3y = 6.0 * ax, 6.0 * ay
+        else:
+            # B and its first three derivatives in one Horner pass (d2, d3 scaled by 1/2, 1/6)
+            x = y = dx = dy = ddx = ddy = d3x = d3y = 0.0
+            for cx, cy in self._coeffs:
+                d3x = d3x * t + ddx
+                d3y = d3y * t + ddy
+                ddx = ddx * t + dx
+                ddy = ddy * t + dy
+                dx = dx * t + x
+                dy = dy * t + y
+                x = x * t + cx
+                y = y * t + cy
+            ddx, ddy, d3x, d3y = 2.0 * ddx, 2.0 * ddy, 6.0 * d3x, 6.0 * d3y
         sp2 = dx * dx + dy * dy
         sp = math.sqrt(sp2)
         cross = dx * ddy - dy * ddx
         curvature = cross / (sp2 * sp)
         # dCc/dt = (B' x B''') / |B'|^3 - 3 (B' x B'') (B'.B'') / |B'|^5 ; dCc/ds = dCc/dt / |B'|
         dcc_dt = (dx * d3y - dy * d3x) / (sp2 * sp) - 3.0 * cross * (dx * ddx + dy * ddy) / (sp2 * sp2 * sp)
-        psi = nearest_equivalent(math.atan2(dy, dx), self._psi_nodes[k])
+        ref = self._psi_nodes[k]  # the unwrapped angle nearest the node's
+        psi = ref + ((math.atan2(dy, dx) - ref + math.pi) % TWO_PI - math.pi)
         return PathFrame(x, y, psi, curvature, dcc_dt / sp)
 
     def point_at_parameter(self, t: float) -> Point:
@@ -357,6 +373,7 @@ class Path:
         self.length = s
         self._starts = starts
         self._offsets = offsets
+        self._pieces = [(s0, seg.length, off, seg.local) for s0, seg, off in zip(starts, self.segments, offsets)]
         self.junctions = tuple(junctions)
 
     def segment_index(self, s: float) -> int:
@@ -366,12 +383,10 @@ class Path:
     def frame(self, s: float, segment: int | None = None) -> PathFrame:
         """The path at scalar ``s`` [m], clamped to [0, length]; ``segment`` forces
         which piece answers (e.g. the left-hand one at a junction)."""
-        i = self.segment_index(s) if segment is None else segment
-        seg = self.segments[i]
-        u = min(max(s - self._starts[i], 0.0), seg.length)
-        f = seg.local(u)
-        off = self._offsets[i]
-        return f if off == 0.0 else f._replace(tangent_angle=f.tangent_angle + off)
+        start, length, off, local = self._pieces[self.segment_index(s) if segment is None else segment]
+        u = s - start
+        f = local(0.0 if u < 0.0 else length if u > length else u)
+        return f if off == 0.0 else PathFrame(f[0], f[1], f[2] + off, f[3], f[4])
 
     def segment_start(self, index: int) -> float:
         """Path parameter s [m] where segment ``index`` starts."""
