@@ -21,7 +21,7 @@ from typing import NamedTuple, Sequence
 
 from .bounds import ActuatorBound, UnitRates, admissible_speed, robot_bounds, uniform_limits
 from .errors import InvalidParameter, check_number
-from .geometry import Pose2d, Twist2d, WheelState, wrap_angle
+from .geometry import TWO_PI, Pose2d, Twist2d, WheelState, _new
 from .heading import HeadingProfile, HeadingSample
 from .kinematics import nearest_wheel_direction
 from .paths import Path, PathFrame
@@ -37,7 +37,7 @@ FAST_CHANGE = 0.05
 #: (max_steer_rate * dt) is caught up by slowing down; beyond, it is steered out while driving
 CATCH_UP = 1.5
 
-_TWO_PI, _HALF_PI = 2.0 * math.pi, 0.5 * math.pi
+_HALF_PI = 0.5 * math.pi
 
 
 @dataclass(frozen=True)
@@ -143,12 +143,13 @@ def control_terms(pose: Pose2d, frame: PathFrame, heading: HeadingSample, gains:
     """Errors and the per-metre control terms at ``pose`` (world frame) against the target
     ``frame``, with the desired ``heading`` sample there and the control ``gains``."""
     k1, k2, k3, eps = gains.along_track, gains.approach_sine, gains.heading, gains.boundary_layer
-    psi_t, cc = frame.tangent_angle, frame.curvature
+    fx, fy, psi_t, cc, _ = frame
+    theta_d, rate, acceleration = heading
     c, sn = math.cos(psi_t), math.sin(psi_t)
-    dx, dy = pose.x - frame.x, pose.y - frame.y
+    dx, dy = pose[0] - fx, pose[1] - fy
     xe = c * dx + sn * dy
     ye = -sn * dx + c * dy
-    th_e = wrap_angle(heading.theta - pose.theta)
+    th_e = (theta_d - pose[2] + math.pi) % TWO_PI - math.pi  # wrap_angle, inline
     aye = abs(ye)
     a = aye + eps
     u = k2 * ye / a
@@ -157,14 +158,14 @@ def control_terms(pose: Pose2d, frame: PathFrame, heading: HeadingSample, gains:
     sigma = -math.asin(u)
     dsig = -k2 * eps / (a * r)
     ks = k1 * xe + cos_sig
-    kb = k3 * th_e + heading.rate * ks
+    kb = k3 * th_e + rate * ks
     kx = ks * (cc * ye - 1.0) + cos_sig
     ky = -ks * cc * xe + sin_sig
     kth = -k3 * th_e
     kv = cc * ks + dsig * ky
-    kbp = k3 * kth + heading.acceleration * ks * ks + heading.rate * (k1 * kx - dsig * ky * sin_sig)
-    errors = TrackingErrors(xe, ye, th_e, -sigma)
-    return ControlTerms(ks, kb, kv, kbp, psi_t + sigma, sigma, errors)
+    kbp = k3 * kth + acceleration * ks * ks + rate * (k1 * kx - dsig * ky * sin_sig)
+    errors = _new(TrackingErrors, (xe, ye, th_e, -sigma))
+    return _new(ControlTerms, (ks, kb, kv, kbp, psi_t + sigma, sigma, errors))
 
 
 class WheelRates(NamedTuple):
@@ -374,7 +375,7 @@ class PathFollower:
             sign = 1.0
             if d > SINGULAR_D:
                 r = (wx * (gx + kbp * lx) + wy * (gy + kbp * ly)) / d
-                a = p + ((math.atan2(wy, wx) - p + math.pi) % _TWO_PI - math.pi)
+                a = p + ((math.atan2(wy, wx) - p + math.pi) % TWO_PI - math.pi)
                 if reversal:
                     if a - p > _HALF_PI:
                         a -= math.pi
@@ -411,7 +412,7 @@ class PathFollower:
             unit, v = self._look_ahead(pose, terms, drive, steer,
                                        lags if self.catch_up and self._angles is not None else None, v, dt)
         else:
-            unit = UnitRates(drive, steer)
+            unit = _new(UnitRates, (drive, steer))
         ks = terms.progress
         stop, stop_segment = self._stops[self._stop_index]
         s_new = s + ks * v * dt
@@ -422,8 +423,8 @@ class PathFollower:
         elif s_new < self._floor:
             s_new = self._floor  # the target waits at the last stop, never runs back past it
         angles, speeds, steer_rates = self._setpoints(terms, pose, angles, signs, unit, v, dt)
-        command = WheelCommands(angles, speeds, steer_rates, v, terms.velocity_direction,
-                                v * kb, s, terms.errors, Mode.TRACK)
+        command = _new(WheelCommands, (angles, speeds, steer_rates, v, terms.velocity_direction,
+                                       v * kb, s, terms.errors, Mode.TRACK))
         self._s = s_new
         self._angles = [a + r * dt for a, r in zip(angles, steer_rates)]
         self._last_unit = (drive, steer, v * dt) if v > 0.0 else None
@@ -507,7 +508,7 @@ class PathFollower:
             probed = True
         if probed and self.look_ahead:
             v_mean = min(v_mean, self._admissible(other))
-        return UnitRates(mean_drive, mean_steer), min(v, v_mean, v_catch)
+        return _new(UnitRates, (mean_drive, mean_steer)), min(v, v_mean, v_catch)
 
     def _period_rates(self, drive, steer, other_drive, other_steer, half: float,
                       lags: list[float] | None, dt: float):

@@ -12,6 +12,10 @@ from typing import NamedTuple
 
 TWO_PI = 2.0 * math.pi
 
+#: tuple.__new__(Cls, values) builds a NamedTuple without its Python-level __new__ (about
+#: twice as fast); used where a value is built every control period
+_new = tuple.__new__
+
 
 def wrap_angle(angle: float) -> float:
     """Wrap an angle [rad] to [-pi, pi)."""

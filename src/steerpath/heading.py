@@ -13,6 +13,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .errors import InvalidParameter, check_number, describe
+from .geometry import _new
 from .paths import Path, PathFrame
 
 
@@ -89,7 +90,7 @@ class _Blend(HeadingProfile):
         if not 0.0 <= u <= 1.0:  # held constant beyond the ends
             return HeadingSample(self.start if u < 0.0 else self.end, 0.0, 0.0)
         b, db, ddb = self._blend(u)
-        return HeadingSample(self.start + d * b, d * db / self.length, d * ddb / self.length**2)
+        return _new(HeadingSample, (self.start + d * b, d * db / self.length, d * ddb / self.length**2))
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(start={self.start}, end={self.end}, length={self.length})"
@@ -134,7 +135,7 @@ class TangentHeading(HeadingProfile):
         """(psi_t + offset, Cc, Cc') at arc length ``s`` [m], from ``frame`` when given (it
         must be the path's frame at s), else from the path."""
         f = self.path.frame(s) if frame is None else frame
-        return HeadingSample(f.tangent_angle + self.offset, f.curvature, f.curvature_rate)
+        return _new(HeadingSample, (f.tangent_angle + self.offset, f.curvature, f.curvature_rate))
 
     def __repr__(self) -> str:
         return f"TangentHeading(offset={self.offset})"

@@ -17,9 +17,10 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 from .errors import InvalidParameter, check_array, check_number, check_point, describe
-from .geometry import TWO_PI, nearest_equivalent, wrap_angle
+from .geometry import TWO_PI, _new, nearest_equivalent, wrap_angle
 
 Point = tuple[float, float]
+
 
 
 class PathFrame(NamedTuple):
@@ -79,8 +80,8 @@ class Line(Segment):
 
     def local(self, u: float) -> PathFrame:
         """The frame at arc length ``u`` [m] from ``start``: constant tangent, zero curvature."""
-        return PathFrame(self.start[0] + u * self._ux, self.start[1] + u * self._uy,
-                         self.start_direction, 0.0, 0.0)
+        return _new(PathFrame, (self.start[0] + u * self._ux, self.start[1] + u * self._uy,
+                                self.start_direction, 0.0, 0.0))
 
     def __repr__(self) -> str:
         return f"Line(start={self.start}, end={self.end})"
@@ -112,7 +113,7 @@ class Arc(Segment):
         r = 1.0 / self._k
         x = self.start[0] + r * (math.sin(psi) - math.sin(self.start_direction))
         y = self.start[1] - r * (math.cos(psi) - math.cos(self.start_direction))
-        return PathFrame(x, y, psi, self._k, 0.0)
+        return _new(PathFrame, (x, y, psi, self._k, 0.0))
 
     def __repr__(self) -> str:
         return (f"Arc(start={self.start}, direction={self.direction}, "
@@ -313,7 +314,7 @@ class Bezier(Segment):
         dcc_dt = (dx * d3y - dy * d3x) / (sp2 * sp) - 3.0 * cross * (dx * ddx + dy * ddy) / (sp2 * sp2 * sp)
         ref = self._psi_nodes[k]  # the unwrapped angle nearest the node's
         psi = ref + ((math.atan2(dy, dx) - ref + math.pi) % TWO_PI - math.pi)
-        return PathFrame(x, y, psi, curvature, dcc_dt / sp)
+        return _new(PathFrame, (x, y, psi, curvature, dcc_dt / sp))
 
     def point_at_parameter(self, t: float) -> Point:
         """B(t) for the curve parameter t in [0, 1] (not arc length)."""
@@ -386,7 +387,7 @@ class Path:
         start, length, off, local = self._pieces[self.segment_index(s) if segment is None else segment]
         u = s - start
         f = local(0.0 if u < 0.0 else length if u > length else u)
-        return f if off == 0.0 else PathFrame(f[0], f[1], f[2] + off, f[3], f[4])
+        return f if off == 0.0 else _new(PathFrame, (f[0], f[1], f[2] + off, f[3], f[4]))
 
     def segment_start(self, index: int) -> float:
         """Path parameter s [m] where segment ``index`` starts."""
