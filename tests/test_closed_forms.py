@@ -340,3 +340,49 @@ def test_bounds_inverse_closed_forms():
     assert DriveSpeedBound(0.5).max_base_speed(rates) == pytest.approx(0.5 / 2.5)
     assert SteerRateBound(2.0).max_base_speed(rates) == pytest.approx(2.0 / 4.0)
     assert SteerRateBound(2.0).max_base_speed(UnitRates((1.0,), (0.0,))) == math.inf
+
+
+class PerWheelDriveBound:
+    """A bound the follower knows nothing about: a different drive limit per wheel."""
+
+    def __init__(self, limits):
+        self.limits = limits
+
+    def max_base_speed(self, rates):
+        return min(lim / d if d > 0.0 else math.inf for lim, d in zip(self.limits, rates.drive))
+
+
+def test_uniform_limits_split():
+    from steerpath.bounds import BaseSpeedBound, uniform_limits
+
+    custom = PerWheelDriveBound([1.0, 2.0])
+    drive, steer, base, others = uniform_limits(
+        [DriveSpeedBound(0.5), SteerRateBound(2.0), DriveSpeedBound(0.3), custom, BaseSpeedBound(0.7)])
+    assert (drive, steer, base) == (0.3, 2.0, 0.7)
+    assert others == (custom,)
+    assert uniform_limits([custom])[:3] == (math.inf, math.inf, math.inf)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_commanded_speed_is_the_min_over_every_bound(seed):
+    """The follower's own speed choice (peak rates for the uniform bounds, max_base_speed for
+    the others) equals min over all bounds of max_base_speed at the first command's state."""
+    from steerpath import PathFollower
+    from steerpath.bounds import BaseSpeedBound
+
+    rng = np.random.default_rng(100 + seed)
+    robot = Robot(WHEELS, 0.1, 0.05, 0.4)
+    gains = Gains(1.0, 0.5, 1.0, 0.05)
+    for _ in range(20):
+        limits = rng.uniform(0.01, 0.08, size=4).tolist()
+        bounds = [DriveSpeedBound(float(rng.uniform(0.03, 0.08))), SteerRateBound(float(rng.uniform(0.1, 0.6))),
+                  PerWheelDriveBound(limits), BaseSpeedBound(float(rng.uniform(0.02, 0.1)))]
+        follower = PathFollower(robot, PATH, HEADING, gains, bounds=bounds, look_ahead=False, catch_up=False)
+        f = PATH.frame(0.0)
+        pose = Pose2d(f.x + rng.uniform(-0.1, 0.1), f.y + rng.uniform(-0.1, 0.1), float(rng.uniform(-1, 1)))
+        cmd = follower.update(pose, 0.01)
+        tm = control_terms(pose, f, HEADING.evaluate(math.nextafter(0.0, 1.0), f), gains)
+        wr = wheel_rates(WHEELS, tm, pose.theta)
+        expected = min(b.max_base_speed(UnitRates(wr.drive, wr.steer)) for b in bounds)
+        assert cmd.base_speed == pytest.approx(expected, rel=1e-12)
+        assert all(abs(sp) <= lim * (1 + 1e-12) for sp, lim in zip(cmd.speeds, limits))
