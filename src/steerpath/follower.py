@@ -367,21 +367,22 @@ class PathFollower:
         drive, steer, angles, signs, lags = [], [], [], [], []
         peak_drive = peak_steer = 0.0
         jumped = False
+        sqrt, atan2, pi = math.sqrt, math.atan2, math.pi
         for (lx, ly), p in zip(self._wheels, prev):
             wx = ca - kb * ly
             wy = sa + kb * lx
             d = wx * wx + wy * wy
-            q = math.sqrt(d)
+            q = sqrt(d)
             sign = 1.0
             if d > SINGULAR_D:
                 r = (wx * (gx + kbp * lx) + wy * (gy + kbp * ly)) / d
-                a = p + ((math.atan2(wy, wx) - p + math.pi) % TWO_PI - math.pi)
+                a = p + ((atan2(wy, wx) - p + pi) % TWO_PI - pi)
                 if reversal:
                     if a - p > _HALF_PI:
-                        a -= math.pi
+                        a -= pi
                         sign = -1.0
                     elif a - p < -_HALF_PI:
-                        a += math.pi
+                        a += pi
                         sign = -1.0
                 lag = a - p
                 # a wheel that barely rolls (near the ICR) scrubs little however it points,
@@ -468,14 +469,17 @@ class PathFollower:
         than max_steer_rate: the commanded angle trajectory is continuous and within the
         bound even when the desired angles jitter (pose noise) or lag. Baselines
         (:mod:`steerpath.baselines`) override this to command the way other methods do."""
-        speeds = tuple([sg * v * d for sg, d in zip(signs, unit.drive)])
         prev = self._angles
         if prev is None:
-            return tuple(angles), speeds, tuple([v * r for r in unit.steer])
+            return (tuple(angles), tuple([sg * v * d for sg, d in zip(signs, unit.drive)]),
+                    tuple([v * r for r in unit.steer]))
         cap, inv_dt = self.robot.max_steer_rate, 1.0 / dt
-        rates = tuple([cap if w > cap else -cap if w < -cap else w
-                       for w in [(a - p) * inv_dt + v * r for a, p, r in zip(angles, prev, unit.steer)]])
-        return tuple(prev), speeds, rates
+        speeds, rates = [], []
+        for sg, d, a, p, r in zip(signs, unit.drive, angles, prev, unit.steer):
+            speeds.append(sg * v * d)
+            w = (a - p) * inv_dt + v * r
+            rates.append(cap if w > cap else -cap if w < -cap else w)
+        return tuple(prev), tuple(speeds), tuple(rates)
 
     def _look_ahead(self, pose: Pose2d, terms: ControlTerms, drive: list[float], steer: list[float],
                     lags: list[float] | None, v: float, dt: float) -> tuple[UnitRates, float]:
