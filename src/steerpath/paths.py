@@ -172,8 +172,11 @@ class Bezier(Segment):
         self._px, self._py = polys
         self._coeffs = tuple(zip(polys[0][0], polys[1][0]))  # (cx, cy) per power, highest first
         # degree <= 3: the cubic's coefficients (x then y, t^3 first), for an unrolled evaluation
-        self._cubic = (tuple(c for comp in polys for c in (0.0,) * (4 - len(comp[0])) + comp[0])
-                       if n <= 3 else None)
+        self._cubic = None
+        if n <= 3:  # (a, b, c, d) of x then y, then 3a, 2b of x and y, 6a of x and y
+            (ax, bx, cx, ex), (ay, by, cy, ey) = ((0.0,) * (4 - len(c[0])) + c[0] for c in polys)
+            self._cubic = (ax, bx, cx, ex, ay, by, cy, ey, 3.0 * ax, 2.0 * bx, 3.0 * ay, 2.0 * by,
+                           6.0 * ax, 6.0 * ay)
         self._check_regular()
         self._build_table(tolerance)
         self.start_direction = self._psi_nodes[0]  # atan2: already in [-pi, pi]
@@ -286,13 +289,12 @@ class Bezier(Segment):
         t, k = self._t_of(u)
         cubic = self._cubic
         if cubic is not None:  # degree <= 3, unrolled: B = ((a t + b) t + c) t + d
-            ax, bx, cx, ex, ay, by, cy, ey = cubic
+            ax, bx, cx, ex, ay, by, cy, ey, ax3, bx2, ay3, by2, d3x, d3y = cubic
             x = ((ax * t + bx) * t + cx) * t + ex
             y = ((ay * t + by) * t + cy) * t + ey
-            dx = (3.0 * ax * t + 2.0 * bx) * t + cx
-            dy = (3.0 * ay * t + 2.0 * by) * t + cy
-            ddx, ddy = 6.0 * ax * t + 2.0 * bx, 6.0 * ay * t + 2.0 * by
-            d3x, d3y = 6.0 * ax, 6.0 * ay
+            dx = (ax3 * t + bx2) * t + cx
+            dy = (ay3 * t + by2) * t + cy
+            ddx, ddy = d3x * t + bx2, d3y * t + by2
         else:
             # B and its first three derivatives in one Horner pass (d2, d3 scaled by 1/2, 1/6)
             x = y = dx = dy = ddx = ddy = d3x = d3y = 0.0
