@@ -349,3 +349,17 @@ def test_bezier_tolerance_tightens_the_parametrisation():
     assert worst[1e-9] < 1e-6
     assert worst[1e-12] < 5e-9
     assert worst[1e-12] < worst[1e-9] / 30.0
+
+
+@pytest.mark.parametrize("name", sorted(BEZIERS))
+def test_bezier_curvature_rate_is_the_derivative_of_curvature(name):
+    """dCc/ds of every degree (the cubic has its own unrolled evaluation) against central
+    differences of the curvature in s; a line as a degree-1 Bezier has Cc = Cc' = 0."""
+    path = Path([Bezier(BEZIERS[name], tolerance=1e-12)])
+    h = 1e-4
+    for s in np.linspace(0.05, path.length - 0.05, 23):
+        fd = (path.frame(s + h).curvature - path.frame(s - h).curvature) / (2 * h)
+        assert path.frame(s).curvature_rate == pytest.approx(fd, rel=1e-5, abs=1e-6)
+    line = Path([Bezier([[0.0, 0.0], [1.0, 2.0]])]).frame(0.7)
+    assert line.curvature == 0.0 and line.curvature_rate == 0.0
+    assert (line.x, line.y) == pytest.approx((0.7 / math.sqrt(5), 1.4 / math.sqrt(5)), abs=1e-12)
