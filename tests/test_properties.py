@@ -14,13 +14,17 @@ of ``simulate`` must
   :mod:`steerpath.analysis`) within 1 % of the bounds, and never stop to steer on a smooth
   path when started on it.
 
-The cases that first broke the last two (no look-ahead in the first period; set-points that
-lagged for good after a step in the steering demand; periods straddling a jump of the rates)
-are kept as regression tests and pass. What remains is discretisation: where the steering demand
-changes within one period faster than the look-ahead predicts (the period crossing a smooth
-junction where the curvature jumps, a wheel near the ICR, a wheel that barely rolls), the
-pose-measured ratio exceeds 1.01 in about 0.6 % of random cases at dt = 10-20 ms (worst seen
-1.024 in 1,000 cases, most near 1.011). That property is an ``xfail(strict=True)`` test.
+The cases that first broke the last two are kept as regression tests and pass: no look-ahead
+in the first period; set-points that lagged for good after a step in the steering demand;
+periods straddling a jump of the rates; and look-ahead means that did not belong to the period
+commanded (a mean over a period at the start-state speed, commanded at the lower speed it
+admits; a linear extrapolation far past its baseline while v rose several-fold per period), whose
+commanded wheel velocities were not one rigid motion, so the plant's least-squares motion turned
+the slowest wheels' tracks faster than they steered (up to 1.08, and 10 where v crashed to a
+crawl, in about 0.5 % of random cases at dt = 10-20 ms). Three of the 1,400 cases of the four
+properties still exceed 1.01 (second-order errors of the look-ahead at a run start in a tight
+curve and at a curvature peak passed at the drive bound; a wheel passing the ICR, whose track
+direction is ill-conditioned); they are ``xfail(strict=True)`` cases.
 
 The cases are plain dicts of numbers, so a falsifying example can be pasted into
 ``@example(...)`` as it is printed. ``derandomize=True`` makes every CI run the same cases.
@@ -332,16 +336,11 @@ def test_enough_cases_ran():
     assert sum(CASES.values()) >= 1000
 
 
-# -- known defects: xfail(strict=True) properties and regression cases ------------------------
-
-RESIDUAL = ("discretisation: the steering demand changes within one period faster than the "
-            "look-ahead predicts (a wheel near the ICR, the sharp end of a Bezier, a smooth junction); "
-            "about 0.6 % of random cases exceed 1.01 at dt = 10-20 ms (worst seen 1.024)")
+# -- the pose-measured bounds, and regression cases ------------------------------------------
 
 NO_SHRINK = dict(SETTINGS, phases=[Phase.explicit, Phase.generate])
 
 
-@pytest.mark.xfail(strict=True, reason=RESIDUAL)
 @settings(max_examples=200, **NO_SHRINK)
 @given(case=cases())
 def test_pose_measured_bounds(case):
@@ -380,7 +379,9 @@ LINE_ARC_TRANSLATING = {
     "heading": ["constant", 0.0], "start": None, "dt": 0.01}
 BEZIER_END = {
     # found by hypothesis: three wheels in a row through Q, a start error, the sharp end of
-    # a Bezier; the set-points lag after an inflection, pose-measured steering ratio 1.017
+    # a Bezier at dt = 42 ms; v leapt to the drive bound where the steering per metre passed
+    # through zero, then the set-points lagged (pose-measured steering ratio 1.022), as
+    # CURVATURE_PEAK below
     "robot": {"wheels": [[0.0, 0.0], [0.0, -0.08], [0.0, -0.2]],
               "max_drive_speed": 0.42894873452439536, "max_steer_rate": 1.313373012954759,
               "wheel_reversal": False},
@@ -391,8 +392,77 @@ BEZIER_END = {
         [0.5245969395681008, 0.07339529453702485]]},
     "dt": 0.041860983121568426}
 
+#: found by hypothesis (1000-case samples at dt = 10-20 ms): the look-ahead mean of the rates
+#: belonged to another period than the one commanded, so the commanded wheel velocities were not
+#: one rigid motion; pose-measured steering ratio before the fix in brackets
+MEAN_AT_START_SPEED = {
+    # a smoothstep heading turning 3 rad on two arcs, started on the path: the bounds tighten
+    # fast, the extrapolated mean lowers v by 20 % (FAST_CHANGE), the end state is probed, and
+    # the mean over a period at the start-state speed was commanded at the 20 % lower speed (1.076)
+    "robot": {"wheels": [[0.2490024620065514, -0.6008462938002678], [-0.08694936836792252, 0.52],
+                         [0.11811733959504453, -0.4066868255956638]],
+              "max_drive_speed": 0.34735241521193116, "max_steer_rate": 2.7802059476119236,
+              "wheel_reversal": False},
+    "path": {"kind": "chain", "start": [-0.3034432600797502, 0.0], "direction": 0.0,
+             "segments": [["arc", 0.6213257744395574, -0.1, 0.0],
+                          ["arc", 0.12739945563206245, 1.3784625480048822, -0.2293367699013523]]},
+    "heading": ["smoothstep", -3.1415926535897927, -6.190879133306297, 1.0], "start": None, "dt": 0.01}
+LINE_HEADING_BLEND = {
+    # a line with a smoothstep heading and a start error; as MEAN_AT_START_SPEED (1.024)
+    "robot": {"wheels": [[0.51, -0.2837550257852885], [0.1599711241272385, 0.20757372807231705],
+                         [0.04, -0.004842099720157477], [-0.474832392068872, 0.4332836071416355]],
+              "max_drive_speed": 0.45417274052666984, "max_steer_rate": 0.6937526943940742,
+              "wheel_reversal": False},
+    "path": {"kind": "chain", "start": [0.7769006973798152, -0.3259052971307733],
+             "direction": 2.7651266412748114, "segments": [["line", 0.29600032644917346, 0.0]]},
+    "heading": ["smoothstep", 1.01, -2.3110104545809214, 0.49670425630599546],
+    "start": [0.0, 0.0, 0.5], "dt": 0.015130844883267519}
+LIMIT_SWITCH = {
+    # two wheels: v stops rising where the other wheel's steering takes over the limit; the
+    # extrapolated mean (over a period at the start-state speed) admits 5 % less, below
+    # FAST_CHANGE, and was commanded at that speed: drive speeds 0.1 % off one rigid motion (1.019)
+    "robot": {"wheels": [[0.3926762457356211, 0.44], [-0.48, -0.48]],
+              "max_drive_speed": 0.3333333333333333, "max_steer_rate": 2.094039169895237,
+              "wheel_reversal": True},
+    "path": {"kind": "bezier", "points": [
+        [0.2910213821846972, -0.9018005075936871], [0.13274303985569275, -0.48950651316393096],
+        [0.2627771594894829, -0.1845861689659809], [0.07674232461841395, -0.10979622255185073],
+        [0.3225560554785945, 0.04268411658205251], [0.3621018184459615, 0.23307397592091483]]},
+    "heading": ["smoothstep", 0.0, -0.7900556406237005, 0.3333333333333333],
+    "start": [0.06999999999999999, 0.06504960587655503, -0.5], "dt": 0.011709728431575559}
+CURVATURE_PEAK = {
+    # tangent heading over a sharp curvature peak of a Bezier: the limiting wheel's steering per
+    # metre changes sign within a few mm, v rose 50 % a period, and the mean extrapolated from
+    # the last (shorter) period missed the swing (1.178)
+    "robot": {"wheels": [[-0.39999900000000005, 0.23500540423168234], [0.39972123767082895, 0.005],
+                         [-0.23424957524526055, 0.16814685485833694],
+                         [-0.3982025632280872, -0.5105490791537372]],
+              "max_drive_speed": 0.49269962321548005, "max_steer_rate": 0.8729504768474221,
+              "wheel_reversal": False},
+    "path": {"kind": "bezier", "points": [
+        [-0.04851488603602436, 1.721031402252126], [-0.06187089748023317, 1.613983484628795],
+        [0.01697798670149043, 1.5799274684077158], [-0.048447092522583085, 1.3884388292913035],
+        [0.15156681865312793, 1.240847996250421]]},
+    "heading": ["tangent", 1.7716543146194494], "start": [0.0, -0.004816214331244059, 0.0],
+    "dt": 0.01847576981910514}
+CURVATURE_PEAK_CRAWL = {
+    # as CURVATURE_PEAK near the sharp end of a Bezier: v doubled for three periods, then crashed
+    # to 0.002 of the speed bound with the set-points lagging; the wheels all but stopped while
+    # their tracks turned (10.2)
+    "robot": {"wheels": [[-0.56, -0.4], [-0.16, 0.32001], [-0.4, -0.319999999999999],
+                         [-0.5540676072154278, -0.19388759975580025],
+                         [-0.4740247447524955, 0.5503680122696976],
+                         [-0.3918490825062182, 0.19906402945310472]],
+              "max_drive_speed": 0.32360397855161627, "max_steer_rate": 0.3, "wheel_reversal": True},
+    "path": {"kind": "bezier", "points": [
+        [-0.9259280595588619, -0.019779787410843824], [-1.0329543263024588, -0.12298839805344072],
+        [-1.1004961475179322, -0.3751089098533251], [-1.1058695595870298, -0.3951668143722255]]},
+    "heading": ["tangent", -3.069488364632363], "start": None, "dt": 0.0130079504000507}
+
 KNOWN_CASES = {"first-period": FIRST_PERIOD, "line-arc-turning": LINE_ARC_TURNING,
-               "bezier-end": BEZIER_END}
+               "bezier-end": BEZIER_END, "mean-at-start-speed": MEAN_AT_START_SPEED,
+               "line-heading-blend": LINE_HEADING_BLEND, "limit-switch": LIMIT_SWITCH,
+               "curvature-peak": CURVATURE_PEAK, "curvature-peak-crawl": CURVATURE_PEAK_CRAWL}
 
 
 @pytest.mark.parametrize("name", sorted(KNOWN_CASES))
@@ -401,10 +471,67 @@ def test_known_cases_keep_the_other_properties(name):
     check_run(res, t_star)
 
 
-@pytest.mark.parametrize("name", ["first-period", "line-arc-turning",
-    pytest.param("bezier-end", marks=pytest.mark.xfail(strict=True, reason=RESIDUAL))])
+@pytest.mark.parametrize("name", sorted(KNOWN_CASES))
 def test_known_cases_pose_measured_bounds(name):
     res, _ = simulate_case(KNOWN_CASES[name], check_steps=False)
+    check_measured(res)
+
+
+#: cases the four properties above still meet (3 of their 1,400; 13 before the look-ahead
+#: means were taken over the period commanded), none of them in test_pose_measured_bounds' 200
+#: nor in 3,500 further random cases() at dt = 10-20 ms
+RESIDUAL = "second-order discretisation of the look-ahead, or a wheel at the ICR (see the case)"
+RESIDUAL_CASES = {
+    # tangent heading on a Bezier that starts in a tight curve (6 wheels, drive speeds per
+    # unit v near 10, falling 8 % a period): the mean switches from the first period's
+    # interpolation between probed states to the extrapolation from the last period, whose
+    # second-order errors differ by 0.2 % of the drive speeds (1.032; 1.026 before)
+    "start-in-tight-curve": {
+        "robot": {"wheels": [[-0.08295600708018352, 0.6], [-0.48923671707241817, 0.4871355486558604],
+                             [0.2731637831736156, -0.36], [-0.2427775890502019, -0.24022891965675283],
+                             [0.32, 0.5270810409452281], [0.3698498647247389, -0.47875190736217677]],
+                  "max_drive_speed": 0.41607240626300235, "max_steer_rate": 1.005, "wheel_reversal": True},
+        "path": {"kind": "bezier", "points": [
+            [0.5, 0.0], [0.5032891468538196, 0.04638164105362947], [0.476793727520858, 0.30547113562571926],
+            [0.5637154760844391, 0.7207271915724606], [0.5365201797752808, 0.825141734549064],
+            [0.8034379316719371, 1.2940593320962808]]},
+        "heading": ["tangent", 2.420687983792142], "start": None, "dt": 0.016027707148540262},
+    # tangent heading over a sharp curvature peak passed at the drive bound: the limiting
+    # wheel's steering rate swings from +0.37 to -0.91 of its bound within one period, faster
+    # than any per-period look-ahead follows (1.036; 1.086 before)
+    "peak-at-drive-bound": {
+        "robot": {"wheels": [[0.4058266828218268, -0.28], [-0.001848285035565847, -0.28],
+                             [0.36194351840714706, 0.441]],
+                  "max_drive_speed": 0.48636346107834927, "max_steer_rate": 0.5, "wheel_reversal": False},
+        "path": {"kind": "bezier", "points": [
+            [0.0, 0.0], [-0.06346835402259231, 0.07444813510108399], [-0.0857265256198331, 0.10055693379426771],
+            [-0.11472660046120418, 0.17467011487257716], [-0.19721112624607265, 0.23132818705845304],
+            [-0.18102347920049697, 0.28369847877879034]]},
+        "heading": ["tangent", 0.0], "start": None, "dt": 0.014664385275775776},
+    # a wheel passes within a hair of the ICR (rolling at under 2 % of v): the direction of its
+    # track, from the least-squares motion of the others, swings with a velocity mismatch of
+    # 1e-4 m/s (2.9; 2.9 before)
+    "wheel-at-icr": {
+        "robot": {"wheels": [[-0.19949946115576855, 0.28500000000000003], [0.0, 0.1987762437121745]],
+                  "max_drive_speed": 0.5, "max_steer_rate": 2.4398866113926907, "wheel_reversal": True},
+        "path": {"kind": "bezier", "points": [
+            [1e-12, -1.0988381588244873], [0.174030883301847, -1.258587601535241],
+            [-0.03690457092005727, -0.9156705518700516], [0.2909927725103564, -0.7383717423978309],
+            [0.41831592758534647, -0.733019005777998], [0.26352185607758977, -0.4690416041595348]]},
+        "heading": ["tangent", 0.0], "start": None, "dt": 0.010294640218048814},
+}
+
+
+@pytest.mark.parametrize("name", sorted(RESIDUAL_CASES))
+def test_residual_cases_keep_the_other_properties(name):
+    res, t_star = simulate_case(RESIDUAL_CASES[name], check_steps=False)
+    check_run(res, t_star)
+
+
+@pytest.mark.xfail(strict=True, reason=RESIDUAL)
+@pytest.mark.parametrize("name", sorted(RESIDUAL_CASES))
+def test_residual_cases_pose_measured_bounds(name):
+    res, _ = simulate_case(RESIDUAL_CASES[name], check_steps=False)
     check_measured(res)
 
 

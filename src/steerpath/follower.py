@@ -33,6 +33,13 @@ SINGULAR_D = 1e-24
 SLOW_WHEEL = 0.3
 #: when the look-ahead lowers v by more than this fraction, the end state is checked too
 FAST_CHANGE = 0.05
+#: when the look-ahead lowers v by more than this fraction, the mean drive speeds are taken
+#: again over the shorter distance the period then travels
+RESCALE = 0.005
+#: where v would rise by more than this fraction in a period, the end state is checked too ...
+FAST_RISE = 0.1
+#: ... and v grows by at most this factor in that period
+RISE = 2.0
 #: a steering set-point lagging its desired angle by up to this many steering steps
 #: (max_steer_rate * dt) is caught up by slowing down; beyond, it is steered out while driving
 CATCH_UP = 1.5
@@ -489,8 +496,17 @@ class PathFollower:
         The rates per unit v change along the way; their mean over the period is
         extrapolated from their change per metre over the last period. The state the period
         ends in is evaluated instead (and bounded too) in the first period after a stop or a
-        kink, and where the extrapolation lowers v by more than FAST_CHANGE (the ICR nearing
-        a wheel). Without ``look_ahead`` the rates now are the period's.
+        kink, where the extrapolation lowers v by more than FAST_CHANGE (the ICR nearing a
+        wheel), and where v would rise by more than FAST_RISE (the extrapolation would reach
+        far past the last period, e.g. across a sharp curvature peak; v is then at most RISE
+        times the last period's). Without ``look_ahead`` the rates now are the period's.
+
+        The mean is taken over a period at the speed ``v``; where the period then runs
+        slower, the mean drive speeds are taken again over the distance it travels: the
+        plant moves the body by the least-squares fit of the wheel velocities, and drive
+        speeds of another state than the steering angles are not one rigid motion, the fit
+        then turns the slowest wheels' tracks faster than they steer (pose-measured steering
+        rates up to 8 % past the bound, where v stops rising or drops fast).
         ``pose``, ``terms``, ``drive``, ``steer``: the state now and its rates per unit v;
         ``lags``: the steering set-points' lags to catch up (None: none); ``v`` [m/s]: the
         speed the state's own bounds admit; ``dt``: the period [s]. Returns the period's
@@ -504,15 +520,26 @@ class PathFollower:
                 other_drive, other_steer, distance = other.drive, other.steer, -v * dt  # ahead
             else:
                 other_drive, other_steer, distance = self._last_unit                   # behind
+            half = 0.5 * v * dt / distance
             mean_drive, mean_steer, peak_drive, peak_steer, v_catch = self._period_rates(
-                drive, steer, other_drive, other_steer, 0.5 * v * dt / distance, lags, dt)
+                drive, steer, other_drive, other_steer, half, lags, dt)
             v_mean = self._speed_from_peaks(mean_drive, mean_steer, peak_drive, peak_steer)
-            if probed or not self.look_ahead or v_mean >= (1.0 - FAST_CHANGE) * v:
+            if probed or not self.look_ahead:
+                break
+            if v * dt > (1.0 + FAST_RISE) * distance:  # v rises fast: probe a period at most
+                v = min(v, RISE * distance / dt)         # RISE times as long as the last one
+            elif v_mean >= (1.0 - FAST_CHANGE) * v:
                 break
             probed = True
+        v_out = min(v, v_mean)
         if probed and self.look_ahead:
-            v_mean = min(v_mean, self._admissible(other))
-        return _new(UnitRates, (mean_drive, mean_steer)), min(v, v_mean, v_catch)
+            v_out = min(v_out, self._admissible(other))
+        if v_out < (1.0 - RESCALE) * v:
+            # the drive speeds of the period actually travelled (between those at the start and
+            # the mean at v, so still within the bounds at v_out)
+            f = half * v_out / v
+            mean_drive = [max(0.0, d + f * (d - p)) for d, p in zip(drive, other_drive)]
+        return _new(UnitRates, (mean_drive, mean_steer)), min(v_out, v_catch)
 
     def _period_rates(self, drive, steer, other_drive, other_steer, half: float,
                       lags: list[float] | None, dt: float):
