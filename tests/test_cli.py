@@ -145,3 +145,67 @@ def test_progress_line_only_after_a_second():
     slow.close()
     text = slow.stream.getvalue()
     assert "1.000 / 2.000 m" in text and "50.0 %" in text and text.endswith("\n")
+
+
+# ----------------------------------------------------------------- background work
+
+def _short(tmp_path) -> Path:
+    """bezier_spin.toml cut at 3 s of simulated time (exit status 3, all outputs)."""
+    f = tmp_path / "short.toml"
+    f.write_text((EXAMPLES / "bezier_spin.toml").read_text() + "\n[sim]\nt_max = 3.0\n")
+    return f
+
+
+def test_serial_fallback_writes_the_same_outputs(tmp_path, monkeypatch):
+    """Where processes cannot be forked everything is done in this process, to the same
+    log and summary."""
+    from steerpath import record
+
+    assert main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "bg")]) == 3
+    monkeypatch.setattr(record, "fork_context", lambda: None)
+    assert main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "serial")]) == 3
+    bg, serial = tmp_path / "bg", tmp_path / "serial"
+    assert (bg / "log.csv").read_bytes() == (serial / "log.csv").read_bytes()
+    a, b = (json.loads((d / "summary.json").read_text()) for d in (bg, serial))
+    a.pop("wall_time"), b.pop("wall_time")
+    assert a == b
+    for d in (bg, serial):
+        assert sorted(p.name for p in d.iterdir()) == sorted(["log.csv", "summary.json", "scenario.toml", *FIGURES])
+
+
+@pytest.mark.parametrize("broken", ["footprint.png", "speed.png"])  # drawn by the helper / its child
+def test_a_figure_failure_is_an_error(tmp_path, monkeypatch, broken):
+    """A figure that cannot be drawn in a helper process raises here, naming the cause;
+    the log and the summary are written all the same."""
+    from steerpath import plots
+    from steerpath.cli import HelperError
+
+    draw = plots.write_figures
+
+    def write_figures(result, out_dir, names=None):
+        if broken in (names or plots.FIGURE_NAMES):
+            raise RuntimeError(f"cannot draw {broken} (simulated)")
+        return draw(result, out_dir, names)
+
+    monkeypatch.setattr(plots, "write_figures", write_figures)  # the forked helpers inherit it
+    out = tmp_path / "out"
+    with pytest.raises(HelperError, match=f"cannot draw {broken}"):
+        main(["run", str(_short(tmp_path)), "--out", str(out)])
+    assert (out / "log.csv").exists() and (out / "summary.json").exists()
+    assert not (out / broken).exists()
+    assert not list(out.glob(".*.tmp"))
+
+
+def test_a_dead_helper_is_an_error_not_a_hang(tmp_path, monkeypatch):
+    import os
+    import time
+
+    from steerpath import plots
+    from steerpath.cli import HelperError
+
+    monkeypatch.setattr(plots, "preload", lambda: os._exit(7))
+    t0 = time.time()
+    with pytest.raises(HelperError, match="exited with status 7"):
+        main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "out")])
+    assert time.time() - t0 < 60
+    assert (tmp_path / "out" / "log.csv").exists()

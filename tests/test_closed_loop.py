@@ -274,3 +274,84 @@ def test_fault_pose_commands_a_stop():
     assert all(math.isfinite(a) for a in cmd.angles)
     again = follower.update(Pose2d(0.0, 0.0, 0.0), 0.01)
     assert again.mode == Mode.TRACK and again.base_speed > 0
+
+
+# ----------------------------------------------------------------- the plant
+
+def _reference_step(robot, state, cmd, dt, substeps=1, lag=0.0):
+    """KinematicPlant.step as its docstring states it, built from the kinematics module
+    (least-squares twist of the wheel velocities) and Pose2d.exp (constant-twist arc)."""
+    from steerpath.geometry import WheelState, wrap_angle
+    from steerpath.kinematics import ForwardKinematics
+
+    fk = ForwardKinematics(robot.wheels)
+    follow = 1.0 - math.exp(-dt / lag) if lag > 0 else 1.0
+    cap = robot.max_steer_rate * dt
+    vmax = robot.max_drive_speed
+    rates, mean_speeds, end_speeds = [], [], []
+    for i in range(robot.n_wheels):
+        turn = follow * wrap_angle(cmd.angles[i] + cmd.steer_rates[i] * dt - state.wheel_angles[i])
+        rates.append(min(max(turn, -cap), cap) / dt)
+        target = min(max(cmd.speeds[i], -vmax), vmax)
+        start = state.wheel_speeds[i] if lag > 0 else target
+        end = start + follow * (target - start)
+        mean_speeds.append(0.5 * (start + end))
+        end_speeds.append(end)
+    pose, h = state.pose, dt / substeps
+    for m in range(substeps):
+        tau = (m + 0.5) * h
+        wheels = [WheelState(a + r * tau, v) for a, r, v in zip(state.wheel_angles, rates, mean_speeds)]
+        pose = pose.exp(fk.twist(wheels), h)
+    return pose, [a + r * dt for a, r in zip(state.wheel_angles, rates)], end_speeds
+
+
+@pytest.mark.parametrize("substeps, lag", [(1, 0.0), (3, 0.0), (1, 0.05), (4, 0.02)])
+def test_plant_step_matches_its_definition(substeps, lag):
+    """Random commands, many beyond the bounds (saturated drives, rate-limited steering,
+    set-points a few turns away): the fused step equals the kinematics-module version."""
+    from steerpath import KinematicPlant, PlantState
+    from steerpath.follower import TrackingErrors, WheelCommands
+
+    robot = Robot(SINGULAR + [[0.1, 0.0]], 0.1, 0.3, 1.5)
+    plant = KinematicPlant(robot, substeps=substeps, lag=lag)
+    rng = np.random.default_rng(7)
+    errors = TrackingErrors(0.0, 0.0, 0.0, 0.0)
+    for _ in range(300):
+        n = robot.n_wheels
+        dt = float(rng.uniform(0.002, 0.2))
+        state = PlantState(Pose2d(*rng.normal(0, 2, 3)), tuple(rng.normal(0, 4, n)),
+                           tuple(rng.uniform(-0.3, 0.3, n)))
+        cmd = WheelCommands(tuple(rng.normal(0, 10, n)), tuple(rng.uniform(-0.6, 0.6, n)),
+                            tuple(rng.normal(0, 2, n)), 0.0, 0.0, 0.0, 0.0, errors, Mode.TRACK)
+        got = plant.step(state, cmd, dt)
+        pose, angles, speeds = _reference_step(robot, state, cmd, dt, substeps, lag)
+        assert np.allclose(got.pose, pose, rtol=0, atol=1e-12)
+        assert np.allclose(got.wheel_angles, angles, rtol=0, atol=1e-12)
+        assert np.allclose(got.wheel_speeds, speeds, rtol=0, atol=1e-15)
+        assert np.all(np.abs(np.subtract(got.wheel_angles, state.wheel_angles)) <= robot.max_steer_rate * dt * (1 + 1e-12))
+
+
+def test_plant_rigid_motions_are_exact():
+    """Wheel commands of one rigid motion: a spot turn about Q moves the heading by omega dt
+    and Q not at all; a translation moves Q by v dt along its direction in the world."""
+    from steerpath import KinematicPlant, PlantState
+    from steerpath.follower import TrackingErrors, WheelCommands
+
+    robot = imoro()
+    plant = KinematicPlant(robot)
+    errors = TrackingErrors(0.0, 0.0, 0.0, 0.0)
+    omega, dt = 0.05, 0.1
+    angles = tuple(math.atan2(lx, -ly) for lx, ly in IMORO)          # tangent to circles about Q
+    speeds = tuple(omega * math.hypot(lx, ly) for lx, ly in IMORO)   # |l_i| omega
+    state = PlantState(Pose2d(1.0, 2.0, 0.3), angles, (0.0,) * 4)
+    cmd = WheelCommands(angles, speeds, (0.0,) * 4, 0.0, 0.0, omega, 0.0, errors, Mode.SPOT_TURN)
+    out = plant.step(state, cmd, dt)
+    assert out.pose.theta == pytest.approx(0.3 + omega * dt, abs=1e-15)
+    assert math.hypot(out.pose.x - 1.0, out.pose.y - 2.0) < 1e-15
+    direction = 0.7  # body frame
+    state = PlantState(Pose2d(1.0, 2.0, 0.3), (direction,) * 4, (0.0,) * 4)
+    cmd = WheelCommands((direction,) * 4, (0.04,) * 4, (0.0,) * 4, 0.04, 1.0, 0.0, 0.0, errors, Mode.TRACK)
+    out = plant.step(state, cmd, dt)
+    assert out.pose.x == pytest.approx(1.0 + 0.004 * math.cos(1.0), abs=1e-15)
+    assert out.pose.y == pytest.approx(2.0 + 0.004 * math.sin(1.0), abs=1e-15)
+    assert out.pose.theta == pytest.approx(0.3, abs=1e-15)

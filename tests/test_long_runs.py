@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import csv
 import json
+import math
+import os
 import signal
 import subprocess
 import sys
@@ -12,7 +14,13 @@ import textwrap
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+from steerpath import Mode, Robot
+from steerpath.analysis import peak_ratios
+from steerpath.record import StreamingLog
+from steerpath.sim import Recorder, log_columns
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -87,17 +95,31 @@ def test_memory_check_sees_an_unbounded_store(tmp_path):
     assert _peak_growth(s, 0.1) > 10.0
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_interrupted_run_keeps_the_steps_done(tmp_path, sig):
+def _slow_long_path(tmp_path) -> Path:
+    """long_path.toml at a fifth of the drive speed: ~520,000 periods, a run that is still
+    going when the signal comes, however fast the loop."""
+    text = (ROOT / "benchmarks" / "scenarios" / "long_path.toml").read_text()
+    f = tmp_path / "slow.toml"
+    f.write_text(text.replace("max_drive_speed = 0.05", "max_drive_speed = 0.01").replace("t_max = 3000.0", "t_max = 9000.0"))
+    return f
+
+
+@pytest.mark.parametrize("sig, group", [(signal.SIGINT, False), (signal.SIGTERM, False), (signal.SIGINT, True)])
+def test_interrupted_run_keeps_the_steps_done(tmp_path, sig, group):
+    """A signal to the process, or Ctrl-C as a terminal sends it (to the whole process
+    group, helper processes included): the steps done are written, marked incomplete."""
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "steerpath.cli", "run",
-                             str(ROOT / "benchmarks" / "scenarios" / "long_path.toml"), "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([sys.executable, "-m", "steerpath.cli", "run", str(_slow_long_path(tmp_path)),
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=group)
     deadline = time.time() + 60
     while not list(out.glob(".log.csv.*.tmp")) and time.time() < deadline:
         time.sleep(0.05)
     time.sleep(1.5)
-    proc.send_signal(sig)
+    if group:
+        os.killpg(proc.pid, sig)
+    else:
+        proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "interrupted" in err
@@ -109,3 +131,142 @@ def test_interrupted_run_keeps_the_steps_done(tmp_path, sig):
     assert all(len(r) == len(rows[0]) for r in rows)  # no truncated row
     assert float(rows[-1][0]) == pytest.approx(summary["traversal_time"])
     assert not list(out.glob(".*.tmp"))
+    assert {p.name for p in out.iterdir()} == {"log.csv", "summary.json", "scenario.toml", "footprint.png",
+                                               "steer_rates.png", "drive_speeds.png", "speed.png"}
+
+
+# ----------------------------------------------------------------- recorder and log
+
+ROBOT = Robot([[0.3275, 0.1675], [-0.3275, 0.1675], [-0.3275, -0.1675], [0.3275, -0.1675]], 0.105, 0.05, 0.4)
+
+
+def _rows(n: int, seed: int = 3) -> tuple[np.ndarray, list[str]]:
+    """n log rows of a robot driving a wiggly curve (4 wheels), with stop and spot-turn spans."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * 0.01
+    data = rng.normal(0.0, 0.02, (n, len(log_columns(4))))
+    data[:, 0] = t
+    data[:, 1] = 0.04 * t + 0.01 * np.sin(t)
+    data[:, 2] = 0.01 * np.cos(0.7 * t)
+    data[:, 3] = 0.1 * np.sin(0.3 * t)
+    modes = np.full(n, Mode.TRACK, dtype=object)
+    modes[100:350] = Mode.REORIENT
+    modes[900:905] = Mode.SPOT_TURN
+    modes[-1] = Mode.DONE
+    return data, list(modes)
+
+
+@pytest.mark.parametrize("n, max_rows", [(5000, 700), (4097, None), (3, 2), (2048, 2048)])
+def test_recorder_blocks_memory_and_statistics(n, max_rows):
+    """Every row reaches both sinks once, in order; memory keeps every stride-th row and
+    the last; the statistics equal a one-shot computation over all rows."""
+    data, modes = _rows(n)
+    rows, blocks = [], []
+    rec = Recorder(ROBOT, sink=rows.append, max_rows=max_rows, block_sink=blocks.append)
+    for row, mode in zip(data.tolist(), modes):
+        rec.add(row, mode)
+    rec.close()
+    assert np.array_equal(np.array(rows), data)
+    assert all(len(b) <= Recorder.CHUNK for b in blocks)
+    assert np.array_equal(np.concatenate(blocks), data)
+    stride = 1
+    while max_rows is not None and math.ceil(n / stride) > max_rows:
+        stride *= 2
+    assert rec.stride == stride
+    kept = list(range(0, n, stride)) + ([n - 1] if (n - 1) % stride else [])
+    assert np.array_equal(rec.data, data[kept])
+    assert rec.modes == [modes[k] for k in kept]
+    assert rec.rows == data[kept].tolist()
+    st = rec.stats
+    assert st["max_speed"] == np.abs(data[:, 15:19]).max()
+    assert st["max_steer_rate"] == np.abs(data[:, 19:23]).max()
+    dt = np.diff(data[:, 0])
+    previous = np.array(modes[:-1])
+    assert st["reorientation_time"] == pytest.approx(dt[previous == Mode.REORIENT].sum(), abs=1e-12)
+    assert st["spot_turn_time"] == pytest.approx(dt[previous == Mode.SPOT_TURN].sum(), abs=1e-12)
+    peaks = peak_ratios(ROBOT, data)
+    assert (st["measured_drive"], st["measured_steer"]) == (peaks["drive"], peaks["steer"])
+
+
+def test_recorder_refuses_a_row_of_the_wrong_length():
+    rec = Recorder(ROBOT)
+    with pytest.raises(ValueError, match="expected 23 numbers"):
+        rec.add([0.0] * 22, Mode.TRACK)
+
+
+@pytest.mark.parametrize("background", [False, True])
+def test_streaming_log_rows_and_blocks(tmp_path, background):
+    """Rows and blocks in any mix come out in order, floats as repr; nothing is under the
+    final name before finish()."""
+    data, _ = _rows(5000)
+    data[7, 3], data[8, 4], data[9, 5] = -0.0, 1e-300, 12345678.9
+    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=background)
+    assert log.background == background
+    for row in data[:10].tolist():
+        log.write(row)
+    log.write_block(data[10:3000])
+    log.write(data[3000].tolist())
+    log.write_block(data[3001:])
+    assert not (tmp_path / "log.csv").exists()
+    assert log.finish() == tmp_path / "log.csv"
+    assert log.rows == len(data)
+    lines = (tmp_path / "log.csv").read_text().splitlines()
+    assert lines[0] == ",".join(log_columns(4))
+    assert lines[1:] == [",".join(repr(v) for v in row) for row in data.tolist()]
+    assert os.listdir(tmp_path) == ["log.csv"]
+    with pytest.raises(ValueError, match="shape"):
+        StreamingLog(tmp_path / "other.csv", log_columns(4)).write_block(data[:, :5])
+
+
+def test_background_log_discard_leaves_nothing(tmp_path):
+    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
+    pid = log._writer._proc.pid
+    log.write_block(_rows(100)[0])
+    log.discard()
+    assert os.listdir(tmp_path) == []
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)  # the writer is gone (and reaped)
+
+
+def test_background_writer_failure_is_an_error(tmp_path, monkeypatch):
+    """A failure in the writer process surfaces in the parent, with its traceback; the
+    temporary file is deleted and nothing appears under the final name."""
+    from steerpath import record
+
+    def broken(rows):
+        raise OSError("disk full (simulated)")
+
+    monkeypatch.setattr(record, "format_rows", broken)  # the forked writer inherits it
+    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
+    with pytest.raises(record.LogWriterError, match="disk full"):
+        for _ in range(20):
+            log.write_block(_rows(50)[0])
+            time.sleep(0.05)
+        log.finish()
+    assert os.listdir(tmp_path) == []
+
+
+def test_background_writer_death_is_an_error(tmp_path):
+    """A writer killed mid-run makes finish() fail at once (no hang), leaving nothing."""
+    from steerpath import record
+
+    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
+    log.write_block(_rows(100)[0])
+    os.kill(log._writer._proc.pid, signal.SIGKILL)
+    log._writer._proc.join(10)
+    t0 = time.time()
+    with pytest.raises(record.LogWriterError, match="exited with status -9"):
+        log.write_block(_rows(100)[0])
+        log.finish()
+    assert time.time() - t0 < 10
+    assert os.listdir(tmp_path) == []
+
+
+def test_unfinished_background_log_does_not_hang_the_exit(tmp_path):
+    code = ("import sys; from steerpath.record import StreamingLog\n"
+            "log = StreamingLog(sys.argv[1], ['a', 'b'], background=True)\n"
+            "log.write([1.0, 2.0])\n")
+    proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "log.csv")], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert not (tmp_path / "log.csv").exists()

@@ -288,3 +288,37 @@ def test_large_run_decimated(robot, tmp_path):
         assert line.get_ydata().max() == pytest.approx(res.wheel_columns("steer_rate")[:, i].max())
         assert line.get_ydata().min() == pytest.approx(res.wheel_columns("steer_rate")[:, i].min())
     assert sorted(os.listdir(tmp_path)) == sorted(plots.FIGURE_NAMES)
+
+
+# ----------------------------------------------------------------- layout
+
+@pytest.mark.parametrize("which", ["curve", "corner", "synthetic"])
+def test_standard_figures_fit_their_texts(which, curve_run, corner_run, robot):
+    """fit_layout: everything drawn (matplotlib's own tight boxes: tick labels, labels,
+    titles, legends, secondary axes) lies inside the figure, no axes overlaps another or a
+    legend, and the axes take most of the figure."""
+    res = {"curve": curve_run, "corner": corner_run, "synthetic": _synthetic(robot, 3000)}[which]
+    for name, fig in plots.make_figures(res).items():
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        frame = fig.bbox
+        for ax in fig.axes:
+            box = ax.get_tightbbox(renderer)
+            assert frame.x0 - 1 <= box.x0 and box.x1 <= frame.x1 + 1, (name, box, frame)
+            assert frame.y0 - 1 <= box.y0 and box.y1 <= frame.y1 + 1, (name, box, frame)
+        boxes = [ax.get_window_extent(renderer) for ax in fig.axes]
+        legends = [ax.get_legend().get_window_extent(renderer) for ax in fig.axes if ax.get_legend()]
+        for i, a in enumerate(boxes):
+            for b in boxes[i + 1:] + legends:
+                assert not a.overlaps(b), name
+        area = sum(b.width * b.height for b in boxes) / (frame.width * frame.height)
+        assert area > 0.4, (name, area)
+
+
+def test_figure_subsets(curve_run, tmp_path):
+    figs = plots.make_figures(curve_run, ["speed.png", "footprint.png"])
+    assert list(figs) == ["footprint.png", "speed.png"]  # in FIGURE_NAMES order
+    paths = plots.write_figures(curve_run, tmp_path, ["drive_speeds.png"])
+    assert [p.name for p in paths] == ["drive_speeds.png"] and os.listdir(tmp_path) == ["drive_speeds.png"]
+    with pytest.raises(ValueError, match="names"):
+        plots.make_figures(curve_run, ["speeds.png"])

@@ -10,6 +10,7 @@ written); 2 a usage error or an invalid scenario (one line on stderr, no outputs
 from __future__ import annotations
 
 import argparse
+import contextlib
 import signal
 import sys
 import time
@@ -106,13 +107,17 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _run(scenario, out: Path):
     """Run ``scenario``, streaming log.csv into ``out``, then write the other outputs. Ctrl-C
     or SIGTERM ends the run after the period under way: the rows done so far are kept and the
-    summary says incomplete (no row is ever cut in half)."""
-    from .record import StreamingLog, write_outputs
+    summary says incomplete (no row is ever cut in half); until the outputs are written,
+    further signals are ignored.
+
+    Where processes can be forked, the second core works alongside the loop: a writer
+    process formats log.csv, and a helper process computes the lower bound T* and imports
+    matplotlib, then draws the figures after the run, two at a time (itself and a child).
+    A failure in either surfaces as an exception here (with the child's traceback)."""
+    from .record import StreamingLog, fork_context, write_outputs
     from .sim import Recorder, log_columns
 
     out.mkdir(parents=True, exist_ok=True)
-    log = StreamingLog(out / "log.csv", log_columns(scenario.robot.n_wheels))
-    recorder = Recorder(scenario.robot, sink=log.write, max_rows=MAX_ROWS_IN_MEMORY)
     progress = _Progress()
     stop = []
 
@@ -120,18 +125,212 @@ def _run(scenario, out: Path):
         stop.append(signum)
 
     previous = {sig: signal.signal(sig, request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    ctx = fork_context()
+    helper = log = None
     try:
-        result = scenario.run(progress=progress, recorder=recorder, should_stop=lambda: bool(stop))
-    except BaseException:
-        log.discard()
-        raise
+        try:
+            if ctx is not None:
+                with contextlib.suppress(OSError):  # no process to be had: all done here
+                    helper = _Helper(ctx, scenario)
+            log = StreamingLog(out / "log.csv", log_columns(scenario.robot.n_wheels), background=True)
+            recorder = Recorder(scenario.robot, block_sink=log.write_block, max_rows=MAX_ROWS_IN_MEMORY)
+            result = scenario.run(progress=progress, recorder=recorder, should_stop=lambda: bool(stop))
+        except BaseException:
+            if log is not None:
+                log.discard()
+            raise
+        finally:
+            progress.close()
+        if helper is None:
+            log.finish()
+            write_outputs(result, scenario, out, log=False)
+            return result
+        figures = len(result.data) >= 2
+        try:
+            if figures:
+                helper.start_figures(result, out)  # drawn while the log is completed
+            result.lower_bound = helper.lower_bound()  # the summary's T* (read at once: the
+            # helper waits for it to be taken before it draws)
+        finally:
+            log.finish()  # every completed row is kept, whatever else fails
+        write_outputs(result, scenario, out, figures=False, log=False)
+        if figures:
+            helper.figures()
+        return result
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-        progress.close()
-    log.finish()
-    write_outputs(result, scenario, out, log=False)
-    return result
+        if helper is not None:
+            helper.close()
+
+
+class HelperError(RuntimeError):
+    """A helper process of ``steerpath run`` failed (its traceback is in the message) or died."""
+
+
+class _Helper:
+    """The parent's end of the helper process of :func:`_run`. It computes T* and loads
+    matplotlib as soon as it starts, then waits for one request: ``("figures", fields, out)``
+    (answered with T*, then with the figures' paths) or ``("bound",)`` (answered with T*)."""
+
+    def __init__(self, ctx, scenario):
+        from .record import signals_blocked
+
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_helper_main, name="steerpath-helper",
+                                 args=(ctx, child, self._conn, scenario))
+        try:
+            with signals_blocked():
+                sys.stdout.flush()
+                sys.stderr.flush()
+                self._proc.start()
+        except BaseException:
+            self._conn.close()
+            raise
+        finally:
+            child.close()
+        self._asked = False
+        self._bound = None
+
+    def _recv(self, what: str):
+        from multiprocessing.connection import wait
+
+        while not self._conn.poll():
+            if not self._proc.is_alive() and not self._conn.poll():
+                raise HelperError(f"{what}: the helper process exited with status {self._proc.exitcode}")
+            wait([self._conn, self._proc.sentinel])
+        try:
+            kind, value = self._conn.recv()
+        except (EOFError, OSError):  # the helper died (a reset connection, on a socket pair)
+            self._proc.join()
+            raise HelperError(f"{what}: the helper process exited with status {self._proc.exitcode}") from None
+        if kind == "error":
+            raise HelperError(f"{what} failed in the helper process:\n{value}")
+        return value
+
+    def _ask(self, request: tuple) -> None:
+        if self._asked:
+            raise RuntimeError("the helper takes one request")
+        self._asked = True
+        try:
+            self._conn.send(request)
+        except OSError:
+            pass  # the helper is gone: _recv reports how it ended
+
+    def start_figures(self, result, out: Path) -> None:
+        """Hand ``result`` over for its figures, to be written into ``out``."""
+        import dataclasses
+
+        fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(result)
+                  if f.name not in ("robot", "path", "heading")}
+        self._ask(("figures", fields, str(out)))
+
+    def lower_bound(self):
+        """The run's :class:`~steerpath.lower_bound.LowerBound` (waits for it)."""
+        if self._bound is None:
+            if not self._asked:
+                self._ask(("bound",))
+            self._bound = self._recv("the lower bound T*")
+        return self._bound
+
+    def figures(self) -> list[str]:
+        """Wait for the figures asked for by :meth:`start_figures`; returns their paths."""
+        self.lower_bound()
+        return self._recv("the figures")
+
+    def close(self) -> None:
+        """End the helper (at once, if it is still working)."""
+        if self._proc.is_alive():
+            self._proc.kill()
+        self._proc.join()
+        self._conn.close()
+
+
+#: the figures the helper draws itself; its child draws the others
+_HELPER_FIGURES = ("footprint.png", "drive_speeds.png")
+
+
+def _helper_main(ctx, conn, parent_end, scenario) -> None:
+    """The helper process (see :class:`_Helper`)."""
+    import traceback
+
+    from .record import detach_signals
+
+    detach_signals()
+    parent_end.close()
+    try:
+        from .lower_bound import lower_bound
+        from .sim import LOWER_BOUND_DS
+
+        bound = ("bound", lower_bound(scenario.robot, scenario.path, scenario.heading, LOWER_BOUND_DS))
+    except Exception:
+        bound = ("error", traceback.format_exc())
+    try:
+        from . import plots
+
+        plots.preload()
+        loaded = None
+    except Exception:
+        loaded = traceback.format_exc()
+    try:
+        msg = conn.recv()
+    except (EOFError, OSError):  # the parent is gone
+        return
+    if not msg:
+        return
+    with contextlib.suppress(OSError):  # the parent may be gone
+        conn.send(bound)
+    if msg[0] != "figures" or bound[0] == "error":
+        return
+    try:
+        if loaded is not None:
+            raise RuntimeError(f"loading matplotlib failed:\n{loaded}")
+        from .sim import SimulationResult
+
+        _, fields, out = msg
+        result = SimulationResult(scenario.robot, scenario.path, scenario.heading, **fields)
+        result.lower_bound = bound[1]
+        theirs = [n for n in plots.FIGURE_NAMES if n not in _HELPER_FIGURES]
+        inbox, outbox = ctx.Pipe(duplex=False)
+        child = ctx.Process(target=_render_main, name="steerpath-figures", daemon=True,
+                            args=(outbox, inbox, conn, result, theirs, out))
+        child.start()
+        outbox.close()
+        try:
+            plots.write_figures(result, out, _HELPER_FIGURES)
+        finally:
+            try:
+                kind, value = inbox.recv()
+            except EOFError:
+                kind, value = "error", "the figure process ended without answering"
+            child.join()
+        if kind == "error" or child.exitcode != 0:
+            raise RuntimeError(f"{', '.join(theirs)} (process exit status {child.exitcode}):\n{value}")
+        answer = ("figures", [str(Path(out) / n) for n in plots.FIGURE_NAMES])
+    except Exception:
+        answer = ("error", traceback.format_exc())
+    with contextlib.suppress(OSError):
+        conn.send(answer)
+
+
+def _render_main(outbox, inbox, helper_conn, result, names, out) -> None:
+    """The helper's child: draw ``names`` of ``result`` into ``out``; answer ("ok", None) or
+    ("error", traceback)."""
+    import traceback
+
+    inbox.close()
+    helper_conn.close()  # only the helper answers the parent
+    try:
+        from .plots import write_figures
+
+        write_figures(result, out, names)
+        answer = ("ok", None)
+    except Exception:
+        answer = ("error", traceback.format_exc())
+    with contextlib.suppress(OSError):  # the helper may be gone (killed by the parent)
+        outbox.send(answer)
+    if answer[0] == "error":
+        raise SystemExit(1)
 
 
 def _bound(scenario, ds: float, as_json: bool) -> int:

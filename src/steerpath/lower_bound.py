@@ -62,8 +62,10 @@ def _segment_samples(path: Path, heading: HeadingProfile, index: int, ds: float)
     start = path.segment_start(index)
     n = max(2, int(math.ceil(seg.length / ds)))
     s = start + np.linspace(0.0, seg.length, n + 1)
-    frames = [path.frame(v, index) for v in s]
-    head = np.array([heading.evaluate(v, f) for v, f in zip(s, frames)])
+    nodes = s.tolist()  # Python floats: cheaper than numpy scalars in the scalar code below
+    frame, evaluate = path.frame, heading.evaluate
+    frames = [frame(v, index) for v in nodes]
+    head = np.array([evaluate(v, f) for v, f in zip(nodes, frames)])
     return s, np.array(frames), head
 
 
@@ -92,14 +94,11 @@ def _angle_steps(phi: np.ndarray, period: float) -> np.ndarray:
     steps = np.zeros((m - 1, n))
     for i in range(n):
         col = phi[:, i]
-        last = None
-        for k in range(m):
-            if math.isnan(col[k]):
-                continue
-            if last is not None:
-                diff = (col[k] - col[last] + 0.5 * period) % period - 0.5 * period
-                steps[k - 1, i] = abs(diff)
-            last = k
+        ok = np.flatnonzero(~np.isnan(col))  # the regular nodes, in order
+        if len(ok) < 2:
+            continue
+        diff = (col[ok[1:]] - col[ok[:-1]] + 0.5 * period) % period - 0.5 * period
+        steps[ok[1:] - 1, i] = np.abs(diff)
     return steps
 
 

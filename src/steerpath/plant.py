@@ -11,9 +11,12 @@ import math
 from typing import NamedTuple
 
 from .follower import WheelCommands
-from .geometry import Pose2d, wrap_angle
+from .geometry import Pose2d
 from .kinematics import ForwardKinematics
 from .robot import Robot
+
+_PI, _TWO_PI = math.pi, 2.0 * math.pi
+_new = tuple.__new__  # a NamedTuple from its fields, without the Python-level __new__
 
 
 class PlantState(NamedTuple):
@@ -37,7 +40,9 @@ class KinematicPlant:
     Each steering actuator servos to the commanded angle at the end of the period
     (angle + rate * dt), at most ``max_steer_rate``; each drive holds the commanded
     speed, saturated at ``max_drive_speed``. The body twist is the least-squares fit
-    to the wheel velocities, integrated exactly over ``substeps`` sub-intervals.
+    to the wheel velocities (:class:`~steerpath.kinematics.ForwardKinematics`),
+    integrated exactly over ``substeps`` sub-intervals (each a constant twist, the wheel
+    angles taken at its midpoint).
 
     ``lag`` [s] > 0 makes every actuator a first-order lag with that time constant: over a
     period each drive speed and steering angle moves the fraction 1 - exp(-dt / lag) of the
@@ -49,33 +54,134 @@ class KinematicPlant:
         self.substeps = int(substeps)
         self.lag = float(lag)
         self._fk = ForwardKinematics(robot.wheels)
+        # the pseudo-inverse as plain floats, per wheel: the (ux, uy) coefficients of vx, vy, omega
+        r0, r1, r2 = self._fk._rows  # noqa: SLF001 - the same package
+        self._coef = tuple((r0[2 * i], r0[2 * i + 1], r1[2 * i], r1[2 * i + 1], r2[2 * i], r2[2 * i + 1])
+                           for i in range(robot.n_wheels))
+
+    def _step_general(self, state: PlantState, command: WheelCommands, dt: float) -> PlantState:
+        """:meth:`step` with actuator lag or several sub-intervals."""
+        robot = self.robot
+        cap = robot.max_steer_rate * dt
+        vmax = robot.max_drive_speed
+        lag = self.lag
+        follow = 1.0 - math.exp(-dt / lag) if lag > 0.0 else 1.0
+        held = state.wheel_speeds if follow < 1.0 else None
+        angles0 = state.wheel_angles
+        n_sub = self.substeps
+        cos, sin = math.cos, math.sin
+        rates, speeds, angles1 = [], [], []
+        ends = speeds if held is None else []
+        # one sub-interval (the default): its twist is summed up wheel by wheel on the way
+        h = dt / n_sub if n_sub > 0 else dt
+        tau = 0.5 * h
+        vx = vy = om = 0.0
+        i = 0
+        for actual, angle, speed, rate, (ax, ay, bx, by, cx, cy) in zip(
+                angles0, command.angles, command.speeds, command.steer_rates, self._coef):
+            # steering: the wrapped error to the end-of-period set-point, at most cap
+            d = follow * ((angle + rate * dt - actual + _PI) % _TWO_PI - _PI)
+            if not d < cap:
+                d = cap
+            if not d > -cap:
+                d = -cap
+            r = d / dt
+            rates.append(r)
+            angles1.append(actual + r * dt)
+            # drive: saturated at vmax
+            if not speed < vmax:
+                speed = vmax
+            if not speed > -vmax:
+                speed = -vmax
+            if held is not None:
+                start = held[i]
+                end = start + follow * (speed - start)
+                ends.append(end)
+                speed = 0.5 * (start + end)  # mean over the period
+                i += 1
+            speeds.append(speed)
+            a = actual + r * tau
+            ux = speed * cos(a)
+            uy = speed * sin(a)
+            vx += ax * ux + ay * uy
+            vy += bx * ux + by * uy
+            om += cx * ux + cy * uy
+        x, y, theta = state.pose
+        for m in range(n_sub):
+            if m:  # a later sub-interval: the twist at its midpoint
+                tau = (m + 0.5) * h
+                vx = vy = om = 0.0
+                for a0, r, sp, (ax, ay, bx, by, cx, cy) in zip(angles0, rates, speeds, self._coef):
+                    a = a0 + r * tau
+                    ux = sp * cos(a)
+                    uy = sp * sin(a)
+                    vx += ax * ux + ay * uy
+                    vy += bx * ux + by * uy
+                    om += cx * ux + cy * uy
+            # exact integration of the constant body twist over h (Pose2d.exp written out)
+            dtheta = om * h
+            dx = vx * h
+            dy = vy * h
+            if abs(dtheta) < 1e-9:
+                s = 1.0 - dtheta * dtheta / 6.0
+                c = 0.5 * dtheta
+            else:
+                s = sin(dtheta) / dtheta
+                c = (1.0 - cos(dtheta)) / dtheta
+            px = s * dx - c * dy
+            py = c * dx + s * dy
+            ct = cos(theta)
+            st = sin(theta)
+            x, y, theta = x + ct * px - st * py, y + st * px + ct * py, theta + dtheta
+        pose = _new(Pose2d, (x, y, theta)) if n_sub > 0 else state.pose
+        return _new(PlantState, (pose, tuple(angles1), tuple(ends)))
 
     def step(self, state: PlantState, command: WheelCommands, dt: float) -> PlantState:
         """The state after ``dt`` seconds of ``command``."""
-        cap_rate = self.robot.max_steer_rate * dt
-        vmax = self.robot.max_drive_speed
-        angles0 = state.wheel_angles
-        follow = 1.0 - math.exp(-dt / self.lag) if self.lag > 0.0 else 1.0
-        rates, speeds, speeds_end = [], [], []
-        for i, (actual, angle, speed, rate) in enumerate(
-                zip(angles0, command.angles, command.speeds, command.steer_rates)):
-            delta = follow * wrap_angle(angle + rate * dt - actual)
-            rates.append(max(-cap_rate, min(cap_rate, delta)) / dt)
-            target = max(-vmax, min(vmax, speed))
-            if follow < 1.0 and state.wheel_speeds is not None:
-                start = state.wheel_speeds[i]
-                end = start + follow * (target - start)
-                speeds.append(0.5 * (start + end))  # mean over the period
-                speeds_end.append(end)
-            else:
-                speeds.append(target)
-                speeds_end.append(target)
-        h = dt / self.substeps
-        pose = state.pose
+        if self.substeps != 1 or self.lag != 0.0:
+            return self._step_general(state, command, dt)
+        # no lag, one sub-interval (the common case): the general step written out, the
+        # same operations in the same order, so the same numbers
+        robot = self.robot
+        cap = robot.max_steer_rate * dt
+        vmax = robot.max_drive_speed
         cos, sin = math.cos, math.sin
-        for m in range(self.substeps):
-            tau = (m + 0.5) * h
-            vel = [(sp * cos(a0 + r * tau), sp * sin(a0 + r * tau))
-                   for a0, r, sp in zip(angles0, rates, speeds)]
-            pose = pose.exp(self._fk.twist_from_velocities(vel), h)
-        return PlantState(pose, tuple([a0 + r * dt for a0, r in zip(angles0, rates)]), tuple(speeds_end))
+        speeds, angles1 = [], []
+        tau = 0.5 * dt
+        vx = vy = om = 0.0
+        for actual, angle, speed, rate, (ax, ay, bx, by, cx, cy) in zip(
+                state.wheel_angles, command.angles, command.speeds, command.steer_rates, self._coef):
+            d = (angle + rate * dt - actual + _PI) % _TWO_PI - _PI
+            if not d < cap:
+                d = cap
+            if not d > -cap:
+                d = -cap
+            r = d / dt
+            angles1.append(actual + r * dt)
+            if not speed < vmax:
+                speed = vmax
+            if not speed > -vmax:
+                speed = -vmax
+            speeds.append(speed)
+            a = actual + r * tau
+            ux = speed * cos(a)
+            uy = speed * sin(a)
+            vx += ax * ux + ay * uy
+            vy += bx * ux + by * uy
+            om += cx * ux + cy * uy
+        x, y, theta = state.pose
+        dtheta = om * dt
+        dx = vx * dt
+        dy = vy * dt
+        if abs(dtheta) < 1e-9:
+            s = 1.0 - dtheta * dtheta / 6.0
+            c = 0.5 * dtheta
+        else:
+            s = sin(dtheta) / dtheta
+            c = (1.0 - cos(dtheta)) / dtheta
+        px = s * dx - c * dy
+        py = c * dx + s * dy
+        ct = cos(theta)
+        st = sin(theta)
+        pose = _new(Pose2d, (x + ct * px - st * py, y + st * px + ct * py, theta + dtheta))
+        return _new(PlantState, (pose, tuple(angles1), tuple(speeds)))

@@ -44,16 +44,104 @@ _STOP_MODES = ((Mode.REORIENT, "tab:orange", "re-orienting (stopped)"),
 
 # --------------------------------------------------------------------------- helpers
 
-def new_figure(nrows: int = 1, sharex: bool = True) -> tuple["Figure", list["Axes"]]:
-    """A new Agg-backed figure (FIGSIZE, DPI, constrained layout) with ``nrows`` axes stacked
-    vertically; ``sharex``: whether they share their x axis (default True)."""
+def new_figure(nrows: int = 1, sharex: bool = True, layout: str | None = "constrained"
+               ) -> tuple["Figure", list["Axes"]]:
+    """A new Agg-backed figure (FIGSIZE, DPI) with ``nrows`` axes stacked vertically;
+    ``sharex``: whether they share their x axis (default True); ``layout``: matplotlib's
+    layout engine (default ``"constrained"``), or None for none (then :func:`fit_layout`
+    places the axes once everything is drawn)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=FIGSIZE, dpi=DPI, layout="constrained")
+    fig = Figure(figsize=FIGSIZE, dpi=DPI, layout=layout)
     FigureCanvasAgg(fig)
     axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)[:, 0]
     return fig, list(axes)
+
+
+def fit_layout(fig: "Figure") -> None:
+    """Place the vertically stacked axes of ``fig`` (a figure without a layout engine, e.g.
+    from ``new_figure(layout=None)``) from the sizes of the texts around them: titles, axis
+    labels, tick labels, legends outside the right edge and right-hand secondary axes. The
+    texts are measured with the figure's renderer, which is much cheaper than constrained
+    layout's extra drawing pass; the result is alike (every text inside the figure, the
+    axes as large as the rest allows)."""
+    from matplotlib import rcParams
+    from matplotlib.font_manager import FontProperties
+
+    axes = fig.axes
+    if not axes:
+        return
+    renderer = fig.canvas.get_renderer()
+    width, height = fig.bbox.width, fig.bbox.height
+    pt = fig.dpi / 72.0                                   # pixels per point
+    edge = 4.0 * pt                                       # free border inside the figure
+
+    def extent(text) -> tuple[float, float]:
+        if not text.get_visible() or not text.get_text():
+            return 0.0, 0.0
+        box = text.get_window_extent(renderer)
+        return box.width, box.height
+
+    def tick_space(axis_name: str) -> float:
+        # tick length + pad, in pixels
+        return (rcParams[f"{axis_name}tick.major.size"] + rcParams[f"{axis_name}tick.major.pad"]) * pt
+
+    def label_size(text: str, name: str) -> tuple[float, float]:
+        prop = FontProperties(size=rcParams[f"{name}tick.labelsize"])
+        w, h, _ = renderer.get_text_width_height_descent(text, prop, ismath=text.count("$") >= 2)
+        return w, h
+
+    def ytick_width(ax) -> float:
+        if not ax.yaxis.get_tick_params(which="major").get("labelleft", True):
+            return 0.0
+        lo, hi = sorted(ax.get_ylim())
+        locs = [v for v in ax.yaxis.get_majorticklocs() if lo - 1e-9 * (hi - lo) <= v <= hi + 1e-9 * (hi - lo)]
+        labels = ax.yaxis.get_major_formatter().format_ticks(locs) if locs else []
+        return max((label_size(t, "y")[0] for t in labels if t), default=0.0) + tick_space("y")
+
+    labelpad = rcParams["axes.labelpad"] * pt
+    line = label_size("0123456789", "x")[1]
+    # vertical: title above each axes, x tick labels and x label below it
+    above, below = [], []
+    for ax in axes:
+        th = extent(ax.title)[1]
+        above.append(th + rcParams["axes.titlepad"] * pt if th else 0.0)
+        low = line + tick_space("x") if ax.xaxis.get_tick_params(which="major").get("labelbottom", True) else 0.0
+        xh = extent(ax.xaxis.label)[1]
+        below.append(low + (xh + labelpad if xh else 0.0))
+    gap = 6.0 * pt
+    free = height - 2 * edge - sum(above) - sum(below) - gap * (len(axes) - 1)
+    h = max(free / len(axes), 0.2 * height / len(axes))
+    y = height - edge
+    boxes = []
+    for ax, a, b in zip(axes, above, below):
+        y -= a + h
+        boxes.append((y, h))
+        y -= b + gap
+    for ax, (y0, hh) in zip(axes, boxes):  # the heights first: they set the y ticks
+        x0, _, w, _ = ax.get_position().bounds
+        ax.set_position([x0, y0 / height, w, hh / height])
+    # horizontal: y labels and tick labels on the left; legends, secondary axes on the right
+    left = max(extent(ax.yaxis.label)[0] + labelpad + ytick_width(ax) for ax in axes) + edge
+    right = width - edge
+    for ax in axes:
+        need = right
+        for child in getattr(ax, "child_axes", []):
+            extra = ytick_width(child) + (extent(child.yaxis.label)[0] + labelpad
+                                          if child.yaxis.label.get_text() else 0.0)
+            need = min(need, width - edge - extra)
+        legend = ax.get_legend()
+        if legend is not None:
+            frame = ax.get_window_extent(renderer)
+            anchor = (legend.get_bbox_to_anchor().x0 - frame.x0) / max(frame.width, 1.0)
+            lw = legend.get_window_extent(renderer).width
+            if anchor >= 1.0:  # the legend starts anchor - 1 axes widths right of the axes
+                need = min(need, (width - edge - lw + (anchor - 1.0) * left) / anchor)
+        right = min(right, need)
+    right = max(right, left + 0.3 * width)
+    for ax, (y0, hh) in zip(axes, boxes):
+        ax.set_position([left / width, y0 / height, (right - left) / width, hh / height])
 
 
 def _axes(ax: "Axes | None") -> "Axes":
@@ -386,24 +474,57 @@ def plot_speed_profile(result: "SimulationResult", ax: "Axes | None" = None) -> 
 
 # --------------------------------------------------------------------------- files
 
-def make_figures(result: "SimulationResult") -> dict[str, "Figure"]:
-    """The four standard figures of ``result`` (a :class:`~steerpath.sim.SimulationResult`),
-    keyed by their file names (:data:`FIGURE_NAMES`).
-    ``steer_rates.png`` has two panels: steering angles above, steering rates below."""
-    out = {"footprint.png": plot_footprint(result).figure}
-    fig, (top, bottom) = new_figure(2)
+def _footprint_figure(result: "SimulationResult") -> "Figure":
+    fig, (ax,) = new_figure(1, layout=None)
+    plot_footprint(result, ax)
+    fit_layout(fig)
+    return fig
+
+
+def _steer_figure(result: "SimulationResult") -> "Figure":
+    fig, (top, bottom) = new_figure(2, layout=None)
     plot_steer_angles(result, top)
     plot_steer_rates(result, bottom)
     top.set_xlabel("")
     top.set_title(f"{result.name}: steering angles and rates")
     bottom.set_title("")
-    out["steer_rates.png"] = fig
-    out["drive_speeds.png"] = plot_drive_speeds(result).figure
-    fig, (top, bottom) = new_figure(2, sharex=False)
+    fit_layout(fig)
+    return fig
+
+
+def _drive_figure(result: "SimulationResult") -> "Figure":
+    fig, (ax,) = new_figure(1, layout=None)
+    plot_drive_speeds(result, ax)
+    fit_layout(fig)
+    return fig
+
+
+def _speed_figure(result: "SimulationResult") -> "Figure":
+    fig, (top, bottom) = new_figure(2, sharex=False, layout=None)
     plot_speed(result, top)
     plot_speed_profile(result, bottom)
-    out["speed.png"] = fig
-    return out
+    fit_layout(fig)
+    return fig
+
+
+_BUILDERS = {"footprint.png": _footprint_figure, "steer_rates.png": _steer_figure,
+             "drive_speeds.png": _drive_figure, "speed.png": _speed_figure}
+
+
+def _names(names: Sequence[str] | None) -> list[str]:
+    if names is None:
+        return list(FIGURE_NAMES)
+    unknown = [n for n in names if n not in _BUILDERS]
+    if unknown:
+        raise ValueError(f"names: expected some of {', '.join(FIGURE_NAMES)}, found {unknown[0]!r}")
+    return [n for n in FIGURE_NAMES if n in names]
+
+
+def make_figures(result: "SimulationResult", names: Sequence[str] | None = None) -> dict[str, "Figure"]:
+    """The four standard figures of ``result`` (a :class:`~steerpath.sim.SimulationResult`),
+    keyed by their file names (:data:`FIGURE_NAMES`), or only those in ``names``.
+    ``steer_rates.png`` has two panels: steering angles above, steering rates below."""
+    return {name: _BUILDERS[name](result) for name in _names(names)}
 
 
 def save_png(fig: "Figure", target) -> pathlib.Path:
@@ -417,18 +538,37 @@ def save_png(fig: "Figure", target) -> pathlib.Path:
     return target
 
 
-def write_figures(result: "SimulationResult", out_dir) -> list[pathlib.Path]:
+def write_figures(result: "SimulationResult", out_dir, names: Sequence[str] | None = None
+                  ) -> list[pathlib.Path]:
     """Write footprint.png, steer_rates.png, drive_speeds.png and speed.png of ``result`` (a
-    :class:`~steerpath.sim.SimulationResult`) into ``out_dir`` (created if needed); returns
-    their paths in that order."""
+    :class:`~steerpath.sim.SimulationResult`) into ``out_dir`` (created if needed), or only
+    those in ``names``; returns their paths in that order. Each figure is drawn, saved and
+    released in turn."""
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, fig in make_figures(result).items():
-        paths.append(save_png(fig, out / name))
+    for name in _names(names):
+        paths.append(save_png(_BUILDERS[name](result), out / name))
     return paths
 
 
-__all__ = ["FIGURE_NAMES", "decimate_indices", "make_figures", "mode_intervals", "new_figure",
+def preload() -> None:
+    """Import the parts of matplotlib the figures use and load the font, so that a later
+    :func:`write_figures` (e.g. in a process forked from this one) starts drawing at once."""
+    import importlib
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    importlib.import_module("matplotlib.collections")
+    fig = Figure(figsize=(1.0, 1.0), dpi=DPI)
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    ax.set_title("warm-up")
+    ax.legend(handles=ax.plot([0.0, 1.0], [0.0, 1.0], label="x")[0:1], fontsize="small")
+    fig.canvas.draw()
+
+
+__all__ = ["FIGURE_NAMES", "decimate_indices", "fit_layout", "make_figures", "mode_intervals", "new_figure",
            "outline_times", "plot_drive_speeds", "plot_footprint", "plot_speed", "plot_speed_profile", "plot_steer_angles",
-           "plot_steer_rates", "save_png", "shade_stops", "write_figures"]
+           "plot_steer_rates", "preload", "save_png", "shade_stops", "write_figures"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import math
+import struct
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -39,72 +40,119 @@ class Recorder:
 
     Every row goes to ``sink(row)`` when one is given (e.g. a streaming CSV writer), and
     into the run statistics at full resolution: the largest commanded and pose-measured
-    bound ratios, and the time spent re-orienting and spot-turning. In memory it keeps every
-    row, or, with ``max_rows``, about that many (halving the resolution whenever the store
-    fills), so a long run's memory stays flat while its log on disk is complete.
+    bound ratios, and the time spent re-orienting and spot-turning. ``block_sink``, when
+    given, receives the same rows in blocks instead: a float array of up to :attr:`CHUNK`
+    rows (columns as :func:`log_columns`), every row exactly once and in order, the last
+    block at :meth:`close` (e.g. :meth:`steerpath.record.StreamingLog.write_block`). In
+    memory it keeps every row, or, with ``max_rows``, about that many (halving the
+    resolution whenever the store fills: every ``stride``-th row is kept), so a long run's
+    memory stays flat while its log on disk is complete.
     """
 
     CHUNK = 2048
 
     def __init__(self, robot: Robot, sink: Callable[[list[float]], None] | None = None,
-                 max_rows: int | None = None):
+                 max_rows: int | None = None,
+                 block_sink: Callable[[np.ndarray], None] | None = None):
         self.robot = robot
         self.sink = sink
+        self.block_sink = block_sink
         self.max_rows = max_rows
-        self.rows: list[list[float]] = []
         self.modes: list[str] = []
         self.count = 0
         self.stride = 1
-        self._chunk: list[list[float]] = []
-        self._tail: list[list[float]] = []
         self.last: list[float] | None = None
         self.stats = {"max_speed": 0.0, "max_steer_rate": 0.0, "measured_drive": 0.0,
                       "measured_steer": 0.0, "reorientation_time": 0.0, "spot_turn_time": 0.0}
+        self._width = len(BASE_COLUMNS) + 3 * robot.n_wheels
+        self._pack = struct.Struct(f"{self._width}d").pack  # a row as raw float64s
+        self._pending: list[bytes] = []       # rows not yet flushed, packed
+        self._pending_modes: list[str] = []
+        self._kept: list[np.ndarray] = []     # blocks of the rows kept in memory
+        self._kept_rows = 0
+        self._tail = np.empty((0, self._width))
         self._last_mode: str | None = None
+        self._closed_at = -1                  # count when close() last appended the final row
 
     def add(self, row: list[float], mode: str) -> None:
         """Record one log ``row`` (values in :func:`log_columns` order) and the row's
         ``mode`` (a :class:`~steerpath.follower.Mode` string)."""
         if self.sink is not None:
             self.sink(row)
-        if self.last is not None and self._last_mode in (Mode.REORIENT, Mode.SPOT_TURN):
-            key = "reorientation_time" if self._last_mode == Mode.REORIENT else "spot_turn_time"
-            self.stats[key] += row[0] - self.last[0]
-        self.last, self._last_mode = row, mode
-        if self.count % self.stride == 0:
-            self.rows.append(row)
-            self.modes.append(mode)
-            if self.max_rows is not None and len(self.rows) > self.max_rows:
-                self.rows, self.modes = self.rows[::2], self.modes[::2]
-                self.stride *= 2
+        last_mode = self._last_mode
+        if last_mode == Mode.REORIENT:
+            self.stats["reorientation_time"] += row[0] - self.last[0]
+        elif last_mode == Mode.SPOT_TURN:
+            self.stats["spot_turn_time"] += row[0] - self.last[0]
+        self.last = row
+        self._last_mode = mode
         self.count += 1
-        self._chunk.append(row)
-        if len(self._chunk) >= self.CHUNK:
+        try:
+            self._pending.append(self._pack(*row))
+        except struct.error:
+            raise ValueError(f"row: expected {self._width} numbers (log_columns), found {row!r}") from None
+        modes = self._pending_modes
+        modes.append(mode)
+        if len(modes) >= self.CHUNK:
             self._flush()
 
+    @property
+    def data(self) -> np.ndarray:
+        """The rows kept in memory, shape (rows, columns)."""
+        if not self._kept:
+            return np.empty((0, self._width))
+        if len(self._kept) > 1:
+            self._kept = [np.concatenate(self._kept)]
+        return self._kept[0]
+
+    @property
+    def rows(self) -> list[list[float]]:
+        """The rows kept in memory, as lists (see :attr:`data`)."""
+        return self.data.tolist()
+
     def _flush(self) -> None:
-        if not self._chunk:
+        modes = self._pending_modes
+        n_new = len(modes)
+        if not n_new:
             return
+        block = np.frombuffer(bytearray(b"".join(self._pending)), dtype=float).reshape(n_new, self._width)
+        self._pending, self._pending_modes = [], []
+        if self.block_sink is not None:
+            self.block_sink(block)
+
         from .analysis import peak_ratios
 
         n = self.robot.n_wheels
-        block = np.array(self._tail + self._chunk, dtype=float)
         base = len(BASE_COLUMNS)
         st = self.stats
         st["max_speed"] = max(st["max_speed"], float(np.max(np.abs(block[:, base + n:base + 2 * n]))))
         st["max_steer_rate"] = max(st["max_steer_rate"], float(np.max(np.abs(block[:, base + 2 * n:]))))
-        peaks = peak_ratios(self.robot, block)
+        both = np.concatenate([self._tail, block]) if len(self._tail) else block
+        peaks = peak_ratios(self.robot, both)
         st["measured_drive"] = max(st["measured_drive"], peaks["drive"])
         st["measured_steer"] = max(st["measured_steer"], peaks["steer"])
-        self._tail = (self._tail + self._chunk)[-2:]
-        self._chunk = []
+        self._tail = both[-2:].copy()
+
+        # keep the rows whose index is a multiple of the stride
+        first = (-(self.count - n_new)) % self.stride
+        kept = block if self.stride == 1 else block[first::self.stride].copy()
+        self._kept.append(kept)
+        self.modes += modes[first::self.stride]
+        self._kept_rows += len(kept)
+        while self.max_rows is not None and self._kept_rows > self.max_rows:
+            data = self.data[::2].copy()
+            self._kept, self.modes = [data], self.modes[::2]
+            self._kept_rows = len(data)
+            self.stride *= 2
 
     def close(self) -> None:
         """Fold the rows still pending into the statistics; keep the final row in memory."""
         self._flush()
-        if self.last is not None and (not self.rows or self.rows[-1] is not self.last):
-            self.rows.append(self.last)
+        if self.last is not None and (self.count - 1) % self.stride != 0 and self._closed_at != self.count:
+            self._kept.append(np.array([self.last], dtype=float).reshape(1, self._width))
             self.modes.append(self._last_mode)
+            self._kept_rows += 1
+            self._closed_at = self.count
 
 
 @dataclass
@@ -241,10 +289,15 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
     faults = faults or Faults()
     plant = KinematicPlant(robot, lag=faults.actuator_lag)
     injector = FaultInjector(faults, dt)
+    # without pose faults or jitter the injector is the identity: skip its calls
+    clean = (not faults.pose_jumps and not faults.invalid_poses and faults.position_noise == 0.0
+             and faults.heading_noise == 0.0 and faults.dt_min is None)
     if start is None:
         f0 = path.frame(0.0)
         start = Pose2d(f0.x, f0.y, heading.evaluate(0.0, f0).theta)
     rec = recorder if recorder is not None else Recorder(robot)
+    add, update, step = rec.add, follower.update, plant.step
+    done = Mode.DONE
     complete = True
     state = None
     t = 0.0
@@ -253,24 +306,28 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
     max_steps = int(math.floor(t_max / dt + 1e-9))
     pose = Pose2d(*start)
     while True:
-        pose = injector.displace(pose, t)
-        if state is not None and pose is not state.pose:
-            state = state._replace(pose=pose)
-        period = injector.period()
-        cmd = follower.update(injector.measure(pose, t), period)
+        if clean:
+            period = dt
+            cmd = update(pose, dt)
+        else:
+            pose = injector.displace(pose, t)
+            if state is not None and pose is not state.pose:
+                state = state._replace(pose=pose)
+            period = injector.period()
+            cmd = update(injector.measure(pose, t), period)
         if state is None:
             # the wheels start aligned with the first command, drives at rest
             state = PlantState(pose, cmd.angles, (0.0,) * robot.n_wheels)
         e = cmd.errors
-        rec.add([t, pose.x, pose.y, pose.theta, cmd.path_parameter, cmd.base_speed, cmd.yaw_rate,
-                 e.along_track_error, e.cross_track_error, e.heading_error, e.velocity_direction_error,
-                 *cmd.angles, *cmd.speeds, *cmd.steer_rates], cmd.mode)
-        if cmd.mode == Mode.DONE or (k >= max_steps if not jitter else t >= t_max - 1e-9):
+        add([t, pose.x, pose.y, pose.theta, cmd.path_parameter, cmd.base_speed, cmd.yaw_rate,
+             e.along_track_error, e.cross_track_error, e.heading_error, e.velocity_direction_error,
+             *cmd.angles, *cmd.speeds, *cmd.steer_rates], cmd.mode)
+        if cmd.mode == done or (k >= max_steps if not jitter else t >= t_max - 1e-9):
             break
         if should_stop is not None and should_stop():
             complete = False
             break
-        state = plant.step(state, cmd, period)
+        state = step(state, cmd, period)
         pose = state.pose
         k += 1
         t = t + period if jitter else k * dt
@@ -289,7 +346,6 @@ def result_from(rec: Recorder, robot: Robot, path: Path, heading: HeadingProfile
     result's fields of those names (see :class:`SimulationResult`); ``rec`` is closed first.
     """
     rec.close()
-    n = robot.n_wheels
-    data = np.array(rec.rows, dtype=float).reshape(len(rec.rows), len(BASE_COLUMNS) + 3 * n)
+    data = rec.data
     return SimulationResult(robot, path, heading, dt, data, list(rec.modes), reached_end, name,
                             wall_time, dict(rec.stats), rec.count, rec.stride, complete)
