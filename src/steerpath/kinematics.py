@@ -84,11 +84,13 @@ class ForwardKinematics:
         if np.linalg.matrix_rank(a) < 3:
             raise ValueError("wheels: expected at least 2 distinct wheel positions")
         pinv = np.linalg.pinv(a)
-        self._rows = tuple(tuple(float(v) for v in row) for row in pinv)
+        self.rows = tuple(tuple(float(v) for v in row) for row in pinv)
+        """The pseudo-inverse, 3 rows (vx, vy, omega) of 2n floats: (vx, vy, omega) =
+        rows . (u_1x, u_1y, ..., u_nx, u_ny)."""
 
     def twist_from_velocities(self, velocities: Sequence[tuple[float, float]]) -> Twist2d:
         """Body twist from body-frame wheel ground velocities [(ux, uy), ...]."""
-        r0, r1, r2 = self._rows
+        r0, r1, r2 = self.rows
         vx = vy = om = 0.0
         for i, (ux, uy) in enumerate(velocities):
             j = 2 * i

@@ -55,7 +55,7 @@ class KinematicPlant:
         self.lag = float(lag)
         self._fk = ForwardKinematics(robot.wheels)
         # the pseudo-inverse as plain floats, per wheel: the (ux, uy) coefficients of vx, vy, omega
-        r0, r1, r2 = self._fk._rows  # noqa: SLF001 - the same package
+        r0, r1, r2 = self._fk.rows
         self._coef = tuple((r0[2 * i], r0[2 * i + 1], r1[2 * i], r1[2 * i + 1], r2[2 * i], r2[2 * i + 1])
                            for i in range(robot.n_wheels))
 
