@@ -511,9 +511,10 @@ class PathFollower:
         ``lags``: the steering set-points' lags to catch up (None: none); ``v`` [m/s]: the
         speed the state's own bounds admit; ``dt``: the period [s]. Returns the period's
         rates per unit v and its speed."""
+        look_ahead = self.look_ahead
         probed = self._last_unit is None
         for _ in range(2):
-            if not self.look_ahead:
+            if not look_ahead:
                 other_drive, other_steer, distance = drive, steer, math.inf   # no extrapolation
             elif probed:
                 other = self._probe(pose, terms, v, dt)
@@ -524,22 +525,22 @@ class PathFollower:
             mean_drive, mean_steer, peak_drive, peak_steer, v_catch = self._period_rates(
                 drive, steer, other_drive, other_steer, half, lags, dt)
             v_mean = self._speed_from_peaks(mean_drive, mean_steer, peak_drive, peak_steer)
-            if probed or not self.look_ahead:
+            if probed or not look_ahead:
                 break
             if v * dt > (1.0 + FAST_RISE) * distance:  # v rises fast: probe a period at most
                 v = min(v, RISE * distance / dt)         # RISE times as long as the last one
             elif v_mean >= (1.0 - FAST_CHANGE) * v:
                 break
             probed = True
-        v_out = min(v, v_mean)
-        if probed and self.look_ahead:
+        v_out = v_mean if v_mean < v else v  # min(v, v_mean), as a comparison (faster)
+        if probed and look_ahead:
             v_out = min(v_out, self._admissible(other))
         if v_out < (1.0 - RESCALE) * v:
             # the drive speeds of the period actually travelled (between those at the start and
             # the mean at v, so still within the bounds at v_out)
             f = half * v_out / v
             mean_drive = [max(0.0, d + f * (d - p)) for d, p in zip(drive, other_drive)]
-        return _new(UnitRates, (mean_drive, mean_steer)), min(v_out, v_catch)
+        return _new(UnitRates, (mean_drive, mean_steer)), v_catch if v_catch < v_out else v_out
 
     def _period_rates(self, drive, steer, other_drive, other_steer, half: float,
                       lags: list[float] | None, dt: float):
@@ -563,16 +564,19 @@ class PathFollower:
                 d = 0.0
             elif d > peak_drive:
                 peak_drive = d
-            size = abs(r)
-            if size > peak_steer:
-                peak_steer = size
-            if lag * r > 0.0 and abs(lag) <= near:
-                c = (step - abs(lag)) / (size * dt)
-                if c < v_catch:
-                    v_catch = c
+            if r > peak_steer:
+                peak_steer = r
+            elif -r > peak_steer:
+                peak_steer = -r
+            if lag * r > 0.0:  # lag and r nonzero, of one sign
+                gap = lag if lag > 0.0 else -lag
+                if gap <= near:
+                    c = (step - gap) / ((r if r > 0.0 else -r) * dt)
+                    if c < v_catch:
+                        v_catch = c
             mean_drive.append(d)
             mean_steer.append(r)
-        return mean_drive, mean_steer, peak_drive, peak_steer, max(v_catch, 0.0)
+        return mean_drive, mean_steer, peak_drive, peak_steer, 0.0 if v_catch < 0.0 else v_catch
 
     def _probe(self, pose: Pose2d, terms: ControlTerms, v: float, dt: float) -> WheelRates:
         """The wheel rates per unit v at the state one period at speed v ahead."""
