@@ -356,11 +356,11 @@ class PathFollower:
         frame = self.path.frame(s, self._segment)
         terms = control_terms(pose, frame, self.heading.evaluate(
             math.nextafter(s, math.inf) if s == self._floor else s, frame), self.gains)
-        theta = pose.theta
-        alpha = terms.velocity_direction - theta
+        ks, kb, kv, kbp, psi_v, _, errors = terms
+        theta = pose[2]
+        alpha = psi_v - theta
         ca, sa = math.cos(alpha), math.sin(alpha)
-        kb, kbp = terms.yaw, terms.yaw_change
-        dk = terms.velocity_turn - kb
+        dk = kv - kb
         gx, gy = dk * ca, dk * sa
         prev = self._angles
         if prev is None:  # the first command: every wheel points the way it is to go
@@ -369,7 +369,9 @@ class PathFollower:
         elif self._align:  # just past a junction: steer to the new configuration first
             limit, self._align = self._jump_step * dt, False
         else:
-            limit = max(self.angle_tolerance, self._jump_step * dt)
+            limit, step = self.angle_tolerance, self._jump_step * dt
+            if step > limit:
+                limit = step
         reversal = self.robot.wheel_reversal
         drive, steer, angles, signs, lags = [], [], [], [], []
         peak_drive = peak_steer = 0.0
@@ -421,7 +423,6 @@ class PathFollower:
                                        lags if self.catch_up and self._angles is not None else None, v, dt)
         else:
             unit = _new(UnitRates, (drive, steer))
-        ks = terms.progress
         stop, stop_segment = self._stops[self._stop_index]
         s_new = s + ks * v * dt
         landed = False
@@ -431,10 +432,11 @@ class PathFollower:
         elif s_new < self._floor:
             s_new = self._floor  # the target waits at the last stop, never runs back past it
         angles, speeds, steer_rates = self._setpoints(terms, pose, angles, signs, unit, v, dt)
-        command = _new(WheelCommands, (angles, speeds, steer_rates, v, terms.velocity_direction,
-                                       v * kb, s, terms.errors, Mode.TRACK))
+        command = _new(WheelCommands, (angles, speeds, steer_rates, v, psi_v, v * kb, s, errors, Mode.TRACK))
         self._s = s_new
-        self._angles = [a + r * dt for a, r in zip(angles, steer_rates)]
+        ends = self._angles = []  # where the steering set-points end the period
+        for a, r in zip(angles, steer_rates):
+            ends.append(a + r * dt)
         self._last_unit = (drive, steer, v * dt) if v > 0.0 else None
         if landed:
             self._floor = stop
