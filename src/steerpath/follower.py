@@ -386,14 +386,14 @@ class PathFollower:
             if d > SINGULAR_D:
                 r = (wx * (gx + kbp * lx) + wy * (gy + kbp * ly)) / d
                 a = p + ((atan2(wy, wx) - p + pi) % TWO_PI - pi)
-                if reversal:
-                    if a - p > _HALF_PI:
-                        a -= pi
-                        sign = -1.0
-                    elif a - p < -_HALF_PI:
-                        a += pi
-                        sign = -1.0
                 lag = a - p
+                if reversal:
+                    if lag > _HALF_PI:
+                        a -= pi
+                        sign, lag = -1.0, a - p
+                    elif lag < -_HALF_PI:
+                        a += pi
+                        sign, lag = -1.0, a - p
                 # a wheel that barely rolls (near the ICR) scrubs little however it points,
                 # and its direction is ill-conditioned (noise swings it): it is steered while
                 # driving, unless it needs a half turn (a cusp without reversal)
@@ -483,11 +483,12 @@ class PathFollower:
             return (tuple(angles), tuple([sg * v * d for sg, d in zip(signs, unit.drive)]),
                     tuple([v * r for r in unit.steer]))
         cap, inv_dt = self.robot.max_steer_rate, 1.0 / dt
+        low = -cap
         speeds, rates = [], []
         for sg, d, a, p, r in zip(signs, unit.drive, angles, prev, unit.steer):
             speeds.append(sg * v * d)
             w = (a - p) * inv_dt + v * r
-            rates.append(cap if w > cap else -cap if w < -cap else w)
+            rates.append(cap if w > cap else low if w < low else w)
         return tuple(prev), tuple(speeds), tuple(rates)
 
     def _look_ahead(self, pose: Pose2d, terms: ControlTerms, drive: list[float], steer: list[float],
