@@ -311,9 +311,10 @@ class Bezier(Segment):
         sp2 = dx * dx + dy * dy
         sp = math.sqrt(sp2)
         cross = dx * ddy - dy * ddx
-        curvature = cross / (sp2 * sp)
+        sp3 = sp2 * sp
+        curvature = cross / sp3
         # dCc/dt = (B' x B''') / |B'|^3 - 3 (B' x B'') (B'.B'') / |B'|^5 ; dCc/ds = dCc/dt / |B'|
-        dcc_dt = (dx * d3y - dy * d3x) / (sp2 * sp) - 3.0 * cross * (dx * ddx + dy * ddy) / (sp2 * sp2 * sp)
+        dcc_dt = (dx * d3y - dy * d3x) / sp3 - 3.0 * cross * (dx * ddx + dy * ddy) / (sp2 * sp2 * sp)
         ref = self._psi_nodes[k]  # the unwrapped angle nearest the node's
         psi = ref + ((math.atan2(dy, dx) - ref + math.pi) % TWO_PI - math.pi)
         return _new(PathFrame, (x, y, psi, curvature, dcc_dt / sp))
