@@ -174,21 +174,9 @@ class _Helper:
     (answered with T*, then with the figures' paths) or ``("bound",)`` (answered with T*)."""
 
     def __init__(self, ctx, scenario):
-        from .record import signals_blocked
+        from .record import start_process
 
-        self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_helper_main, name="steerpath-helper",
-                                 args=(ctx, child, self._conn, scenario))
-        try:
-            with signals_blocked():
-                sys.stdout.flush()
-                sys.stderr.flush()
-                self._proc.start()
-        except BaseException:
-            self._conn.close()
-            raise
-        finally:
-            child.close()
+        self._proc, self._conn = start_process(ctx, _helper_main, ctx, scenario, name="steerpath-helper")
         self._asked = False
         self._bound = None
 
@@ -250,7 +238,7 @@ class _Helper:
 _HELPER_FIGURES = ("footprint.png", "drive_speeds.png")
 
 
-def _helper_main(ctx, conn, parent_end, scenario) -> None:
+def _helper_main(conn, parent_end, ctx, scenario) -> None:
     """The helper process (see :class:`_Helper`)."""
     import traceback
 

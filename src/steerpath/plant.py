@@ -59,8 +59,8 @@ class KinematicPlant:
         self._coef = tuple((r0[2 * i], r0[2 * i + 1], r1[2 * i], r1[2 * i + 1], r2[2 * i], r2[2 * i + 1])
                            for i in range(robot.n_wheels))
 
-    def _step_general(self, state: PlantState, command: WheelCommands, dt: float) -> PlantState:
-        """:meth:`step` with actuator lag or several sub-intervals."""
+    def step(self, state: PlantState, command: WheelCommands, dt: float) -> PlantState:
+        """The state after ``dt`` seconds of ``command``."""
         robot = self.robot
         cap = robot.max_steer_rate * dt
         vmax = robot.max_drive_speed
@@ -135,53 +135,3 @@ class KinematicPlant:
             x, y, theta = x + ct * px - st * py, y + st * px + ct * py, theta + dtheta
         pose = _new(Pose2d, (x, y, theta)) if n_sub > 0 else state.pose
         return _new(PlantState, (pose, tuple(angles1), tuple(ends)))
-
-    def step(self, state: PlantState, command: WheelCommands, dt: float) -> PlantState:
-        """The state after ``dt`` seconds of ``command``."""
-        if self.substeps != 1 or self.lag != 0.0:
-            return self._step_general(state, command, dt)
-        # no lag, one sub-interval (the common case): the general step written out, the
-        # same operations in the same order, so the same numbers
-        robot = self.robot
-        cap = robot.max_steer_rate * dt
-        vmax = robot.max_drive_speed
-        cos, sin = math.cos, math.sin
-        speeds, angles1 = [], []
-        tau = 0.5 * dt
-        vx = vy = om = 0.0
-        for actual, angle, speed, rate, (ax, ay, bx, by, cx, cy) in zip(
-                state.wheel_angles, command.angles, command.speeds, command.steer_rates, self._coef):
-            d = (angle + rate * dt - actual + _PI) % _TWO_PI - _PI
-            if not d < cap:
-                d = cap
-            if not d > -cap:
-                d = -cap
-            r = d / dt
-            angles1.append(actual + r * dt)
-            if not speed < vmax:
-                speed = vmax
-            if not speed > -vmax:
-                speed = -vmax
-            speeds.append(speed)
-            a = actual + r * tau
-            ux = speed * cos(a)
-            uy = speed * sin(a)
-            vx += ax * ux + ay * uy
-            vy += bx * ux + by * uy
-            om += cx * ux + cy * uy
-        x, y, theta = state.pose
-        dtheta = om * dt
-        dx = vx * dt
-        dy = vy * dt
-        if abs(dtheta) < 1e-9:
-            s = 1.0 - dtheta * dtheta / 6.0
-            c = 0.5 * dtheta
-        else:
-            s = sin(dtheta) / dtheta
-            c = (1.0 - cos(dtheta)) / dtheta
-        px = s * dx - c * dy
-        py = c * dx + s * dy
-        ct = cos(theta)
-        st = sin(theta)
-        pose = _new(Pose2d, (x + ct * px - st * py, y + st * px + ct * py, theta + dtheta))
-        return _new(PlantState, (pose, tuple(angles1), tuple(speeds)))

@@ -179,6 +179,27 @@ def signals_blocked() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
+def start_process(ctx, target, *args, name: str, daemon: bool = False):
+    """Start ``target(conn, parent_end, *args)`` in a new process of the multiprocessing
+    context ``ctx``, with SIGINT and SIGTERM held back while it forks (see
+    :func:`signals_blocked`); ``conn`` is the child's end of a pipe, ``parent_end`` ours (the
+    child closes it). ``name``, ``daemon``: as for ``multiprocessing.Process``.
+    Returns (process, our end of the pipe)."""
+    conn, child = ctx.Pipe()
+    proc = ctx.Process(target=target, name=name, daemon=daemon, args=(child, conn, *args))
+    try:
+        with signals_blocked():
+            sys.stdout.flush()
+            sys.stderr.flush()
+            proc.start()
+    except BaseException:
+        conn.close()
+        raise
+    finally:
+        child.close()
+    return proc, conn
+
+
 def detach_signals(niceness: int = 5) -> None:
     """In a helper process: ignore SIGINT and SIGTERM (the parent decides when the run ends,
     also on Ctrl-C, which the terminal sends to the whole process group), unblock them, and
@@ -201,20 +222,12 @@ class _LogWriter:
     def __init__(self, ctx, fd: int, ncols: int, spool_dir: str | os.PathLike | None = None):
         self._spool = tempfile.TemporaryFile(prefix=".steerpath-spool-", dir=spool_dir)
         self._offset = 0
-        self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_writer_main, name="steerpath-log-writer", daemon=True,
-                                 args=(child, self._conn, fd, self._spool.fileno(), ncols))
         try:
-            with signals_blocked():
-                sys.stdout.flush()
-                sys.stderr.flush()
-                self._proc.start()
+            self._proc, self._conn = start_process(ctx, _writer_main, fd, self._spool.fileno(), ncols,
+                                                   name="steerpath-log-writer", daemon=True)
         except BaseException:
-            self._conn.close()
             self._spool.close()
             raise
-        finally:
-            child.close()
         atexit.register(self._at_exit)
 
     def _at_exit(self) -> None:
