@@ -72,13 +72,8 @@ class KinematicPlant:
         cos, sin = math.cos, math.sin
         rates, speeds, angles1 = [], [], []
         ends = speeds if held is None else []
-        # one sub-interval (the default): its twist is summed up wheel by wheel on the way
-        h = dt / n_sub if n_sub > 0 else dt
-        tau = 0.5 * h
-        vx = vy = om = 0.0
         i = 0
-        for actual, angle, speed, rate, (ax, ay, bx, by, cx, cy) in zip(
-                angles0, command.angles, command.speeds, command.steer_rates, self._coef):
+        for actual, angle, speed, rate in zip(angles0, command.angles, command.speeds, command.steer_rates):
             # steering: the wrapped error to the end-of-period set-point, at most cap
             d = follow * ((angle + rate * dt - actual + _PI) % _TWO_PI - _PI)
             if not d < cap:
@@ -100,24 +95,19 @@ class KinematicPlant:
                 speed = 0.5 * (start + end)  # mean over the period
                 i += 1
             speeds.append(speed)
-            a = actual + r * tau
-            ux = speed * cos(a)
-            uy = speed * sin(a)
-            vx += ax * ux + ay * uy
-            vy += bx * ux + by * uy
-            om += cx * ux + cy * uy
+        h = dt / n_sub if n_sub > 0 else dt
         x, y, theta = state.pose
         for m in range(n_sub):
-            if m:  # a later sub-interval: the twist at its midpoint
-                tau = (m + 0.5) * h
-                vx = vy = om = 0.0
-                for a0, r, sp, (ax, ay, bx, by, cx, cy) in zip(angles0, rates, speeds, self._coef):
-                    a = a0 + r * tau
-                    ux = sp * cos(a)
-                    uy = sp * sin(a)
-                    vx += ax * ux + ay * uy
-                    vy += bx * ux + by * uy
-                    om += cx * ux + cy * uy
+            # the least-squares twist of the wheel velocities at the sub-interval's midpoint
+            tau = (m + 0.5) * h
+            vx = vy = om = 0.0
+            for a0, r, sp, (ax, ay, bx, by, cx, cy) in zip(angles0, rates, speeds, self._coef):
+                a = a0 + r * tau
+                ux = sp * cos(a)
+                uy = sp * sin(a)
+                vx += ax * ux + ay * uy
+                vy += bx * ux + by * uy
+                om += cx * ux + cy * uy
             # exact integration of the constant body twist over h (Pose2d.exp written out)
             dtheta = om * h
             dx = vx * h
