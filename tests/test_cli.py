@@ -209,3 +209,26 @@ def test_a_dead_helper_is_an_error_not_a_hang(tmp_path, monkeypatch):
         main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "out")])
     assert time.time() - t0 < 60
     assert (tmp_path / "out" / "log.csv").exists()
+
+
+def test_no_fork_while_other_threads_run(tmp_path):
+    """A fork copies the locks other threads hold (e.g. an import lock), so with another
+    Python thread alive the run is done in this process, to the same outputs."""
+    import threading
+
+    from steerpath import record
+
+    assert record.fork_context() is not None  # this test process: the fork path is tested above
+    release = threading.Event()
+    other = threading.Thread(target=release.wait, daemon=True)
+    other.start()
+    try:
+        assert record.fork_context() is None
+        assert main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "threaded")]) == 3
+    finally:
+        release.set()
+        other.join()
+    assert record.fork_context() is not None
+    assert main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "forked")]) == 3
+    assert ((tmp_path / "threaded" / "log.csv").read_bytes()
+            == (tmp_path / "forked" / "log.csv").read_bytes())

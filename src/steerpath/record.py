@@ -157,10 +157,15 @@ class LogWriterError(RuntimeError):
 
 def fork_context():
     """The ``multiprocessing`` context of the ``fork`` start method, or None where there is
-    none or it is unsafe (Windows, macOS): then the work is done in this process."""
+    none or it is unsafe: on Windows and macOS, and while this process runs other Python
+    threads (a fork copies the locks they hold, e.g. the import lock of a module one of them
+    is importing, and the child could wait on it for ever). Then the work is done in this
+    process."""
     import multiprocessing
+    import threading
 
-    if sys.platform == "darwin" or "fork" not in multiprocessing.get_all_start_methods():
+    if (sys.platform == "darwin" or "fork" not in multiprocessing.get_all_start_methods()
+            or threading.active_count() > 1):
         return None
     return multiprocessing.get_context("fork")
 
