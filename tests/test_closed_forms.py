@@ -362,6 +362,17 @@ def test_uniform_limits_split():
     assert others == (custom,)
     assert uniform_limits([custom])[:3] == (math.inf, math.inf, math.inf)
 
+    class WithMargin(DriveSpeedBound):  # overrides max_base_speed: no longer the uniform limit
+        def max_base_speed(self, rates):
+            return 0.8 * super().max_base_speed(rates)
+
+    class Renamed(SteerRateBound):  # inherits it: still the uniform limit
+        pass
+
+    margin, renamed = WithMargin(0.5), Renamed(1.5)
+    drive, steer, _, others = uniform_limits([margin, renamed])
+    assert (drive, steer, others) == (math.inf, 1.5, (margin,))
+
 
 @pytest.mark.parametrize("seed", range(3))
 def test_commanded_speed_is_the_min_over_every_bound(seed):

@@ -104,13 +104,22 @@ def uniform_limits(bounds: Sequence[ActuatorBound]) -> tuple[float, float, float
     itself: its candidate is that limit over the largest rate per unit v, so a loop that
     tracks the peak rates needs no call per bound. Returns (drive limit, steer limit, base
     limit, other bounds), ``math.inf`` where no such bound is given; the other bounds are
-    asked through ``max_base_speed`` as usual."""
+    asked through ``max_base_speed`` as usual (so is a subclass that overrides it)."""
     limits = {"drive": math.inf, "steer": math.inf, "base": math.inf}
     others = []
     for b in bounds:
-        kind = getattr(type(b), "uniform", None)
+        kind = _uniform_kind(type(b))
         if kind in limits:
             limits[kind] = min(limits[kind], b.limit)
         else:
             others.append(b)
     return limits["drive"], limits["steer"], limits["base"], tuple(others)
+
+
+def _uniform_kind(cls: type) -> str | None:
+    """The ``uniform`` kind ``cls`` declares, or None: also None for a subclass that
+    overrides ``max_base_speed`` (its bound is no longer that uniform limit)."""
+    for base in cls.__mro__:
+        if "uniform" in base.__dict__:
+            return base.__dict__["uniform"] if cls.max_base_speed is base.max_base_speed else None
+    return None
