@@ -196,19 +196,28 @@ def test_a_figure_failure_is_an_error(tmp_path, monkeypatch, broken):
     assert not list(out.glob(".*.tmp"))
 
 
-def test_a_dead_helper_is_an_error_not_a_hang(tmp_path, monkeypatch):
+def test_a_dead_helper_is_replaced_not_a_hang(tmp_path, monkeypatch):
+    """A helper that dies (here at its start): T* and the figures are done in this process,
+    with a warning, to the same outputs as a run without helpers."""
     import os
     import time
 
-    from steerpath import plots
-    from steerpath.cli import HelperError
+    from steerpath import plots, record
 
+    monkeypatch.setattr(record, "fork_context", lambda: None)
+    assert main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "serial")]) == 3
+    monkeypatch.undo()
     monkeypatch.setattr(plots, "preload", lambda: os._exit(7))
     t0 = time.time()
-    with pytest.raises(HelperError, match="exited with status 7"):
-        main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "out")])
+    with pytest.warns(RuntimeWarning, match="exited with status 7"):
+        assert main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "out")]) == 3
     assert time.time() - t0 < 60
-    assert (tmp_path / "out" / "log.csv").exists()
+    out, serial = tmp_path / "out", tmp_path / "serial"
+    assert sorted(p.name for p in out.iterdir()) == sorted(["log.csv", "summary.json", "scenario.toml", *FIGURES])
+    assert (out / "log.csv").read_bytes() == (serial / "log.csv").read_bytes()
+    a, b = (json.loads((d / "summary.json").read_text()) for d in (out, serial))
+    a.pop("wall_time"), b.pop("wall_time")
+    assert a == b
 
 
 def test_no_fork_while_other_threads_run(tmp_path):

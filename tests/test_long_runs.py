@@ -228,37 +228,68 @@ def test_background_log_discard_leaves_nothing(tmp_path):
         os.kill(pid, 0)  # the writer is gone (and reaped)
 
 
-def test_background_writer_failure_is_an_error(tmp_path, monkeypatch):
-    """A failure in the writer process surfaces in the parent, with its traceback; the
-    temporary file is deleted and nothing appears under the final name."""
+def _log_text(columns, blocks) -> str:
+    from steerpath.record import format_rows
+
+    return ",".join(columns) + "\n" + "".join(format_rows(b) for b in blocks)
+
+
+def test_background_writer_failure_is_taken_over(tmp_path, monkeypatch):
+    """A writer process that fails mid-run: this process writes every row again from the
+    spool and the rest itself, with a warning; the log is complete, row for row."""
+    from steerpath import record
+
+    parent, real = os.getpid(), record.format_rows
+
+    def broken_in_the_child(rows):
+        if os.getpid() != parent:
+            raise OSError("disk full (simulated)")
+        return real(rows)
+
+    monkeypatch.setattr(record, "format_rows", broken_in_the_child)  # the forked writer inherits it
+    blocks = [_rows(50, seed=k)[0] for k in range(6)]
+    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
+    assert log.background
+    with pytest.warns(RuntimeWarning, match="disk full"):
+        for block in blocks:
+            log.write_block(block)
+            time.sleep(0.05)
+        log.finish()
+    assert not log.background
+    assert (tmp_path / "log.csv").read_text() == _log_text(log_columns(4), blocks)
+    assert os.listdir(tmp_path) == ["log.csv"]
+
+
+def test_background_writer_death_is_taken_over(tmp_path):
+    """A writer killed mid-run (no hang): the log is completed here, every row once."""
+    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
+    blocks = [_rows(100, seed=1)[0], _rows(100, seed=2)[0]]
+    log.write_block(blocks[0])
+    os.kill(log._writer._proc.pid, signal.SIGKILL)
+    log._writer._proc.join(10)
+    t0 = time.time()
+    with pytest.warns(RuntimeWarning, match="exited with status -9"):
+        log.write_block(blocks[1])
+        log.finish()
+    assert time.time() - t0 < 10
+    assert (tmp_path / "log.csv").read_text() == _log_text(log_columns(4), blocks)
+    assert os.listdir(tmp_path) == ["log.csv"]
+
+
+def test_a_log_that_cannot_be_written_anywhere_is_an_error(tmp_path, monkeypatch):
+    """Where this process fails too, the error surfaces and nothing is left behind."""
     from steerpath import record
 
     def broken(rows):
         raise OSError("disk full (simulated)")
 
-    monkeypatch.setattr(record, "format_rows", broken)  # the forked writer inherits it
+    monkeypatch.setattr(record, "format_rows", broken)
     log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
-    with pytest.raises(record.LogWriterError, match="disk full"):
+    with pytest.raises(OSError, match="disk full"):
         for _ in range(20):
             log.write_block(_rows(50)[0])
             time.sleep(0.05)
         log.finish()
-    assert os.listdir(tmp_path) == []
-
-
-def test_background_writer_death_is_an_error(tmp_path):
-    """A writer killed mid-run makes finish() fail at once (no hang), leaving nothing."""
-    from steerpath import record
-
-    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
-    log.write_block(_rows(100)[0])
-    os.kill(log._writer._proc.pid, signal.SIGKILL)
-    log._writer._proc.join(10)
-    t0 = time.time()
-    with pytest.raises(record.LogWriterError, match="exited with status -9"):
-        log.write_block(_rows(100)[0])
-        log.finish()
-    assert time.time() - t0 < 10
     assert os.listdir(tmp_path) == []
 
 
@@ -270,3 +301,29 @@ def test_unfinished_background_log_does_not_hang_the_exit(tmp_path):
                           text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert not (tmp_path / "log.csv").exists()
+
+
+def test_a_full_spool_is_taken_over(tmp_path, monkeypatch):
+    """The spool cannot grow (ENOSPC): the rows spooled so far and the block that did not fit
+    are written here, each once."""
+    import errno
+
+    from steerpath import record
+
+    real, calls = os.pwrite, []
+
+    def pwrite(fd, data, offset):
+        calls.append(offset)
+        if len(calls) > 1:
+            raise OSError(errno.ENOSPC, "No space left on device (simulated)")
+        return real(fd, data, offset)
+
+    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
+    monkeypatch.setattr(record.os, "pwrite", pwrite)
+    blocks = [_rows(80, seed=k)[0] for k in range(3)]
+    with pytest.warns(RuntimeWarning, match="No space left"):
+        for block in blocks:
+            log.write_block(block)
+    log.finish()
+    assert (tmp_path / "log.csv").read_text() == _log_text(log_columns(4), blocks)
+    assert os.listdir(tmp_path) == ["log.csv"]

@@ -146,16 +146,25 @@ def _run(scenario, out: Path):
             write_outputs(result, scenario, out, log=False)
             return result
         figures = len(result.data) >= 2
+        here = False  # the helper died: T* and the figures are done in this process
         try:
-            if figures:
-                helper.start_figures(result, out)  # drawn while the log is completed
-            result.lower_bound = helper.lower_bound()  # the summary's T* (read at once: the
-            # helper waits for it to be taken before it draws)
+            try:
+                if figures:
+                    helper.start_figures(result, out)  # drawn while the log is completed
+                result.lower_bound = helper.lower_bound()  # the summary's T* (read at once:
+                # the helper waits for it to be taken before it draws)
+            except HelperDied as err:
+                _warn_died(err)
+                here = True
         finally:
             log.finish()  # every completed row is kept, whatever else fails
-        write_outputs(result, scenario, out, figures=False, log=False)
-        if figures:
-            helper.figures()
+        write_outputs(result, scenario, out, figures=here, log=False)
+        if figures and not here:
+            try:
+                helper.figures()
+            except HelperDied as err:
+                _warn_died(err)
+                result.plot(out)
         return result
     finally:
         for sig, handler in previous.items():
@@ -166,6 +175,17 @@ def _run(scenario, out: Path):
 
 class HelperError(RuntimeError):
     """A helper process of ``steerpath run`` failed (its traceback is in the message) or died."""
+
+
+def _warn_died(err: HelperError) -> None:
+    import warnings
+
+    warnings.warn(f"{err}; done in this process instead", RuntimeWarning, stacklevel=3)
+
+
+class HelperDied(HelperError):
+    """The helper process ended without an answer (killed, or crashed): :func:`_run` then
+    computes T* and draws the figures in this process instead."""
 
 
 class _Helper:
@@ -185,13 +205,13 @@ class _Helper:
 
         while not self._conn.poll():
             if not self._proc.is_alive() and not self._conn.poll():
-                raise HelperError(f"{what}: the helper process exited with status {self._proc.exitcode}")
+                raise HelperDied(f"{what}: the helper process exited with status {self._proc.exitcode}")
             wait([self._conn, self._proc.sentinel])
         try:
             kind, value = self._conn.recv()
         except (EOFError, OSError):  # the helper died (a reset connection, on a socket pair)
             self._proc.join()
-            raise HelperError(f"{what}: the helper process exited with status {self._proc.exitcode}") from None
+            raise HelperDied(f"{what}: the helper process exited with status {self._proc.exitcode}") from None
         if kind == "error":
             raise HelperError(f"{what} failed in the helper process:\n{value}")
         return value

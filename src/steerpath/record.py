@@ -64,8 +64,10 @@ class StreamingLog:
     on). Rows then travel as raw floats through an unlinked spool file in the same folder;
     :meth:`finish`
     waits for the writer. Falls back to writing in this process where the ``fork`` start
-    method is unavailable or the process cannot be started. A failure of the writer raises :class:`LogWriterError` (from
-    the next write or from :meth:`finish`) and discards the file.
+    method is unavailable or the process cannot be started. Where the writer fails or dies
+    (or its spool cannot grow), this process takes over: the file is cut back to its header,
+    every row sent so far is written again from the spool, and the rest is written here, with
+    a :class:`RuntimeWarning` naming the cause. No completed row is lost.
     """
 
     def __init__(self, path: str | os.PathLike, columns: list[str], background: bool = False):
@@ -73,8 +75,11 @@ class StreamingLog:
         self.columns = list(columns)
         self._file = atomic_open(self.path)
         self._fh = self._file.__enter__()
-        self._fh.write(",".join(self.columns) + "\n")
+        header = ",".join(self.columns) + "\n"
+        self._fh.write(header)
+        self._header_bytes = len(header.encode())
         self.rows = 0
+        self._sent = 0  # rows handed to the writer
         self._writer: _LogWriter | None = None
         self._pending: list[list[float]] = []
         if background:
@@ -124,20 +129,47 @@ class StreamingLog:
     def _send(self, block: np.ndarray) -> None:
         try:
             self._writer.send(block)
-        except LogWriterError:
-            self.discard()  # the log cannot be completed any more
-            raise
+        except (LogWriterError, OSError) as err:
+            expected = self._sent + len(block)
+            if self._take_over(err) < expected:
+                self._fh.write(format_rows(block))  # not spooled: written here
+        else:
+            self._sent += len(block)
+
+    def _take_over(self, error: BaseException) -> int:
+        """The writer failed with ``error``: write every row it was sent, from its spool, in
+        this process instead (the file cut back to its header first) and go on here.
+        Returns the number of rows so written; on a failure here too, the file is discarded."""
+        import warnings
+
+        writer, self._writer = self._writer, None
+        try:
+            rows = writer.spooled_rows()
+            self._fh.flush()
+            os.ftruncate(self._fh.fileno(), self._header_bytes)
+            self._fh.seek(0, os.SEEK_END)
+            self._fh.write(format_rows(rows))
+        except BaseException as exc:
+            self.discard()
+            raise exc from error
+        warnings.warn(f"{self.path.name}: the writer process failed ({str(error).splitlines()[-1]}); "
+                      "the log is completed in this process", RuntimeWarning, stacklevel=3)
+        self._sent = len(rows)
+        return len(rows)
 
     def finish(self) -> Path:
         """Flush, close and rename the file to its final path; returns that path."""
         if self._writer is not None:
+            self._send_pending()
+        if self._writer is not None:
             try:
-                self._send_pending()
                 self._writer.finish()
+                self._writer = None
+            except (LogWriterError, OSError) as err:
+                self._take_over(err)
             except BaseException:
                 self.discard()
                 raise
-            self._writer = None
         self._file.__exit__(None, None, None)
         return self.path
 
@@ -227,6 +259,7 @@ class _LogWriter:
     def __init__(self, ctx, fd: int, ncols: int, spool_dir: str | os.PathLike | None = None):
         self._spool = tempfile.TemporaryFile(prefix=".steerpath-spool-", dir=spool_dir)
         self._offset = 0
+        self._ncols = ncols
         try:
             self._proc, self._conn = start_process(ctx, _writer_main, fd, self._spool.fileno(), ncols,
                                                    name="steerpath-log-writer", daemon=True)
@@ -256,11 +289,11 @@ class _LogWriter:
         while view:
             done = os.pwrite(fd, view, offset)
             view, offset = view[done:], offset + done
+        start, self._offset = self._offset, offset  # spooled: part of spooled_rows() from now
         try:
-            self._conn.send((self._offset, len(data)))
+            self._conn.send((start, len(data)))
         except OSError:  # the writer is gone
             self._fail(self._why())
-        self._offset += len(data)
         if self._conn.poll():  # the writer only speaks up early when it has failed
             self._fail(self._why())
 
@@ -276,9 +309,9 @@ class _LogWriter:
             wait([self._conn, self._proc.sentinel])
         msg = self._why()
         self._proc.join()
-        self._close()
         if msg != ("done",):
             self._fail(msg)
+        self._close()
 
     def _why(self):
         """The writer's message, or why there is none."""
@@ -291,9 +324,22 @@ class _LogWriter:
         return ("error", f"the log writer exited with status {self._proc.exitcode}")
 
     def _fail(self, msg) -> None:
-        self.abort()
         detail = msg[1] if isinstance(msg, tuple) and len(msg) == 2 else repr(msg)
         raise LogWriterError(f"writing log.csv failed in the writer process:\n{detail}")
+
+    def spooled_rows(self) -> np.ndarray:
+        """Stop the writer, and return every row sent to it (read back from the spool)."""
+        if self._proc.is_alive():
+            self._proc.kill()
+        self._proc.join()
+        raw = bytearray()
+        while len(raw) < self._offset:
+            chunk = os.pread(self._spool.fileno(), self._offset - len(raw), len(raw))
+            if not chunk:
+                break
+            raw += chunk
+        self._close()
+        return np.frombuffer(bytes(raw), dtype=float).reshape(-1, self._ncols)
 
     def abort(self) -> None:
         """Stop the writer at once (nothing more is written)."""
