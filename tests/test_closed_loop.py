@@ -355,3 +355,33 @@ def test_plant_rigid_motions_are_exact():
     assert out.pose.x == pytest.approx(1.0 + 0.004 * math.cos(1.0), abs=1e-15)
     assert out.pose.y == pytest.approx(2.0 + 0.004 * math.sin(1.0), abs=1e-15)
     assert out.pose.theta == pytest.approx(0.3, abs=1e-15)
+
+
+def test_speed_recovers_at_once_after_a_near_stop():
+    """A bound that holds v near 0 for a few periods (1e-9 m/s, e.g. an external speed-limit
+    zone): once lifted, v is back at the drive bound within 2 periods on a straight line, not
+    doubling from 1e-9 for 25 periods; the commanded drive speeds stay within the bound."""
+    from steerpath import ConstantHeading, Line, PathFollower, Pose2d, Robot, Twist2d
+    from steerpath import Path as SPath
+    from steerpath.bounds import DriveSpeedBound, SteerRateBound
+
+    class Pause:
+        def __init__(self):
+            self.k = 0
+
+        def max_base_speed(self, rates):
+            return 1e-9 if 20 <= self.k < 25 else math.inf
+
+    robot = Robot(((0.3, 0.2), (-0.3, 0.2), (-0.3, -0.2), (0.3, -0.2)), 0.1, 0.05, 0.4)
+    pause = Pause()
+    follower = PathFollower(robot, SPath([Line((0, 0), (5, 0))]), ConstantHeading(0.0),
+                            bounds=[DriveSpeedBound(0.05), SteerRateBound(0.4), pause])
+    pose, speeds = Pose2d(0.0, 0.0, 0.0), []
+    for k in range(40):
+        pause.k = k
+        cmd = follower.update(pose, 0.01)
+        assert max(map(abs, cmd.speeds)) <= 0.05 * (1 + 1e-12)
+        speeds.append(cmd.base_speed)
+        pose = pose.exp(Twist2d(cmd.base_speed, 0.0, 0.0), 0.01)
+    assert speeds[24] == pytest.approx(1e-9)
+    assert speeds[26] == pytest.approx(0.05, rel=1e-9)

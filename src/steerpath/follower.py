@@ -38,8 +38,10 @@ FAST_CHANGE = 0.05
 RESCALE = 0.005
 #: where v would rise by more than this fraction in a period, the end state is checked too ...
 FAST_RISE = 0.1
-#: ... and v grows by at most this factor in that period
+#: ... and v grows by at most this factor in that period, or to a period this long in units of
+#: the robot's size (max_wheel_distance), whichever is more (a stop of v near 0 is left at once)
 RISE = 2.0
+RISE_FLOOR = 1e-3
 #: a steering set-point lagging its desired angle by up to this many steering steps
 #: (max_steer_rate * dt) is caught up by slowing down; beyond, it is steered out while driving
 CATCH_UP = 1.5
@@ -253,6 +255,7 @@ class PathFollower:
         self.stop_at_junctions = bool(stop_at_junctions)
         self._wheels = tuple((float(lx), float(ly)) for lx, ly in robot.wheels)
         self._no_lags = (0.0,) * robot.n_wheels
+        self._rise_floor = RISE_FLOOR * robot.max_wheel_distance  # [m]
         self._jump_step = self.jump_factor * robot.max_steer_rate  # [rad/s]
         (self._drive_limit, self._steer_limit, self._base_limit,
          self._other_bounds) = uniform_limits(self.bounds)
@@ -531,7 +534,7 @@ class PathFollower:
             if probed or not look_ahead:
                 break
             if v * dt > (1.0 + FAST_RISE) * distance:  # v rises fast: probe a period at most
-                v = min(v, RISE * distance / dt)         # RISE times as long as the last one
+                v = min(v, max(RISE * distance, self._rise_floor) / dt)  # RISE times the last one
             elif v_mean >= (1.0 - FAST_CHANGE) * v:
                 break
             probed = True
