@@ -544,8 +544,8 @@ class PathFollower:
         if v_out < (1.0 - RESCALE) * v:
             # the drive speeds of the period actually travelled (between those at the start and
             # the mean at v, so still within the bounds at v_out)
-            f = half * v_out / v
-            mean_drive = [max(0.0, d + f * (d - p)) for d, p in zip(drive, other_drive)]
+            mean_drive = self._period_rates(drive, steer, other_drive, other_steer,
+                                            half * v_out / v, None, dt)[0]
         return _new(UnitRates, (mean_drive, mean_steer)), v_catch if v_catch < v_out else v_out
 
     def _period_rates(self, drive, steer, other_drive, other_steer, half: float,
