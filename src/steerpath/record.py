@@ -100,7 +100,7 @@ class StreamingLog:
     def write(self, row: list[float]) -> None:
         """Append one ``row`` of numbers (one per column), floats as ``repr`` (exact)."""
         if self._writer is None:
-            self._fh.write(",".join(map(repr, row)) + "\n")
+            self._fh.write(format_rows((row,)))
         else:
             self._pending.append(row)
             if len(self._pending) >= _LogWriter.BLOCK:
@@ -391,8 +391,7 @@ def write_log(result, path: str | os.PathLike) -> Path:
     """log.csv of ``result`` (a :class:`~steerpath.sim.SimulationResult`) at ``path``: header,
     then one row per control period, floats as ``repr`` (exact). Returns the path."""
     log = StreamingLog(path, result.columns)
-    for row in result.data.tolist():
-        log.write(row)
+    log.write_block(result.data)
     return log.finish()
 
 
