@@ -113,7 +113,9 @@ def _run(scenario, out: Path):
     Where processes can be forked, the second core works alongside the loop: a writer
     process formats log.csv, and a helper process computes the lower bound T* and imports
     matplotlib, then draws the figures after the run, two at a time (itself and a child).
-    A failure in either surfaces as an exception here (with the child's traceback)."""
+    A writer or helper that dies is replaced by this process (with a warning); an error
+    inside the helper (a figure that cannot be drawn) raises :class:`HelperError` with its
+    traceback, after log.csv and summary.json are written."""
     from .record import StreamingLog, fork_context, write_outputs
     from .sim import Recorder, log_columns
 
@@ -205,7 +207,7 @@ class _Helper:
 
         while not self._conn.poll():
             if not self._proc.is_alive() and not self._conn.poll():
-                raise HelperDied(f"{what}: the helper process exited with status {self._proc.exitcode}")
+                break
             wait([self._conn, self._proc.sentinel])
         try:
             kind, value = self._conn.recv()
@@ -298,12 +300,11 @@ def _helper_main(conn, parent_end, ctx, scenario) -> None:
         _, fields, out = msg
         result = SimulationResult(scenario.robot, scenario.path, scenario.heading, **fields)
         result.lower_bound = bound[1]
+        from .record import start_process
+
         theirs = [n for n in plots.FIGURE_NAMES if n not in _HELPER_FIGURES]
-        inbox, outbox = ctx.Pipe(duplex=False)
-        child = ctx.Process(target=_render_main, name="steerpath-figures", daemon=True,
-                            args=(outbox, inbox, conn, result, theirs, out))
-        child.start()
-        outbox.close()
+        child, inbox = start_process(ctx, _render_main, conn, result, theirs, out,
+                                     name="steerpath-figures", daemon=True)
         try:
             plots.write_figures(result, out, _HELPER_FIGURES)
         finally:
@@ -323,11 +324,12 @@ def _helper_main(conn, parent_end, ctx, scenario) -> None:
 
 def _render_main(outbox, inbox, helper_conn, result, names, out) -> None:
     """The helper's child: draw ``names`` of ``result`` into ``out``; answer ("ok", None) or
-    ("error", traceback)."""
+    ("error", traceback) through ``outbox`` (``inbox``: the helper's end; ``helper_conn``:
+    the helper's pipe to the parent, which only the helper answers)."""
     import traceback
 
     inbox.close()
-    helper_conn.close()  # only the helper answers the parent
+    helper_conn.close()
     try:
         from .plots import write_figures
 
