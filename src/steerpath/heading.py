@@ -26,11 +26,6 @@ class HeadingSample(NamedTuple):
     acceleration: float
 
 
-def _finite(value: float, name: str, rule: str = "") -> float:
-    """A finite number obeying ``rule`` (see :func:`steerpath.errors.check_number`)."""
-    return check_number(value, name, rule)
-
-
 class HeadingProfile:
     """Base class: subclasses implement ``evaluate(s, frame=None)``.
 
@@ -58,7 +53,7 @@ class ConstantHeading(HeadingProfile):
     """theta_d(s) = value [rad]."""
 
     def __init__(self, value: float):
-        self.value = _finite(value, "value")
+        self.value = check_number(value, "value")
 
     def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
         """(value, 0, 0) at every ``s`` [m]; ``frame`` is not used."""
@@ -72,9 +67,9 @@ class _Blend(HeadingProfile):
     """theta_d = start + (end - start) * b(u), u = s / length in [0, 1]; constant beyond."""
 
     def __init__(self, start: float, end: float, length: float):
-        self.start = _finite(start, "start")
-        self.end = _finite(end, "end")
-        self.length = _finite(length, "length", "> 0")
+        self.start = check_number(start, "start")
+        self.end = check_number(end, "end")
+        self.length = check_number(length, "length", "> 0")
 
     @staticmethod
     def _blend(u: float) -> tuple[float, float, float]:  # pragma: no cover - interface
@@ -129,7 +124,7 @@ class TangentHeading(HeadingProfile):
         if not isinstance(path, Path):
             raise InvalidParameter("path", "a Path", describe(path))
         self.path = path
-        self.offset = _finite(offset, "offset")
+        self.offset = check_number(offset, "offset")
 
     def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
         """(psi_t + offset, Cc, Cc') at arc length ``s`` [m], from ``frame`` when given (it

@@ -13,7 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .geometry import Twist2d, WheelState
+from .geometry import TWO_PI, Twist2d, WheelState
 
 Wheels = Sequence[tuple[float, float]]
 
@@ -56,7 +56,7 @@ def inverse_kinematics(wheels: Wheels, twist: Twist2d,
 def nearest_wheel_direction(angle: float, previous: float, reversal: bool) -> tuple[float, float]:
     """The steering angle equivalent to ``angle`` [rad] nearest ``previous``, and the drive
     sign: modulo 2 pi (sign +1), or with ``reversal`` modulo pi (sign -1 for the half turn)."""
-    a = previous + ((angle - previous + math.pi) % _TWO_PI - math.pi)
+    a = previous + ((angle - previous + math.pi) % TWO_PI - math.pi)
     if reversal:
         if a - previous > _HALF_PI:
             return a - math.pi, -1.0
@@ -65,7 +65,7 @@ def nearest_wheel_direction(angle: float, previous: float, reversal: bool) -> tu
     return a, 1.0
 
 
-_TWO_PI, _HALF_PI = 2.0 * math.pi, 0.5 * math.pi
+_HALF_PI = 0.5 * math.pi
 
 
 class ForwardKinematics:

@@ -34,16 +34,6 @@ class PathFrame(NamedTuple):
     curvature_rate: float
 
 
-def _point(value: Sequence[float], name: str) -> Point:
-    """A finite (x, y) [m] (see :func:`steerpath.errors.check_point`)."""
-    return check_point(value, name)
-
-
-def _number(value: float, name: str, rule: str = "") -> float:
-    """A finite number obeying ``rule`` (see :func:`steerpath.errors.check_number`)."""
-    return check_number(value, name, rule)
-
-
 #: shortest segment [m] accepted (a shorter one is degenerate)
 MIN_SEGMENT_LENGTH = 1e-9
 
@@ -68,8 +58,8 @@ class Line(Segment):
     """Straight segment from ``start`` to ``end`` [m]."""
 
     def __init__(self, start: Sequence[float], end: Sequence[float]):
-        self.start = _point(start, "start")
-        self.end = _point(end, "end")
+        self.start = check_point(start, "start")
+        self.end = check_point(end, "end")
         dx, dy = self.end[0] - self.start[0], self.end[1] - self.start[1]
         self.length = math.hypot(dx, dy)
         if self.length < MIN_SEGMENT_LENGTH:
@@ -92,10 +82,10 @@ class Arc(Segment):
     ``radius`` [m] > 0 and signed turning ``angle`` [rad] != 0 (> 0 turns left)."""
 
     def __init__(self, start: Sequence[float], direction: float, radius: float, angle: float):
-        self.start = _point(start, "start")
-        direction = _number(direction, "direction")
-        self.radius = _number(radius, "radius", "> 0")
-        self.angle = _number(angle, "angle", "!= 0")
+        self.start = check_point(start, "start")
+        direction = check_number(direction, "direction")
+        self.radius = check_number(radius, "radius", "> 0")
+        self.angle = check_number(angle, "angle", "!= 0")
         if self.radius * abs(self.angle) < MIN_SEGMENT_LENGTH:
             raise InvalidParameter("angle", f"a turning angle with radius * |angle| >= {MIN_SEGMENT_LENGTH} m",
                                    describe(angle))
@@ -148,11 +138,11 @@ class Bezier(Segment):
 
     def __init__(self, points: Sequence[Sequence[float]], tolerance: float = 1e-9):
         items = check_array(points, "points", "an array of [x, y] pairs")
-        pts = [_point(p, f"points[{i}]") for i, p in enumerate(items)]
+        pts = [check_point(p, f"points[{i}]") for i, p in enumerate(items)]
         if len(pts) < 2:
             raise InvalidParameter("points", "at least 2 control points",
                                    f"{len(pts)} point{'' if len(pts) == 1 else 's'}")
-        tolerance = _number(tolerance, "tolerance", "> 0")
+        tolerance = check_number(tolerance, "tolerance", "> 0")
         self.points = tuple(pts)
         self.start, self.end = pts[0], pts[-1]
         self.degree = len(pts) - 1
@@ -351,7 +341,7 @@ class Path:
         for i, seg in enumerate(items):
             if not isinstance(seg, Segment):
                 raise InvalidParameter(f"segments[{i}]", "a segment (Line, Arc, Bezier)", describe(seg))
-        continuity_tolerance = _number(continuity_tolerance, "continuity_tolerance", ">= 0")
+        continuity_tolerance = check_number(continuity_tolerance, "continuity_tolerance", ">= 0")
         self.segments = tuple(items)
         starts, offsets, junctions = [], [], []
         s = 0.0

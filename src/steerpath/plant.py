@@ -11,12 +11,11 @@ import math
 from typing import NamedTuple
 
 from .follower import WheelCommands
-from .geometry import Pose2d
+from .geometry import TWO_PI, Pose2d, _new
 from .kinematics import ForwardKinematics
 from .robot import Robot
 
-_PI, _TWO_PI = math.pi, 2.0 * math.pi
-_new = tuple.__new__  # a NamedTuple from its fields, without the Python-level __new__
+_PI = math.pi
 
 
 class PlantState(NamedTuple):
@@ -75,7 +74,7 @@ class KinematicPlant:
         i = 0
         for actual, angle, speed, rate in zip(angles0, command.angles, command.speeds, command.steer_rates):
             # steering: the wrapped error to the end-of-period set-point, at most cap
-            d = follow * ((angle + rate * dt - actual + _PI) % _TWO_PI - _PI)
+            d = follow * ((angle + rate * dt - actual + _PI) % TWO_PI - _PI)
             if not d < cap:
                 d = cap
             if not d > -cap:
