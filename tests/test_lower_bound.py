@@ -120,3 +120,13 @@ def test_closed_loop_corner_matches_bound(reversal):
         t_star = lower_bound(robot, path, heading, ds=1e-3).time
         assert res.reached_end
         assert res.traversal_time == pytest.approx(t_star, abs=4 * res.dt)
+
+
+@pytest.mark.parametrize("bad", [0.0, -1e-3, float("nan"), float("inf"), "1e-3"])
+def test_bad_grid_spacing_is_refused_by_name(bad):
+    from steerpath.demo import imoro_demo
+    from steerpath.errors import InvalidParameter
+
+    sc = imoro_demo()
+    with pytest.raises(InvalidParameter, match=r"^ds: expected a finite number > 0"):
+        lower_bound(sc.robot, sc.path, sc.heading, bad)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .analysis import contact_points
+from .errors import check_number
 from .heading import HeadingProfile
 from .paths import Path
 from .robot import Robot
@@ -112,8 +113,7 @@ def _reorientation(a: np.ndarray, b: np.ndarray, period: float, rate: float) -> 
 
 def lower_bound(robot: Robot, path: Path, heading: HeadingProfile, ds: float = 1e-4) -> LowerBound:
     """T* for ``robot`` on ``path`` with ``heading`` (grid spacing ``ds`` [m])."""
-    if not (math.isfinite(ds) and ds > 0.0):
-        raise ValueError(f"ds: expected a number > 0, found {ds!r}")
+    ds = check_number(ds, "ds", "> 0")
     period = math.pi if robot.wheel_reversal else 2.0 * math.pi
     vmax, wmax = robot.max_drive_speed, robot.max_steer_rate
     total = 0.0
