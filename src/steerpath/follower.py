@@ -271,7 +271,12 @@ class PathFollower:
         self._at_junction = False
         self._align = False
         self._finished = False
-        self._last_unit: tuple[list, list, float] | None = None  # last period's drive, steer per unit v, distance
+        # last period's drive and steering rates per unit v, distance [m] and period [s]
+        self._last_unit: tuple[list, list, float, float] | None = None
+        # _track bounds the extrapolated mean and writes the set-points itself when every
+        # bound is uniform, look_ahead and catch_up are on and _setpoints is not overridden
+        self._fused = (self.look_ahead and self.catch_up and not self._other_bounds
+                       and type(self)._setpoints is PathFollower._setpoints)
 
     def _plan_stops(self) -> list[tuple[float, int | None]]:
         """The places the target must land on exactly, in order, each with the segment that
@@ -376,11 +381,24 @@ class PathFollower:
             if step > limit:
                 limit = step
         reversal = self.robot.wheel_reversal
-        drive, steer, angles, signs, lags = [], [], [], [], []
-        peak_drive = peak_steer = 0.0
+        # the period's mean rates per unit v, extrapolated from the last period on the guess
+        # that v stays what it was (half = 0.5 v dt / distance); _look_ahead takes over when
+        # v changes (or there is no last period, or the follower is configured otherwise)
+        last = self._last_unit
+        if last is not None and self._fused:
+            last_drive, last_steer, distance, last_dt = last
+            half = 0.5 * dt / last_dt
+        else:
+            last_drive = last_steer = self._no_lags
+            half = distance = 0.0
+        step = self.robot.max_steer_rate * dt
+        near = CATCH_UP * step
+        drive, steer, angles, signs, mean_drive, mean_steer = [], [], [], [], [], []
+        peak_drive = peak_steer = peak_mean_drive = peak_mean_steer = 0.0
+        v_catch = math.inf
         jumped = False
         sqrt, atan2, pi = math.sqrt, math.atan2, math.pi
-        for (lx, ly), p in zip(self._wheels, prev):
+        for (lx, ly), p, last_q, last_r in zip(self._wheels, prev, last_drive, last_steer):
             wx = ca - kb * ly
             wy = sa + kb * lx
             d = wx * wx + wy * wy
@@ -411,19 +429,48 @@ class PathFollower:
                 a = p
             if q > peak_drive:
                 peak_drive = q
+            md = q + half * (q - last_q)  # as _period_rates
+            mr = r + half * (r - last_r)
+            if md < 0.0:
+                md = 0.0
+            elif md > peak_mean_drive:
+                peak_mean_drive = md
+            if mr > peak_mean_steer:
+                peak_mean_steer = mr
+            elif -mr > peak_mean_steer:
+                peak_mean_steer = -mr
+            if lag * mr > 0.0:
+                gap = lag if lag > 0.0 else -lag
+                if gap <= near:
+                    c = (step - gap) / ((mr if mr > 0.0 else -mr) * dt)
+                    if c < v_catch:
+                        v_catch = c
             drive.append(q)
             steer.append(r)
             angles.append(a)
             signs.append(sign)
-            lags.append(lag)
+            mean_drive.append(md)
+            mean_steer.append(mr)
         if jumped:
             self._phases = [("steer", angles)]
             return self._manoeuvre(pose, dt)
 
         v = self._speed_from_peaks(drive, steer, peak_drive, peak_steer)
-        if v > 0.0 and (self.look_ahead or self.catch_up):
-            unit, v = self._look_ahead(pose, terms, drive, steer,
-                                       lags if self.catch_up and self._angles is not None else None, v, dt)
+        fused = False
+        if v > 0.0 and distance > 0.0:
+            v_mean = self._speed_from_peaks(mean_drive, mean_steer, peak_mean_drive, peak_mean_steer)
+            v_out = v_mean if v_mean < v else v
+            # the guess held (the period runs within RESCALE of the last one's distance) and
+            # no check of the end state is due: the extrapolated mean is the period's
+            gap = v_out * dt - distance
+            fused = (v * dt <= (1.0 + FAST_RISE) * distance and v_mean >= (1.0 - FAST_CHANGE) * v
+                     and v_out >= (1.0 - RESCALE) * v and -RESCALE * distance <= gap <= RESCALE * distance)
+        if fused:
+            v = v_out if v_catch >= v_out else v_catch if v_catch > 0.0 else 0.0
+            unit = _new(UnitRates, (mean_drive, mean_steer))
+        elif v > 0.0 and (self.look_ahead or self.catch_up):
+            lags = [a - p for a, p in zip(angles, prev)] if self.catch_up and self._angles is not None else None
+            unit, v = self._look_ahead(pose, terms, drive, steer, lags, v, dt)
         else:
             unit = _new(UnitRates, (drive, steer))
         stop, stop_segment = self._stops[self._stop_index]
@@ -434,13 +481,29 @@ class PathFollower:
             s_new, landed = stop, True
         elif s_new < self._floor:
             s_new = self._floor  # the target waits at the last stop, never runs back past it
-        angles, speeds, steer_rates = self._setpoints(terms, pose, angles, signs, unit, v, dt)
+        ends = []  # where the steering set-points end the period
+        if fused:  # _setpoints, and the ends, in one pass
+            cap, inv_dt = self.robot.max_steer_rate, 1.0 / dt
+            low = -cap
+            speeds, steer_rates = [], []
+            for sg, d, a, p, r in zip(signs, mean_drive, angles, prev, mean_steer):
+                speeds.append(sg * v * d)
+                w = (a - p) * inv_dt + v * r
+                if w > cap:
+                    w = cap
+                elif w < low:
+                    w = low
+                steer_rates.append(w)
+                ends.append(p + w * dt)
+            angles, speeds, steer_rates = tuple(prev), tuple(speeds), tuple(steer_rates)
+        else:
+            angles, speeds, steer_rates = self._setpoints(terms, pose, angles, signs, unit, v, dt)
+            for a, r in zip(angles, steer_rates):
+                ends.append(a + r * dt)
         command = _new(WheelCommands, (angles, speeds, steer_rates, v, psi_v, v * kb, s, errors, Mode.TRACK))
         self._s = s_new
-        ends = self._angles = []  # where the steering set-points end the period
-        for a, r in zip(angles, steer_rates):
-            ends.append(a + r * dt)
-        self._last_unit = (drive, steer, v * dt) if v > 0.0 else None
+        self._angles = ends
+        self._last_unit = (drive, steer, v * dt, dt) if v > 0.0 else None
         if landed:
             self._floor = stop
             self._stop_index += 1
@@ -526,7 +589,7 @@ class PathFollower:
                 other = self._probe(pose, terms, v, dt)
                 other_drive, other_steer, distance = other.drive, other.steer, -v * dt  # ahead
             else:
-                other_drive, other_steer, distance = self._last_unit                   # behind
+                other_drive, other_steer, distance, _ = self._last_unit                # behind
             half = 0.5 * v * dt / distance
             mean_drive, mean_steer, peak_drive, peak_steer, v_catch = self._period_rates(
                 drive, steer, other_drive, other_steer, half, lags, dt)
