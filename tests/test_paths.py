@@ -106,7 +106,8 @@ def test_bezier_length_and_degree(bezier_pair):
 
 
 def test_bezier_arc_length_inversion(bezier_pair):
-    """Path.frame(s) lands where the exact s -> t inversion puts B(t): error < 1e-7 m."""
+    """Path.frame(s) lands where the exact s -> t inversion puts B(t): position and tangent
+    angle within the table tolerance (1e-9 m, 1e-9 rad), curvature within 1e-6 / m."""
     path, ref = bezier_pair
     rng = np.random.default_rng(1)
     ss = np.concatenate([[0.0, path.length], rng.uniform(0.0, path.length, 45)])
@@ -117,9 +118,25 @@ def test_bezier_arc_length_inversion(bezier_pair):
         worst_pos = max(worst_pos, float(np.hypot(f.x - ref.point(t)[0], f.y - ref.point(t)[1])))
         worst_psi = max(worst_psi, abs(float(angle_diff(f.tangent_angle, ref.tangent(t)))))
         worst_k = max(worst_k, abs(f.curvature - ref.curvature(t)))
-    assert worst_pos < 1e-7
-    assert worst_psi < 1e-7
+    assert worst_pos < 1e-9
+    assert worst_psi < 1e-9
     assert worst_k < 1e-6
+
+
+def test_bezier_table_is_continuous_across_its_nodes(bezier_pair):
+    """The frame table's quintics meet at every node with equal position, tangent angle,
+    curvature and curvature rate (they match the exact values and two derivatives there):
+    one ulp left and right of each node agree to 1e-12, and the interval sizes are even."""
+    path, _ = bezier_pair
+    seg = path.segments[0]
+    nodes = seg._nodes
+    assert nodes * seg._h == pytest.approx(path.length, rel=1e-14)
+    worst = 0.0
+    for k in range(1, nodes):
+        s = k * seg._h
+        left, right = path.frame(math.nextafter(s, -math.inf)), path.frame(math.nextafter(s, math.inf))
+        worst = max(worst, max(abs(a - b) for a, b in zip(left, right)))
+    assert worst < 1e-12
 
 
 def test_bezier_endpoints_and_parameter(bezier_pair):

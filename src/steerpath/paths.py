@@ -127,13 +127,14 @@ class Bezier(Segment):
     """Bézier curve of any degree >= 1 through its control ``points`` [m],
     reparametrised by arc length.
 
-    The map s -> t is a cubic Hermite table of t(s) (using dt/ds = 1/|B'(t)| at
-    the nodes), refined until the position error of s -> point is below
-    ``tolerance`` [m] at every interval midpoint, checked against an exact
-    Gauss-Legendre inversion. The tolerance bounds positions only: the table's slope,
-    and with it |dP/ds| - 1 and the curvature, is accurate to about 1e-7 relative at the
-    default (pass e.g. 1e-12 for derivative checks at the 1e-11 level). The curve must be
-    regular (B'(t) != 0).
+    The frame is read from a table in s: per interval of a uniform grid, quintic
+    Hermite polynomials of x(s), y(s) and psi_t(s), each matching the exact value and first
+    two s-derivatives at both nodes (position, unit tangent and curvature vector; psi_t, Cc
+    and dCc/ds), so Cc = psi_t' and dCc/ds = psi_t'' exactly within the table and all three
+    are continuous across nodes. The nodes' curve parameters come from an exact
+    Gauss-Legendre inversion of the arc length, and the grid is refined until, at every
+    interval midpoint, the position is within ``tolerance`` [m] and the tangent angle within
+    ``tolerance`` [rad] of the exact curve there. The curve must be regular (B'(t) != 0).
     """
 
     def __init__(self, points: Sequence[Sequence[float]], tolerance: float = 1e-9):
@@ -146,7 +147,6 @@ class Bezier(Segment):
         self.points = tuple(pts)
         self.start, self.end = pts[0], pts[-1]
         self.degree = len(pts) - 1
-        # power-basis coefficients (highest power first) of B and its derivatives
         n = self.degree
         bern = np.zeros((n + 1, n + 1))  # bern[k] = coefficients of t^j of Bernstein k
         for k in range(n + 1):
@@ -160,16 +160,9 @@ class Bezier(Segment):
             polys.append([tuple(float(v) for v in c.deriv(m).coef[::-1]) if m <= n else (0.0,)
                           for m in range(4)])
         self._px, self._py = polys
-        self._coeffs = tuple(zip(polys[0][0], polys[1][0]))  # (cx, cy) per power, highest first
-        # degree <= 3: the cubic's coefficients (x then y, t^3 first), for an unrolled evaluation
-        self._cubic = None
-        if n <= 3:  # (a, b, c, d) of x then y, then 3a, 2b of x and y, 6a of x and y
-            (ax, bx, cx, ex), (ay, by, cy, ey) = ((0.0,) * (4 - len(c[0])) + c[0] for c in polys)
-            self._cubic = (ax, bx, cx, ex, ay, by, cy, ey, 3.0 * ax, 2.0 * bx, 3.0 * ay, 2.0 * by,
-                           6.0 * ax, 6.0 * ay)
         self._check_regular()
         self._build_table(tolerance)
-        self.start_direction = self._psi_nodes[0]  # atan2: already in [-pi, pi]
+        self.start_direction = wrap_angle(self._psi_start)
         self.end_direction = self.local(self.length).tangent_angle
 
     # -- raw curve in t -------------------------------------------------
@@ -179,6 +172,16 @@ class Bezier(Segment):
     def _speed(self, t: float) -> float:
         dx, dy = self._d(1, t)
         return math.hypot(dx, dy)
+
+    def _exact(self, t: float, ref: float) -> tuple[float, ...]:
+        """x, y, psi_t (the angle nearest ``ref``), Cc and dCc/ds of the curve at parameter t."""
+        (x, y), (dx, dy), (ddx, ddy), (d3x, d3y) = (self._d(m, t) for m in range(4))
+        sp2 = dx * dx + dy * dy
+        sp = math.sqrt(sp2)
+        cross = dx * ddy - dy * ddx
+        # dCc/dt = (B' x B''') / |B'|^3 - 3 (B' x B'') (B'.B'') / |B'|^5 ; dCc/ds = dCc/dt / |B'|
+        dcc_dt = (dx * d3y - dy * d3x) / (sp2 * sp) - 3.0 * cross * (dx * ddx + dy * ddy) / (sp2 * sp2 * sp)
+        return x, y, nearest_equivalent(math.atan2(dy, dx), ref), cross / (sp2 * sp), dcc_dt / sp
 
     def _check_regular(self) -> None:
         ts = np.linspace(0.0, 1.0, 64 * self.degree + 1)
@@ -217,7 +220,6 @@ class Bezier(Segment):
         for i in range(m):
             cum.append(cum[-1] + self._arc(tg[i], tg[i + 1]))
         self.length = cum[-1]
-        self._tg, self._cum = tg, cum
 
         def exact_t(s: float) -> float:
             i = min(max(bisect.bisect_right(cum, s) - 1, 0), m - 1)
@@ -231,38 +233,50 @@ class Bezier(Segment):
                     break
             return t
 
+        dx, dy = self._d(1, 0.0)
+        self._psi_start = math.atan2(dy, dx)
         nodes = max(16, int(self.length / 0.02))
         while True:
             h = self.length / nodes
-            ts = [exact_t(k * h) for k in range(nodes)] + [1.0]
-            dts = [h / self._speed(t) for t in ts]  # dt/ds scaled by h
-            self._set_table(h, ts, dts)
-            worst = 0.0
+            frames, psi = [], self._psi_start
+            for k in range(nodes + 1):
+                frames.append(self._exact(exact_t(k * h) if k < nodes else 1.0, psi))
+                psi = frames[-1][2]
+            self._set_table(h, frames)
+            worst = worst_angle = 0.0
             for k in range(nodes):
-                s_mid = (k + 0.5) * h
-                t_exact = exact_t(s_mid)
-                worst = max(worst, abs(self._t_of(s_mid)[0] - t_exact) * self._speed(t_exact))
-            if worst < tolerance or nodes > 2**20:
+                x, y, psi, _, _ = self._exact(exact_t((k + 0.5) * h), frames[k][2])
+                f = self.local((k + 0.5) * h)
+                worst = max(worst, math.hypot(f.x - x, f.y - y))
+                worst_angle = max(worst_angle, abs(f.tangent_angle - psi))
+            if (worst < tolerance and worst_angle < tolerance) or nodes > 2**18:
                 break
             nodes *= 2
         self.max_table_error = worst
-        psi = []
-        for t in ts:
-            dx, dy = self._d(1, t)
-            a = math.atan2(dy, dx)
-            psi.append(a if not psi else nearest_equivalent(a, psi[-1]))
-        self._psi_nodes = psi
 
-    def _set_table(self, h: float, ts: list[float], dts: list[float]) -> None:
-        """Store the Hermite table of t(s): node spacing ``h`` [m], t and h dt/ds at the nodes,
-        as one cubic t = t_k + x (c1 + x (c2 + x c3)) in x = s / h - k per interval k."""
-        self._h, self._inv_h, self._t_nodes, self._dt_nodes = h, 1.0 / h, ts, dts
-        self._nodes = len(ts) - 1
-        self._t_poly = [(t0, m0, 3.0 * (t1 - t0) - 2.0 * m0 - m1, 2.0 * (t0 - t1) + m0 + m1)
-                        for t0, t1, m0, m1 in zip(ts, ts[1:], dts, dts[1:])]
+    def _set_table(self, h: float, frames: list[tuple[float, ...]]) -> None:
+        """Store the table of the frame: node spacing ``h`` [m] and the exact frames (x, y,
+        psi_t, Cc, dCc/ds) at the nodes, as per interval k the quintic Hermite coefficients
+        in x = s / h - k of x(s), y(s), psi_t(s), with psi_t'(s) and psi_t''(s) pre-scaled."""
+        self._h, self._inv_h, self._nodes = h, 1.0 / h, len(frames) - 1
+        h2 = h * h
+        table = []
+        for (x0, y0, p0, k0, r0), (x1, y1, p1, k1, r1) in zip(frames, frames[1:]):
+            c, sn, c1, s1 = math.cos(p0), math.sin(p0), math.cos(p1), math.sin(p1)
+            row = []
+            for f0, d0, a0, f1, d1, a1 in ((x0, c, -k0 * sn, x1, c1, -k1 * s1),
+                                           (y0, sn, k0 * c, y1, s1, k1 * c1),
+                                           (p0, k0, r0, p1, k1, r1)):
+                row.extend(_quintic(f0, h * d0, h2 * a0, f1, h * d1, h2 * a1))
+            q0, q1, q2, q3, q4, q5 = row[12:]
+            row += [q1 / h, 2.0 * q2 / h, 3.0 * q3 / h, 4.0 * q4 / h, 5.0 * q5 / h,
+                    2.0 * q2 / h2, 6.0 * q3 / h2, 12.0 * q4 / h2, 20.0 * q5 / h2]
+            table.append(tuple(row))
+        self._table = table
 
-    def _t_of(self, u: float) -> tuple[float, int]:
-        """The curve parameter t at arc length ``u`` [m] from the table, and the interval."""
+    def local(self, u: float) -> PathFrame:
+        """The frame at arc length ``u`` [m] from the first control point, from the table
+        (see the class docstring)."""
         x = u * self._inv_h
         k = int(x)
         if k < 0:
@@ -270,44 +284,13 @@ class Bezier(Segment):
         elif k >= self._nodes:
             k = self._nodes - 1
         x -= k
-        t0, c1, c2, c3 = self._t_poly[k]
-        return t0 + x * (c1 + x * (c2 + x * c3)), k
-
-    def local(self, u: float) -> PathFrame:
-        """The frame at arc length ``u`` [m] from the first control point, through the
-        Hermite table u -> t (see the class docstring)."""
-        t, k = self._t_of(u)
-        cubic = self._cubic
-        if cubic is not None:  # degree <= 3, unrolled: B = ((a t + b) t + c) t + d
-            ax, bx, cx, ex, ay, by, cy, ey, ax3, bx2, ay3, by2, d3x, d3y = cubic
-            x = ((ax * t + bx) * t + cx) * t + ex
-            y = ((ay * t + by) * t + cy) * t + ey
-            dx = (ax3 * t + bx2) * t + cx
-            dy = (ay3 * t + by2) * t + cy
-            ddx, ddy = d3x * t + bx2, d3y * t + by2
-        else:
-            # B and its first three derivatives in one Horner pass (d2, d3 scaled by 1/2, 1/6)
-            x = y = dx = dy = ddx = ddy = d3x = d3y = 0.0
-            for cx, cy in self._coeffs:
-                d3x = d3x * t + ddx
-                d3y = d3y * t + ddy
-                ddx = ddx * t + dx
-                ddy = ddy * t + dy
-                dx = dx * t + x
-                dy = dy * t + y
-                x = x * t + cx
-                y = y * t + cy
-            ddx, ddy, d3x, d3y = 2.0 * ddx, 2.0 * ddy, 6.0 * d3x, 6.0 * d3y
-        sp2 = dx * dx + dy * dy
-        sp = math.sqrt(sp2)
-        cross = dx * ddy - dy * ddx
-        sp3 = sp2 * sp
-        curvature = cross / sp3
-        # dCc/dt = (B' x B''') / |B'|^3 - 3 (B' x B'') (B'.B'') / |B'|^5 ; dCc/ds = dCc/dt / |B'|
-        dcc_dt = (dx * d3y - dy * d3x) / sp3 - 3.0 * cross * (dx * ddx + dy * ddy) / (sp2 * sp2 * sp)
-        ref = self._psi_nodes[k]  # the unwrapped angle nearest the node's
-        psi = ref + ((math.atan2(dy, dx) - ref + math.pi) % TWO_PI - math.pi)
-        return _new(PathFrame, (x, y, psi, curvature, dcc_dt / sp))
+        (x0, x1, x2, x3, x4, x5, y0, y1, y2, y3, y4, y5, p0, p1, p2, p3, p4, p5,
+         d1, d2, d3, d4, d5, a2, a3, a4, a5) = self._table[k]
+        return _new(PathFrame, (x0 + x * (x1 + x * (x2 + x * (x3 + x * (x4 + x * x5)))),
+                                y0 + x * (y1 + x * (y2 + x * (y3 + x * (y4 + x * y5)))),
+                                p0 + x * (p1 + x * (p2 + x * (p3 + x * (p4 + x * p5)))),
+                                d1 + x * (d2 + x * (d3 + x * (d4 + x * d5))),
+                                a2 + x * (a3 + x * (a4 + x * a5))))
 
     def point_at_parameter(self, t: float) -> Point:
         """B(t) for the curve parameter t in [0, 1] (not arc length)."""
@@ -315,6 +298,16 @@ class Bezier(Segment):
 
     def __repr__(self) -> str:
         return f"Bezier(points={[list(p) for p in self.points]})"
+
+
+def _quintic(f0: float, d0: float, a0: float, f1: float, d1: float, a1: float) -> tuple[float, ...]:
+    """Coefficients c0..c5 of the quintic p on [0, 1] with p, p', p'' = f0, d0, a0 at 0 and
+    f1, d1, a1 at 1."""
+    gap = f1 - f0 - d0 - 0.5 * a0
+    slope = d1 - d0 - a0
+    bend = a1 - a0
+    return (f0, d0, 0.5 * a0, 10.0 * gap - 4.0 * slope + 0.5 * bend,
+            -15.0 * gap + 7.0 * slope - bend, 6.0 * gap - 3.0 * slope + 0.5 * bend)
 
 
 class Junction(NamedTuple):
