@@ -23,14 +23,12 @@ from .bounds import ActuatorBound, UnitRates, admissible_speed, robot_bounds, un
 from .errors import InvalidParameter, check_number
 from .geometry import TWO_PI, Pose2d, Twist2d, WheelState, _new
 from .heading import HeadingProfile, HeadingSample
+from . import kernels
+from .kernels import SINGULAR_D, setpoint_pass, wheel_pass
 from .kinematics import nearest_wheel_direction
 from .paths import Path, PathFrame
 from .robot import Robot
 
-#: below this |w_i|^2 a wheel is treated as exactly singular (ICR on its axis)
-SINGULAR_D = 1e-24
-#: a wheel rolling slower than this fraction of v (|w_i| < SLOW_WHEEL) is not stopped for
-SLOW_WHEEL = 0.3
 #: when the look-ahead lowers v by more than this fraction, the end state is checked too
 FAST_CHANGE = 0.05
 #: when the look-ahead lowers v by more than this fraction, the mean drive speeds are taken
@@ -46,7 +44,8 @@ RISE_FLOOR = 1e-3
 #: (max_steer_rate * dt) is caught up by slowing down; beyond, it is steered out while driving
 CATCH_UP = 1.5
 
-_HALF_PI = 0.5 * math.pi
+#: see :data:`steerpath.kernels.SLOW_WHEEL` (the wheel pass uses it)
+SLOW_WHEEL = kernels.SLOW_WHEEL
 
 
 @dataclass(frozen=True)
@@ -254,6 +253,8 @@ class PathFollower:
         self.catch_up = bool(catch_up)
         self.stop_at_junctions = bool(stop_at_junctions)
         self._wheels = tuple((float(lx), float(ly)) for lx, ly in robot.wheels)
+        self._wheel_pass = wheel_pass(robot.n_wheels)
+        self._setpoint_pass = setpoint_pass(robot.n_wheels)
         self._no_lags = (0.0,) * robot.n_wheels
         self._rise_floor = RISE_FLOOR * robot.max_wheel_distance  # [m]
         self._jump_step = self.jump_factor * robot.max_steer_rate  # [rad/s]
@@ -356,10 +357,10 @@ class PathFollower:
         return self._track(pose, dt)
 
     def _track(self, pose: Pose2d, dt: float) -> WheelCommands:
-        # One fused pass in plain scalar math, as this runs every period: the errors and
-        # control terms, then per wheel w_i, D_i, N_i (as wheel_rates), its angle and drive
-        # sign nearest the previous angle (modulo pi with reversal), its lag behind the
-        # desired angle, and the peak rates the uniform bounds need.
+        # Plain scalar math, as this runs every period: the errors and control terms, then one
+        # pass over the wheels (steerpath.kernels.wheel_pass: w_i, D_i, N_i as wheel_rates, the
+        # angle and drive sign nearest the set-point, the lag, the period's mean rates and the
+        # peaks the uniform bounds need), the speed, and one pass for the set-points.
         s = self._s
         frame = self.path.frame(s, self._segment)
         terms = control_terms(pose, frame, self.heading.evaluate(
@@ -380,7 +381,6 @@ class PathFollower:
             limit, step = self.angle_tolerance, self._jump_step * dt
             if step > limit:
                 limit = step
-        reversal = self.robot.wheel_reversal
         # the period's mean rates per unit v, extrapolated from the last period on the guess
         # that v stays what it was (half = 0.5 v dt / distance); _look_ahead takes over when
         # v changes (or there is no last period, or the follower is configured otherwise)
@@ -393,64 +393,10 @@ class PathFollower:
             half = distance = 0.0
         step = self.robot.max_steer_rate * dt
         near = CATCH_UP * step
-        drive, steer, angles, signs, mean_drive, mean_steer = [], [], [], [], [], []
-        peak_drive = peak_steer = peak_mean_drive = peak_mean_steer = 0.0
-        v_catch = math.inf
-        jumped = False
-        sqrt, atan2, pi = math.sqrt, math.atan2, math.pi
-        for (lx, ly), p, last_q, last_r in zip(self._wheels, prev, last_drive, last_steer):
-            wx = ca - kb * ly
-            wy = sa + kb * lx
-            d = wx * wx + wy * wy
-            q = sqrt(d)
-            sign = 1.0
-            if d > SINGULAR_D:
-                r = (wx * (gx + kbp * lx) + wy * (gy + kbp * ly)) / d
-                a = p + ((atan2(wy, wx) - p + pi) % TWO_PI - pi)
-                lag = a - p
-                if reversal:
-                    if lag > _HALF_PI:
-                        a -= pi
-                        sign, lag = -1.0, a - p
-                    elif lag < -_HALF_PI:
-                        a += pi
-                        sign, lag = -1.0, a - p
-                # a wheel that barely rolls (near the ICR) scrubs little however it points,
-                # and its direction is ill-conditioned (noise swings it): it is steered while
-                # driving, unless it needs a half turn (a cusp without reversal)
-                if (lag > limit or -lag > limit) and (q >= SLOW_WHEEL or lag > _HALF_PI or -lag > _HALF_PI):
-                    jumped = True
-                if r > peak_steer:
-                    peak_steer = r
-                elif -r > peak_steer:
-                    peak_steer = -r
-            else:  # exactly at the ICR: keep the angle
-                r = lag = 0.0
-                a = p
-            if q > peak_drive:
-                peak_drive = q
-            md = q + half * (q - last_q)  # as _period_rates
-            mr = r + half * (r - last_r)
-            if md < 0.0:
-                md = 0.0
-            elif md > peak_mean_drive:
-                peak_mean_drive = md
-            if mr > peak_mean_steer:
-                peak_mean_steer = mr
-            elif -mr > peak_mean_steer:
-                peak_mean_steer = -mr
-            if lag * mr > 0.0:
-                gap = lag if lag > 0.0 else -lag
-                if gap <= near:
-                    c = (step - gap) / ((mr if mr > 0.0 else -mr) * dt)
-                    if c < v_catch:
-                        v_catch = c
-            drive.append(q)
-            steer.append(r)
-            angles.append(a)
-            signs.append(sign)
-            mean_drive.append(md)
-            mean_steer.append(mr)
+        (drive, steer, angles, signs, mean_drive, mean_steer, peak_drive, peak_steer, peak_mean_drive,
+         peak_mean_steer, v_catch, jumped) = self._wheel_pass(
+            self._wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half, limit,
+            self.robot.wheel_reversal, step, near, dt)
         if jumped:
             self._phases = [("steer", angles)]
             return self._manoeuvre(pose, dt)
@@ -466,7 +412,7 @@ class PathFollower:
             fused = (v * dt <= (1.0 + FAST_RISE) * distance and v_mean >= (1.0 - FAST_CHANGE) * v
                      and v_out >= (1.0 - RESCALE) * v and -RESCALE * distance <= gap <= RESCALE * distance)
         if fused:
-            v = v_out if v_catch >= v_out else v_catch if v_catch > 0.0 else 0.0
+            v = v_out if v_catch >= v_out else v_catch
             unit = _new(UnitRates, (mean_drive, mean_steer))
         elif v > 0.0 and (self.look_ahead or self.catch_up):
             lags = [a - p for a, p in zip(angles, prev)] if self.catch_up and self._angles is not None else None
@@ -481,25 +427,13 @@ class PathFollower:
             s_new, landed = stop, True
         elif s_new < self._floor:
             s_new = self._floor  # the target waits at the last stop, never runs back past it
-        ends = []  # where the steering set-points end the period
-        if fused:  # _setpoints, and the ends, in one pass
-            cap, inv_dt = self.robot.max_steer_rate, 1.0 / dt
-            low = -cap
-            speeds, steer_rates = [], []
-            for sg, d, a, p, r in zip(signs, mean_drive, angles, prev, mean_steer):
-                speeds.append(sg * v * d)
-                w = (a - p) * inv_dt + v * r
-                if w > cap:
-                    w = cap
-                elif w < low:
-                    w = low
-                steer_rates.append(w)
-                ends.append(p + w * dt)
-            angles, speeds, steer_rates = tuple(prev), tuple(speeds), tuple(steer_rates)
+        if fused:
+            speeds, steer_rates, ends = self._setpoint_pass(signs, mean_drive, angles, prev, mean_steer,
+                                                            v, self.robot.max_steer_rate, dt)
+            angles = tuple(prev)
         else:
             angles, speeds, steer_rates = self._setpoints(terms, pose, angles, signs, unit, v, dt)
-            for a, r in zip(angles, steer_rates):
-                ends.append(a + r * dt)
+            ends = [a + r * dt for a, r in zip(angles, steer_rates)]  # where the set-points end
         command = _new(WheelCommands, (angles, speeds, steer_rates, v, psi_v, v * kb, s, errors, Mode.TRACK))
         self._s = s_new
         self._angles = ends
