@@ -95,7 +95,8 @@ def test_setpoint_pass_moves_each_set_point_at_most_the_cap(n):
         mean_drive, mean_steer = list(rng.uniform(0, 2, n)), list(rng.normal(0, 2, n))
         angles, prev = list(rng.normal(0, 0.05, n)), list(rng.normal(0, 0.05, n))
         v, cap, dt = rng.uniform(0, 0.5), rng.uniform(0.2, 1.0), rng.uniform(0.005, 0.05)
-        speeds, rates, ends = kernel(signs, mean_drive, angles, prev, mean_steer, v, cap, dt)
+        start, speeds, rates, ends = kernel(signs, mean_drive, angles, prev, mean_steer, v, cap, dt)
+        assert start == tuple(prev)
         want = [min(max((a - p) / dt + v * r, -cap), cap) for a, p, r in zip(angles, prev, mean_steer)]
         np.testing.assert_allclose(speeds, [s * v * d for s, d in zip(signs, mean_drive)], rtol=1e-15)
         np.testing.assert_allclose(rates, want, rtol=1e-12, atol=1e-12)

@@ -403,8 +403,12 @@ class PathFollower:
 
         v = self._speed_from_peaks(drive, steer, peak_drive, peak_steer)
         fused = False
-        if v > 0.0 and distance > 0.0:
-            v_mean = self._speed_from_peaks(mean_drive, mean_steer, peak_mean_drive, peak_mean_steer)
+        if v > 0.0 and distance > 0.0:  # every bound uniform: _speed_from_peaks, written out
+            v_mean = self._base_limit
+            if peak_mean_drive > 0.0 and self._drive_limit < v_mean * peak_mean_drive:
+                v_mean = self._drive_limit / peak_mean_drive
+            if peak_mean_steer > 0.0 and self._steer_limit < v_mean * peak_mean_steer:
+                v_mean = self._steer_limit / peak_mean_steer
             v_out = v_mean if v_mean < v else v
             # the guess held (the period runs within RESCALE of the last one's distance) and
             # no check of the end state is due: the extrapolated mean is the period's
@@ -413,7 +417,6 @@ class PathFollower:
                      and v_out >= (1.0 - RESCALE) * v and -RESCALE * distance <= gap <= RESCALE * distance)
         if fused:
             v = v_out if v_catch >= v_out else v_catch
-            unit = _new(UnitRates, (mean_drive, mean_steer))
         elif v > 0.0 and (self.look_ahead or self.catch_up):
             lags = [a - p for a, p in zip(angles, prev)] if self.catch_up and self._angles is not None else None
             unit, v = self._look_ahead(pose, terms, drive, steer, lags, v, dt)
@@ -428,9 +431,8 @@ class PathFollower:
         elif s_new < self._floor:
             s_new = self._floor  # the target waits at the last stop, never runs back past it
         if fused:
-            speeds, steer_rates, ends = self._setpoint_pass(signs, mean_drive, angles, prev, mean_steer,
-                                                            v, self.robot.max_steer_rate, dt)
-            angles = tuple(prev)
+            angles, speeds, steer_rates, ends = self._setpoint_pass(
+                signs, mean_drive, angles, prev, mean_steer, v, self.robot.max_steer_rate, dt)
         else:
             angles, speeds, steer_rates = self._setpoints(terms, pose, angles, signs, unit, v, dt)
             ends = [a + r * dt for a, r in zip(angles, steer_rates)]  # where the set-points end

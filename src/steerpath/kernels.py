@@ -104,7 +104,7 @@ def setpoint_pass(signs, mean_drive, angles, prev, mean_steer, v, cap, dt):
     inv_dt = 1.0 / dt
     low = -cap
 {body}
-    return ({speeds},), ({w},), [{ends}]
+    return ({p},), ({speeds},), ({w},), [{ends}]
 """
 
 
@@ -154,8 +154,8 @@ def setpoint_pass(n: int) -> Callable:
     set-points at its start [rad], the mean steering rates per unit v, the speed v [m/s],
     max_steer_rate [rad/s] and the period [s].
 
-    It returns the signed drive speeds [m/s] and the steering rates [rad/s] (tuples): each
-    set-point moves at v times its mean rate towards its desired angle, at most ``cap``; and
-    the list of where the set-points end the period [rad].
+    It returns the set-points at the start, the signed drive speeds [m/s] and the steering
+    rates [rad/s] (tuples): each set-point moves at v times its mean rate towards its desired
+    angle, at most ``cap``; and the list of where the set-points end the period [rad].
     """
     return _compile(n)[1]
