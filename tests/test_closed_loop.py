@@ -92,6 +92,20 @@ def test_look_ahead_removes_the_zero_order_hold_overshoot():
     assert ratios[True] < 1.0005
 
 
+def test_look_ahead_switched_off_after_construction_is_honoured():
+    """look_ahead and catch_up are read every period: switching them off on a running
+    follower gives the plain hold's commands, as if it had been built without them."""
+    path, heading = bezier_spin()
+    robot = imoro()
+    built = simulate(robot, path, heading, t_max=3.0,
+                     controller=PathFollower(robot, path, heading, look_ahead=False, catch_up=False))
+    switched = PathFollower(robot, path, heading)
+    switched.look_ahead = switched.catch_up = False
+    res = simulate(robot, path, heading, t_max=3.0, controller=switched)
+    np.testing.assert_array_equal(res.data, built.data)
+    assert not np.array_equal(res.data, simulate(robot, path, heading, t_max=3.0).data)
+
+
 def test_pose_measurement_sees_a_broken_bound():
     """Test of the test: a plant running twice as fast as allowed is caught."""
     path, heading = bezier_spin()

@@ -275,9 +275,8 @@ class PathFollower:
         # last period's drive and steering rates per unit v, distance [m] and period [s]
         self._last_unit: tuple[list, list, float, float] | None = None
         # _track bounds the extrapolated mean and writes the set-points itself when every
-        # bound is uniform, look_ahead and catch_up are on and _setpoints is not overridden
-        self._fused = (self.look_ahead and self.catch_up and not self._other_bounds
-                       and type(self)._setpoints is PathFollower._setpoints)
+        # bound is uniform, _setpoints is not overridden (and look_ahead and catch_up are on)
+        self._fusable = not self._other_bounds and type(self)._setpoints is PathFollower._setpoints
 
     def _plan_stops(self) -> list[tuple[float, int | None]]:
         """The places the target must land on exactly, in order, each with the segment that
@@ -385,7 +384,7 @@ class PathFollower:
         # that v stays what it was (half = 0.5 v dt / distance); _look_ahead takes over when
         # v changes (or there is no last period, or the follower is configured otherwise)
         last = self._last_unit
-        if last is not None and self._fused:
+        if last is not None and self._fusable and self.look_ahead and self.catch_up:
             last_drive, last_steer, distance, last_dt = last
             half = 0.5 * dt / last_dt
         else:
