@@ -93,17 +93,33 @@ def test_look_ahead_removes_the_zero_order_hold_overshoot():
 
 
 def test_look_ahead_switched_off_after_construction_is_honoured():
-    """look_ahead and catch_up are read every period: switching them off on a running
-    follower gives the plain hold's commands, as if it had been built without them."""
+    """look_ahead and catch_up are read every period: switched off on a built follower, each
+    period commands the plain hold, v times the drive speeds per unit v of the state at its
+    start (wheel_rates there), not the extrapolated mean of the period."""
+    from steerpath import KinematicPlant, PlantState
+    from steerpath.follower import wheel_rates
+
     path, heading = bezier_spin()
     robot = imoro()
-    built = simulate(robot, path, heading, t_max=3.0,
-                     controller=PathFollower(robot, path, heading, look_ahead=False, catch_up=False))
-    switched = PathFollower(robot, path, heading)
-    switched.look_ahead = switched.catch_up = False
-    res = simulate(robot, path, heading, t_max=3.0, controller=switched)
-    np.testing.assert_array_equal(res.data, built.data)
-    assert not np.array_equal(res.data, simulate(robot, path, heading, t_max=3.0).data)
+    plant = KinematicPlant(robot)
+    for switched in (False, True):
+        follower = PathFollower(robot, path, heading)
+        if switched:
+            follower.look_ahead = follower.catch_up = False
+        f0 = path.frame(0.0)
+        pose, state, worst = Pose2d(f0.x, f0.y, 0.0), None, 0.0
+        for _ in range(300):
+            _, _, terms = follower.target(pose)
+            cmd = follower.update(pose, 0.01)
+            held = [cmd.base_speed * d for d in wheel_rates(robot.wheels, terms, pose.theta).drive]
+            worst = max(worst, max(abs(abs(a) - b) for a, b in zip(cmd.speeds, held)))
+            state = state or PlantState(pose, cmd.angles, (0.0,) * robot.n_wheels)
+            state = plant.step(state, cmd, 0.01)
+            pose = state.pose
+        if switched:
+            assert worst < 1e-15
+        else:  # the look-ahead's mean differs from the start state's rates
+            assert worst > 1e-9
 
 
 def test_pose_measurement_sees_a_broken_bound():
