@@ -38,7 +38,9 @@ def reference(wheels, terms, theta, prev, last_drive, last_steer, half, limit, r
         lag = a - p
         if abs(lag) > limit and (q >= SLOW_WHEEL or abs(lag) > 0.5 * math.pi):
             out["jumped"] = True
-        md, mr = max(q + half * (q - lq), 0.0), r + half * (r - lr)
+        md, mr = q + half * (q - lq), r + half * (r - lr)
+        if not reversal:
+            md = max(md, 0.0)  # with reversal a mean < 0 reverses the wheel within the period
         if lag * mr > 0.0 and abs(lag) <= near:
             out["v_catch"] = min(out["v_catch"], max((step - abs(lag)) / (abs(mr) * dt), 0.0))
         out["angles"].append(a)
@@ -53,7 +55,7 @@ def reference(wheels, terms, theta, prev, last_drive, last_steer, half, limit, r
 def test_wheel_pass_matches_wheel_rates_and_nearest_direction(n, reversal):
     rng = np.random.default_rng(100 * n + reversal)
     kernel = wheel_pass(n)
-    seen_jump = seen_catch = seen_flip = 0
+    seen_jump = seen_catch = seen_flip = seen_negative = 0
     for case in range(60):
         terms, theta, wheels = random_state(rng, n, singular=case % 7 == 0)
         prev = list(rng.uniform(-7, 7, n))
@@ -73,7 +75,7 @@ def test_wheel_pass_matches_wheel_rates_and_nearest_direction(n, reversal):
                         step, near, dt)
         for k, name in enumerate(("drive", "steer", "angles", "signs", "mean_drive", "mean_steer")):
             np.testing.assert_allclose(got[k], ref[name], rtol=1e-12, atol=1e-12, err_msg=name)
-        peaks = (max(ref["drive"]), max(map(abs, ref["steer"])), max(ref["mean_drive"]),
+        peaks = (max(ref["drive"]), max(map(abs, ref["steer"])), max(map(abs, ref["mean_drive"])),
                  max(map(abs, ref["mean_steer"])))
         np.testing.assert_allclose(got[6:10], peaks, rtol=1e-12, atol=1e-15)
         assert got[10] == pytest.approx(ref["v_catch"], rel=1e-12)
@@ -81,8 +83,11 @@ def test_wheel_pass_matches_wheel_rates_and_nearest_direction(n, reversal):
         seen_jump += ref["jumped"]
         seen_catch += ref["v_catch"] < math.inf
         seen_flip += -1.0 in ref["signs"]
+        seen_negative += min(ref["mean_drive"]) < 0.0
     # the random cases exercise every branch: jumps, catch-up and (with reversal) half turns
-    assert seen_jump > 0 and seen_catch > 0 and (seen_flip > 0) == reversal
+    # and means reversing within the period
+    assert seen_jump > 0 and seen_catch > 0
+    assert (seen_flip > 0) == reversal and (seen_negative > 0) == reversal
 
 
 @pytest.mark.parametrize("n", [1, 2, 4, 7])

@@ -21,10 +21,12 @@ commanded (a mean over a period at the start-state speed, commanded at the lower
 admits; a linear extrapolation far past its baseline while v rose several-fold per period), whose
 commanded wheel velocities were not one rigid motion, so the plant's least-squares motion turned
 the slowest wheels' tracks faster than they steered (up to 1.08, and 10 where v crashed to a
-crawl, in about 0.5 % of random cases at dt = 10-20 ms). Three of the 1,400 cases of the four
-properties still exceed 1.01 (second-order errors of the look-ahead at a run start in a tight
-curve and at a curvature peak passed at the drive bound; a wheel passing the ICR, whose track
-direction is ill-conditioned); they are ``xfail(strict=True)`` cases.
+crawl, in about 0.5 % of random cases at dt = 10-20 ms); a switch between the look-ahead's
+interpolation towards a probed end state and its extrapolation, whose second-order errors
+differ (a run start in a tight curve, a curvature peak passed at the drive bound); and the
+drive speed of a wheel passing the ICR extrapolated from |w_i|, which has a corner there. A
+case found outside the four properties still exceeds 1.01 (a swing of the steering demand
+that no probe precedes); it is an ``xfail(strict=True)`` case.
 
 The cases are plain dicts of numbers, so a falsifying example can be pasted into
 ``@example(...)`` as it is printed. ``derandomize=True`` makes every CI run the same cases.
@@ -458,11 +460,58 @@ CURVATURE_PEAK_CRAWL = {
         [-0.9259280595588619, -0.019779787410843824], [-1.0329543263024588, -0.12298839805344072],
         [-1.1004961475179322, -0.3751089098533251], [-1.1058695595870298, -0.3951668143722255]]},
     "heading": ["tangent", -3.069488364632363], "start": None, "dt": 0.0130079504000507}
+START_IN_TIGHT_CURVE = {
+    # found by hypothesis: tangent heading on a Bezier that starts in a tight curve (6 wheels,
+    # drive speeds per unit v near 10, falling 8 % a period). The first period interpolates
+    # towards the probed end state (second-order error -1/12 f'' h^2), the next ones
+    # extrapolated from the last period (+5/12 f'' h^2): the means jumped by 0.5 % of the drive
+    # speeds, the slowest-steering wheel's track by 0.7 mrad in a period (1.032). The end state
+    # is probed again while the two disagree by more than DISAGREE steering steps
+    "robot": {"wheels": [[-0.08295600708018352, 0.6], [-0.48923671707241817, 0.4871355486558604],
+                         [0.2731637831736156, -0.36], [-0.2427775890502019, -0.24022891965675283],
+                         [0.32, 0.5270810409452281], [0.3698498647247389, -0.47875190736217677]],
+              "max_drive_speed": 0.41607240626300235, "max_steer_rate": 1.005, "wheel_reversal": True},
+    "path": {"kind": "bezier", "points": [
+        [0.5, 0.0], [0.5032891468538196, 0.04638164105362947], [0.476793727520858, 0.30547113562571926],
+        [0.5637154760844391, 0.7207271915724606], [0.5365201797752808, 0.825141734549064],
+        [0.8034379316719371, 1.2940593320962808]]},
+    "heading": ["tangent", 2.420687983792142], "start": None, "dt": 0.016027707148540262}
+PEAK_AT_DRIVE_BOUND = {
+    # found by hypothesis: tangent heading over a sharp curvature peak passed at the drive
+    # bound: the limiting wheel's steering rate swings from +0.37 to -0.91 of its bound within
+    # one period and its drive speed per unit v turns; the mean extrapolated from the last
+    # (probed) period missed the bend by 0.3-0.5 % of the drive speeds, the tracks turned
+    # 1-2 mrad off the wheels (1.036); corrected as START_IN_TIGHT_CURVE
+    "robot": {"wheels": [[0.4058266828218268, -0.28], [-0.001848285035565847, -0.28],
+                         [0.36194351840714706, 0.441]],
+              "max_drive_speed": 0.48636346107834927, "max_steer_rate": 0.5, "wheel_reversal": False},
+    "path": {"kind": "bezier", "points": [
+        [0.0, 0.0], [-0.06346835402259231, 0.07444813510108399], [-0.0857265256198331, 0.10055693379426771],
+        [-0.11472660046120418, 0.17467011487257716], [-0.19721112624607265, 0.23132818705845304],
+        [-0.18102347920049697, 0.28369847877879034]]},
+    "heading": ["tangent", 0.0], "start": None, "dt": 0.014664385275775776}
+WHEEL_AT_ICR = {
+    # found by hypothesis: with wheel reversal, a wheel passes (all but) through the ICR, its
+    # drive changing sign. Its drive speed per unit v |w_i| has a corner there, and the mean
+    # extrapolated from the last period's |w_i| was clipped at 0 in the period before the
+    # reversal and missed the sign change in the one after it (commanded 1.5 mm/s for 2.2): a
+    # velocity mismatch of 3.5e-4 m/s (9e-6 elsewhere), which swung the direction of the
+    # wheel's track, rolling at 2 mm/s, by 0.07 rad in a period (2.92); the signed drive speed
+    # along the axis is extrapolated now
+    "robot": {"wheels": [[-0.19949946115576855, 0.28500000000000003], [0.0, 0.1987762437121745]],
+              "max_drive_speed": 0.5, "max_steer_rate": 2.4398866113926907, "wheel_reversal": True},
+    "path": {"kind": "bezier", "points": [
+        [1e-12, -1.0988381588244873], [0.174030883301847, -1.258587601535241],
+        [-0.03690457092005727, -0.9156705518700516], [0.2909927725103564, -0.7383717423978309],
+        [0.41831592758534647, -0.733019005777998], [0.26352185607758977, -0.4690416041595348]]},
+    "heading": ["tangent", 0.0], "start": None, "dt": 0.010294640218048814}
 
 KNOWN_CASES = {"first-period": FIRST_PERIOD, "line-arc-turning": LINE_ARC_TURNING,
                "bezier-end": BEZIER_END, "mean-at-start-speed": MEAN_AT_START_SPEED,
                "line-heading-blend": LINE_HEADING_BLEND, "limit-switch": LIMIT_SWITCH,
-               "curvature-peak": CURVATURE_PEAK, "curvature-peak-crawl": CURVATURE_PEAK_CRAWL}
+               "curvature-peak": CURVATURE_PEAK, "curvature-peak-crawl": CURVATURE_PEAK_CRAWL,
+               "wheel-at-icr": WHEEL_AT_ICR, "start-in-tight-curve": START_IN_TIGHT_CURVE,
+               "peak-at-drive-bound": PEAK_AT_DRIVE_BOUND}
 
 
 @pytest.mark.parametrize("name", sorted(KNOWN_CASES))
@@ -477,48 +526,31 @@ def test_known_cases_pose_measured_bounds(name):
     check_measured(res)
 
 
-#: cases the four properties above still meet (3 of their 1,400; 13 before the look-ahead
-#: means were taken over the period commanded), none of them in test_pose_measured_bounds' 200
-#: nor in 3,500 further random cases() at dt = 10-20 ms
-RESIDUAL = "second-order discretisation of the look-ahead, or a wheel at the ICR (see the case)"
+#: cases still over MEASURED_LIMIT: none of the four properties' 1,400 (the largest of them
+#: 1.008), nor of test_pose_measured_bounds' 200; one found in a sample of 2,000 further random
+#: cases() (seed 12345, dt = 10-20 ms; 1.038 without the correction too), below
+RESIDUAL = "second-order discretisation of the look-ahead (see the case)"
 RESIDUAL_CASES = {
-    # tangent heading on a Bezier that starts in a tight curve (6 wheels, drive speeds per
-    # unit v near 10, falling 8 % a period): the mean switches from the first period's
-    # interpolation between probed states to the extrapolation from the last period, whose
-    # second-order errors differ by 0.2 % of the drive speeds (1.032; 1.026 before)
-    "start-in-tight-curve": {
-        "robot": {"wheels": [[-0.08295600708018352, 0.6], [-0.48923671707241817, 0.4871355486558604],
-                             [0.2731637831736156, -0.36], [-0.2427775890502019, -0.24022891965675283],
-                             [0.32, 0.5270810409452281], [0.3698498647247389, -0.47875190736217677]],
-                  "max_drive_speed": 0.41607240626300235, "max_steer_rate": 1.005, "wheel_reversal": True},
+    # found by hypothesis (random seed): 8 wheels, tangent heading near the end of a Bezier, v
+    # at the drive bound; the limiting wheel's steering rate rises from -0.12 to +1.0 of its
+    # bound within three periods. No period before it probes the end state, so the
+    # correction after a probe (DISAGREE) never starts, and the extrapolated means miss the
+    # bend (1.038, as before the correction; 1.0016 when every period is corrected). A
+    # trigger on the change of the largest mean steering rate (10 % of the bound a period)
+    # fixed it (1.0036, tried with DISAGREE = 0.003) but put one of the 1,400 cases above the
+    # limit (1.0145)
+    "swing-without-probe": {
+        "robot": {"wheels": [[-0.11999, -0.16961494583695957], [-0.5563877006366703, -0.6011864157675636],
+                             [-0.20611121635635551, -0.238582887814713], [-0.56, 6.305752892183197e-144],
+                             [-0.360076777674589, -0.32], [0.24, -2.220446049250313e-16],
+                             [0.48392023828151254, 0.32], [0.512329445042468, -0.36]],
+                  "max_drive_speed": 0.35675722588729236, "max_steer_rate": 1.9965331895533787,
+                  "wheel_reversal": False},
         "path": {"kind": "bezier", "points": [
-            [0.5, 0.0], [0.5032891468538196, 0.04638164105362947], [0.476793727520858, 0.30547113562571926],
-            [0.5637154760844391, 0.7207271915724606], [0.5365201797752808, 0.825141734549064],
-            [0.8034379316719371, 1.2940593320962808]]},
-        "heading": ["tangent", 2.420687983792142], "start": None, "dt": 0.016027707148540262},
-    # tangent heading over a sharp curvature peak passed at the drive bound: the limiting
-    # wheel's steering rate swings from +0.37 to -0.91 of its bound within one period, faster
-    # than any per-period look-ahead follows (1.036; 1.086 before)
-    "peak-at-drive-bound": {
-        "robot": {"wheels": [[0.4058266828218268, -0.28], [-0.001848285035565847, -0.28],
-                             [0.36194351840714706, 0.441]],
-                  "max_drive_speed": 0.48636346107834927, "max_steer_rate": 0.5, "wheel_reversal": False},
-        "path": {"kind": "bezier", "points": [
-            [0.0, 0.0], [-0.06346835402259231, 0.07444813510108399], [-0.0857265256198331, 0.10055693379426771],
-            [-0.11472660046120418, 0.17467011487257716], [-0.19721112624607265, 0.23132818705845304],
-            [-0.18102347920049697, 0.28369847877879034]]},
-        "heading": ["tangent", 0.0], "start": None, "dt": 0.014664385275775776},
-    # a wheel passes within a hair of the ICR (rolling at under 2 % of v): the direction of its
-    # track, from the least-squares motion of the others, swings with a velocity mismatch of
-    # 1e-4 m/s (2.9; 2.9 before)
-    "wheel-at-icr": {
-        "robot": {"wheels": [[-0.19949946115576855, 0.28500000000000003], [0.0, 0.1987762437121745]],
-                  "max_drive_speed": 0.5, "max_steer_rate": 2.4398866113926907, "wheel_reversal": True},
-        "path": {"kind": "bezier", "points": [
-            [1e-12, -1.0988381588244873], [0.174030883301847, -1.258587601535241],
-            [-0.03690457092005727, -0.9156705518700516], [0.2909927725103564, -0.7383717423978309],
-            [0.41831592758534647, -0.733019005777998], [0.26352185607758977, -0.4690416041595348]]},
-        "heading": ["tangent", 0.0], "start": None, "dt": 0.010294640218048814},
+            [0.1409146577231049, -1.7001008610847004], [-0.03516963272083978, -1.5956086881143805],
+            [-0.21946289884733922, -1.0565914667904641], [-0.31878841488734755, -0.9292298611186163],
+            [-0.3592384944289857, -0.8773621512906337], [-0.4119267318511165, -0.8098018833997539]]},
+        "heading": ["tangent", -2.0964117620139975], "start": None, "dt": 0.019736737743953906},
 }
 
 

@@ -40,12 +40,26 @@ FAST_RISE = 0.1
 #: the robot's size (max_wheel_distance), whichever is more (a stop of v near 0 is left at once)
 RISE = 2.0
 RISE_FLOOR = 1e-3
+#: after a period whose end state was probed, the next one probes it again while the linear
+#: extrapolation from the last period would differ from the means interpolated towards it by
+#: more than this many steering steps (max_steer_rate * dt): drive speeds relative to the
+#: largest, steering rates times v relative to the bound (see PathFollower._disagrees)
+DISAGREE = 0.01
 #: a steering set-point lagging its desired angle by up to this many steering steps
 #: (max_steer_rate * dt) is caught up by slowing down; beyond, it is steered out while driving
 CATCH_UP = 1.5
 
 #: see :data:`steerpath.kernels.SLOW_WHEEL` (the wheel pass uses it)
 SLOW_WHEEL = kernels.SLOW_WHEEL
+
+
+def _signed_drive(drive: list[float], signs: list[float], now: list[float]) -> list[float]:
+    """The drive speeds per unit v of another state (``drive``, drive signs ``signs``) in the
+    sign convention of the state now (``now``): negated for a wheel whose drive sign differs,
+    i.e. whose w_i turned by about pi in between (it passed the ICR, with wheel reversal). The
+    signed drive speed along the wheel's axis is smooth there while |w_i| has a corner, so only
+    the signed one may be extrapolated."""
+    return [d if a == b else -d for d, a, b in zip(drive, signs, now)]
 
 
 @dataclass(frozen=True)
@@ -272,8 +286,9 @@ class PathFollower:
         self._at_junction = False
         self._align = False
         self._finished = False
-        # last period's drive and steering rates per unit v, distance [m] and period [s]
-        self._last_unit: tuple[list, list, float, float] | None = None
+        # last period's drive and steering rates per unit v, distance [m], period [s] and drive signs
+        self._last_unit: tuple[list, list, float, float, list] | None = None
+        self._recheck = False  # probe the end state again: the extrapolation disagreed with it
         # _track bounds the extrapolated mean and writes the set-points itself when every
         # bound is uniform, _setpoints is not overridden (and look_ahead and catch_up are on)
         self._fusable = not self._other_bounds and type(self)._setpoints is PathFollower._setpoints
@@ -320,6 +335,7 @@ class PathFollower:
         self._angles = None if wheel_angles is None else [float(a) for a in wheel_angles]
         self._phases = []
         self._last_unit = None
+        self._recheck = False
         self._at_junction = self._align = False
         self._finished = s >= self.path.length
 
@@ -385,10 +401,11 @@ class PathFollower:
         # v changes (or there is no last period, or the follower is configured otherwise)
         last = self._last_unit
         if last is not None and self._fusable and self.look_ahead and self.catch_up:
-            last_drive, last_steer, distance, last_dt = last
+            last_drive, last_steer, distance, last_dt, last_signs = last
             half = 0.5 * dt / last_dt
         else:
             last_drive = last_steer = self._no_lags
+            last_signs = None
             half = distance = 0.0
         step = self.robot.max_steer_rate * dt
         near = CATCH_UP * step
@@ -409,16 +426,18 @@ class PathFollower:
             if peak_mean_steer > 0.0 and self._steer_limit < v_mean * peak_mean_steer:
                 v_mean = self._steer_limit / peak_mean_steer
             v_out = v_mean if v_mean < v else v
-            # the guess held (the period runs within RESCALE of the last one's distance) and
-            # no check of the end state is due: the extrapolated mean is the period's
+            # the guess held (the period runs within RESCALE of the last one's distance), no
+            # check of the end state is due and no wheel reversed its drive since the last
+            # period (its drive speeds then extrapolate signed): the extrapolated mean stands
             gap = v_out * dt - distance
             fused = (v * dt <= (1.0 + FAST_RISE) * distance and v_mean >= (1.0 - FAST_CHANGE) * v
-                     and v_out >= (1.0 - RESCALE) * v and -RESCALE * distance <= gap <= RESCALE * distance)
+                     and v_out >= (1.0 - RESCALE) * v and -RESCALE * distance <= gap <= RESCALE * distance
+                     and not self._recheck and signs == last_signs)
         if fused:
             v = v_out if v_catch >= v_out else v_catch
         elif v > 0.0 and (self.look_ahead or self.catch_up):
             lags = [a - p for a, p in zip(angles, prev)] if self.catch_up and self._angles is not None else None
-            unit, v = self._look_ahead(pose, terms, drive, steer, lags, v, dt)
+            unit, v = self._look_ahead(pose, terms, drive, steer, lags, v, dt, signs)
         else:
             unit = _new(UnitRates, (drive, steer))
         stop, stop_segment = self._stops[self._stop_index]
@@ -438,7 +457,7 @@ class PathFollower:
         command = _new(WheelCommands, (angles, speeds, steer_rates, v, psi_v, v * kb, s, errors, Mode.TRACK))
         self._s = s_new
         self._angles = ends
-        self._last_unit = (drive, steer, v * dt, dt) if v > 0.0 else None
+        self._last_unit = (drive, steer, v * dt, dt, signs) if v > 0.0 else None
         if landed:
             self._floor = stop
             self._stop_index += 1
@@ -493,7 +512,8 @@ class PathFollower:
         return tuple(prev), tuple(speeds), tuple(rates)
 
     def _look_ahead(self, pose: Pose2d, terms: ControlTerms, drive: list[float], steer: list[float],
-                    lags: list[float] | None, v: float, dt: float) -> tuple[UnitRates, float]:
+                    lags: list[float] | None, v: float, dt: float,
+                    signs: list[float] | None = None) -> tuple[UnitRates, float]:
         """Bound the actuator rates over the coming period, not only at its start, and let
         lagging steering set-points catch up.
 
@@ -505,6 +525,19 @@ class PathFollower:
         far past the last period, e.g. across a sharp curvature peak; v is then at most RISE
         times the last period's). Without ``look_ahead`` the rates now are the period's.
 
+        The extrapolation's error is of second order, 5/12 f'' h^2 against -1/12 f'' h^2 for
+        the interpolation towards the probed end state, so where the rates bend sharply (a
+        run starting in a tight curve, a curvature peak passed at the drive bound) the switch
+        from one to the other jumps the means, and the wheel velocities of consecutive periods
+        are off one rigid motion by different amounts (pose-measured steering rates up to 4 %
+        past the bound). After a probed period the next one therefore probes again (a
+        correction of the means: the end state itself is not bounded) while the extrapolation
+        would differ from the interpolation by more than DISAGREE steering steps; not where
+        the interpolation lowers v by more than FAST_CHANGE below the extrapolation (the probe
+        reached into a spike of a wheel's steering rate near the ICR, whose mean over a period
+        at v would stall v). With wheel reversal a drive speed is extrapolated signed along the
+        wheel's axis (the mean may change sign: the wheel passes the ICR, reversing).
+
         The mean is taken over a period at the speed ``v``; where the period then runs
         slower, the mean drive speeds are taken again over the distance it travels: the
         plant moves the body by the least-squares fit of the wheel velocities, and drive
@@ -513,18 +546,24 @@ class PathFollower:
         rates up to 8 % past the bound, where v stops rising or drops fast).
         ``pose``, ``terms``, ``drive``, ``steer``: the state now and its rates per unit v;
         ``lags``: the steering set-points' lags to catch up (None: none); ``v`` [m/s]: the
-        speed the state's own bounds admit; ``dt``: the period [s]. Returns the period's
-        rates per unit v and its speed."""
+        speed the state's own bounds admit; ``dt``: the period [s]; ``signs``: the drive signs
+        now (+-1 per wheel; None: as the last period's). Returns the period's rates per unit
+        v and its speed."""
         look_ahead = self.look_ahead
         probed = self._last_unit is None
+        corrector = None  # the extrapolated means, when the end state is probed to correct them
         for _ in range(2):
             if not look_ahead:
                 other_drive, other_steer, distance = drive, steer, math.inf   # no extrapolation
             elif probed:
                 other = self._probe(pose, terms, v, dt)
                 other_drive, other_steer, distance = other.drive, other.steer, -v * dt  # ahead
+                if self.robot.wheel_reversal:
+                    other_drive = self._signed_probe(pose, terms, other)
             else:
-                other_drive, other_steer, distance, _ = self._last_unit                # behind
+                other_drive, other_steer, distance, _, last_signs = self._last_unit     # behind
+                if signs is not None and last_signs != signs:
+                    other_drive = _signed_drive(other_drive, last_signs, signs)
             half = 0.5 * v * dt / distance
             mean_drive, mean_steer, peak_drive, peak_steer, v_catch = self._period_rates(
                 drive, steer, other_drive, other_steer, half, lags, dt)
@@ -534,17 +573,50 @@ class PathFollower:
             if v * dt > (1.0 + FAST_RISE) * distance:  # v rises fast: probe a period at most
                 v = min(v, max(RISE * distance, self._rise_floor) / dt)  # RISE times the last one
             elif v_mean >= (1.0 - FAST_CHANGE) * v:
-                break
+                if not self._recheck:
+                    break
+                # the extrapolation disagreed with the probed end state last period: correct it
+                corrector = (mean_drive, mean_steer, v_mean, v_catch, other_drive, other_steer, half)
             probed = True
+        if corrector is not None and v_mean < (1.0 - FAST_CHANGE) * corrector[2]:
+            # the end state is too far off for a correction (a rate spike: a wheel passing near
+            # the ICR; its mean over a period at v would stall v): the extrapolation stands
+            mean_drive, mean_steer, v_mean, v_catch, other_drive, other_steer, half = corrector
+            probed = self._recheck = False
         v_out = v_mean if v_mean < v else v  # min(v, v_mean), as a comparison (faster)
         if probed and look_ahead:
-            v_out = min(v_out, self._admissible(other))
+            if corrector is None:  # (a correction is of the means only)
+                v_out = min(v_out, self._admissible(other))
+            self._recheck = self._disagrees(drive, steer, mean_drive, mean_steer, signs, v, dt)
         if v_out < (1.0 - RESCALE) * v:
             # the drive speeds of the period actually travelled (between those at the start and
             # the mean at v, so still within the bounds at v_out)
             mean_drive = self._period_rates(drive, steer, other_drive, other_steer,
                                             half * v_out / v, None, dt)[0]
         return _new(UnitRates, (mean_drive, mean_steer)), v_catch if v_catch < v_out else v_out
+
+    def _disagrees(self, drive: list[float], steer: list[float], mean_drive: list[float],
+                   mean_steer: list[float], signs: list[float] | None, v: float, dt: float) -> bool:
+        """In a period whose mean rates per unit v (``mean_drive``, ``mean_steer``) were
+        interpolated towards the probed end state: whether the linear extrapolation from the
+        last period (and the state now: ``drive``, ``steer``, drive ``signs``; ``v`` [m/s],
+        ``dt`` [s]) would differ from them by more than DISAGREE (so the next period probes
+        again). True after a stop (no last period)."""
+        last = self._last_unit
+        if last is None:
+            return True
+        other_drive, other_steer, distance, _, last_signs = last
+        if signs is not None and last_signs != signs:
+            other_drive = _signed_drive(other_drive, last_signs, signs)
+        ext_drive, ext_steer = self._period_rates(drive, steer, other_drive, other_steer,
+                                                  0.5 * v * dt / distance, None, dt)[:2]
+        step = self.robot.max_steer_rate * dt  # [rad]
+        peak = max(map(abs, mean_drive))
+        # a relative mismatch of the drive speeds turns the tracks by about as many rad, a
+        # steering rate mismatch turns the wheels by v dt times it over the period
+        dd = max(abs(a - b) for a, b in zip(ext_drive, mean_drive)) / peak if peak > 0.0 else 0.0
+        ds = v * dt * max(abs(a - b) for a, b in zip(ext_steer, mean_steer))
+        return dd > DISAGREE * step or ds > DISAGREE * step
 
     def _period_rates(self, drive, steer, other_drive, other_steer, half: float,
                       lags: list[float] | None, dt: float):
@@ -564,8 +636,11 @@ class PathFollower:
         for d, p, r, q, lag in zip(drive, other_drive, steer, other_steer, lags or self._no_lags):
             d += half * (d - p)
             r += half * (r - q)
-            if d < 0.0:
-                d = 0.0
+            if d < 0.0:  # the wheel's drive changes sign within the period (it passes the ICR)
+                if not self.robot.wheel_reversal:
+                    d = 0.0
+                elif -d > peak_drive:
+                    peak_drive = -d
             elif d > peak_drive:
                 peak_drive = d
             if r > peak_steer:
@@ -594,6 +669,15 @@ class PathFollower:
         later = control_terms(ahead, frame, self.heading.evaluate(s, frame), self.gains)
         return wheel_rates(self.robot.wheels, later, ahead.theta)
 
+    def _signed_probe(self, pose: Pose2d, terms: ControlTerms, other: WheelRates) -> list[float]:
+        """The probed drive speeds per unit v ``other.drive``, negated for a wheel whose w_i
+        points against the one now (at ``pose``, ``terms``): it passes the ICR within the
+        period, reversing, as :func:`_signed_drive`."""
+        alpha = terms.velocity_direction - pose[2]
+        ca, sa, kb = math.cos(alpha), math.sin(alpha), terms.yaw
+        return [-d if (ca - kb * ly) * ux + (sa + kb * lx) * uy < 0.0 else d
+                for (lx, ly), (ux, uy), d in zip(self._wheels, other.directions, other.drive)]
+
     def _speed_from_peaks(self, drive: list[float], steer: list[float],
                           peak_drive: float, peak_steer: float) -> float:
         """The largest v all bounds admit at per-unit-v rates ``drive``, ``steer`` whose
@@ -604,8 +688,8 @@ class PathFollower:
             v = self._drive_limit / peak_drive
         if peak_steer > 0.0 and self._steer_limit < v * peak_steer:
             v = self._steer_limit / peak_steer
-        if self._other_bounds:
-            v = min(v, admissible_speed(self._other_bounds, UnitRates(drive, steer)))
+        if self._other_bounds:  # (a drive mean < 0: the wheel reverses within the period)
+            v = min(v, admissible_speed(self._other_bounds, UnitRates([abs(d) for d in drive], steer)))
         return v if v < math.inf else 0.0
 
     def _admissible(self, unit: UnitRates) -> float:

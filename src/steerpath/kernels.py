@@ -54,8 +54,11 @@ _WHEEL = """
         peak_drive = q{i}
     m{i} = q{i} + half * (q{i} - lq{i})
     n{i} = r{i} + half * (r{i} - lr{i})
-    if m{i} < 0.0:
-        m{i} = 0.0
+    if m{i} < 0.0:  # the drive changes sign within the period: the wheel passes the ICR
+        if not reversal:
+            m{i} = 0.0
+        elif -m{i} > peak_mean_drive:
+            peak_mean_drive = -m{i}
     elif m{i} > peak_mean_drive:
         peak_mean_drive = m{i}
     if n{i} > peak_mean_steer:
@@ -138,8 +141,10 @@ def wheel_pass(n: int) -> Callable:
 
     It returns, per wheel, the drive speed |w_i| and steering rate N_i / D_i per unit v
     (MATH.md 8; 0 at the ICR), the desired angle nearest the set-point (modulo pi with
-    reversal), the drive sign (-1 reversed), the extrapolated mean drive speed (>= 0) and
-    steering rate per unit v; then the peak magnitudes of the four, the catch-up speed [m/s]
+    reversal), the drive sign (-1 reversed), the extrapolated mean drive speed (signed along
+    the wheel's drive direction now: < 0 only with reversal, where the wheel passes the ICR
+    within the period; else clipped at 0) and steering rate per unit v; then the peak
+    magnitudes of the four, the catch-up speed [m/s]
     (the largest v at which every set-point lagging by at most ``near`` catches up within the
     period) and whether a wheel jumped (must stop to steer).
     """
