@@ -162,7 +162,7 @@ class Bezier(Segment):
         self._px, self._py = polys
         self._check_regular()
         self._build_table(tolerance)
-        self.start_direction = wrap_angle(self._psi_start)
+        self.start_direction = self._psi_start  # atan2: already in [-pi, pi]
         self.end_direction = self.local(self.length).tangent_angle
 
     # -- raw curve in t -------------------------------------------------
