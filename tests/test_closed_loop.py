@@ -122,6 +122,53 @@ def test_look_ahead_switched_off_after_construction_is_honoured():
             assert worst > 1e-9
 
 
+def test_fused_period_commands_the_quadratic_mean_of_three_states():
+    """In a period that keeps its guess (no _look_ahead), each wheel's commanded drive speed
+    is v times the mean over the period of the quadratic through its drive speeds per unit v
+    at the start states of the period and of the two before it (wheel_rates there, the
+    distances from the commanded v), computed here with numpy; and that differs from the
+    linear extrapolation from two states, which the test would otherwise not tell apart."""
+    from steerpath import KinematicPlant, PlantState
+    from steerpath.follower import wheel_rates
+
+    path, heading = bezier_spin()
+    robot = imoro()
+    plant = KinematicPlant(robot)
+    follower = PathFollower(robot, path, heading)
+    slow = []
+    look_ahead = follower._look_ahead
+    follower._look_ahead = lambda *a, **k: slow.append(1) or look_ahead(*a, **k)
+    f0 = path.frame(0.0)
+    pose, state, history, dt = Pose2d(f0.x, f0.y, 0.0), None, [], 0.01
+    checked, worst, curve = 0, 0.0, 0.0
+    for _ in range(400):
+        _, _, terms = follower.target(pose)
+        drive = wheel_rates(robot.wheels, terms, pose.theta).drive
+        n_slow = len(slow)
+        cmd = follower.update(pose, dt)
+        if cmd.mode != Mode.TRACK:
+            break
+        if len(slow) == n_slow and len(history) >= 2:  # a fused period, two tracked before it
+            (d_before, v_before), (d_last, v_last) = history[-2:]
+            d1, d2 = v_last * dt, v_before * dt
+            xs = [-d1 - d2, -d1, 0.0]
+            h = d1  # the guess: the period runs as far as the last one (dt constant)
+            for i in range(robot.n_wheels):
+                quad = np.polyint(np.polyfit(xs, [d_before[i], d_last[i], drive[i]], 2))
+                line = np.polyint(np.polyfit(xs[1:], [d_last[i], drive[i]], 1))
+                want = (np.polyval(quad, h) - np.polyval(quad, 0.0)) / h
+                worst = max(worst, abs(abs(cmd.speeds[i]) - cmd.base_speed * want))
+                curve = max(curve, cmd.base_speed * abs(want - (np.polyval(line, h) - np.polyval(line, 0.0)) / h))
+            checked += 1
+        history.append((drive, cmd.base_speed))
+        state = state or PlantState(pose, cmd.angles, (0.0,) * robot.n_wheels)
+        state = plant.step(state, cmd, dt)
+        pose = state.pose
+    assert checked > 300
+    assert worst < 1e-12
+    assert curve > 1e3 * max(worst, 1e-16)
+
+
 def test_pose_measurement_sees_a_broken_bound():
     """Test of the test: a plant running twice as fast as allowed is caught."""
     path, heading = bezier_spin()

@@ -25,12 +25,13 @@ def random_state(rng, n: int, singular: bool):
     return terms, theta, wheels
 
 
-def reference(wheels, terms, theta, prev, last_drive, last_steer, half, limit, reversal, step, near, dt):
+def reference(wheels, terms, theta, prev, last_drive, last_steer, half, before_drive, before_steer,
+              half2, limit, reversal, step, near, dt):
     rates = wheel_rates(wheels, terms, theta)
     out = {"drive": list(rates.drive), "steer": list(rates.steer), "angles": [], "signs": [],
            "mean_drive": [], "mean_steer": [], "jumped": False, "v_catch": math.inf}
-    for (wx, wy), q, r, p, lq, lr in zip(rates.directions, rates.drive, rates.steer, prev,
-                                        last_drive, last_steer):
+    for (wx, wy), q, r, p, lq, lr, bq, br in zip(rates.directions, rates.drive, rates.steer, prev,
+                                                last_drive, last_steer, before_drive, before_steer):
         if q * q > 1e-24:
             a, sign = nearest_wheel_direction(math.atan2(wy, wx), p, reversal)
         else:
@@ -38,7 +39,8 @@ def reference(wheels, terms, theta, prev, last_drive, last_steer, half, limit, r
         lag = a - p
         if abs(lag) > limit and (q >= SLOW_WHEEL or abs(lag) > 0.5 * math.pi):
             out["jumped"] = True
-        md, mr = q + half * (q - lq), r + half * (r - lr)
+        md = q + half * (q - lq) + half2 * (q - bq)
+        mr = r + half * (r - lr) + half2 * (r - br)
         if not reversal:
             md = max(md, 0.0)  # with reversal a mean < 0 reverses the wheel within the period
         if lag * mr > 0.0 and abs(lag) <= near:
@@ -63,16 +65,18 @@ def test_wheel_pass_matches_wheel_rates_and_nearest_direction(n, reversal):
             prev = [math.atan2(wy, wx) + 2 * math.pi * rng.integers(-1, 2) + rng.normal(0, 0.03)
                     for wx, wy in wheel_rates(wheels, terms, theta).directions]
         last_drive, last_steer = list(rng.uniform(0, 3, n)), list(rng.normal(0, 3, n))
+        before_drive, before_steer = list(rng.uniform(0, 3, n)), list(rng.normal(0, 3, n))
         half, dt = rng.uniform(0, 1.5), rng.uniform(0.005, 0.05)
+        half2 = 0.0 if case % 3 == 0 else rng.uniform(-0.6, 0.0)  # linear / quadratic
         step = rng.uniform(0.001, 0.05)
         near, limit = 1.5 * step, rng.choice([0.3, 1.0, math.inf])
         alpha = terms.velocity_direction - theta
         dk = terms.velocity_turn - terms.yaw
         got = kernel(tuple(wheels), math.cos(alpha), math.sin(alpha), terms.yaw, dk * math.cos(alpha),
-                     dk * math.sin(alpha), terms.yaw_change, prev, last_drive, last_steer, half, limit,
-                     reversal, step, near, dt)
-        ref = reference(wheels, terms, theta, prev, last_drive, last_steer, half, limit, reversal,
-                        step, near, dt)
+                     dk * math.sin(alpha), terms.yaw_change, prev, last_drive, last_steer, half,
+                     before_drive, before_steer, half2, limit, reversal, step, near, dt)
+        ref = reference(wheels, terms, theta, prev, last_drive, last_steer, half, before_drive,
+                        before_steer, half2, limit, reversal, step, near, dt)
         for k, name in enumerate(("drive", "steer", "angles", "signs", "mean_drive", "mean_steer")):
             np.testing.assert_allclose(got[k], ref[name], rtol=1e-12, atol=1e-12, err_msg=name)
         peaks = (max(ref["drive"]), max(map(abs, ref["steer"])), max(map(abs, ref["mean_drive"])),
@@ -114,3 +118,25 @@ def test_setpoint_pass_moves_each_set_point_at_most_the_cap(n):
 def test_passes_are_generated_once_per_wheel_count():
     assert wheel_pass(4) is wheel_pass(4) and wheel_pass(4) is not wheel_pass(5)
     assert setpoint_pass(3) is setpoint_pass(3)
+
+
+@pytest.mark.parametrize("ahead", [False, True])
+def test_mean_weights_are_the_mean_of_the_quadratic_through_three_states(ahead):
+    """_mean_weights against numpy: the mean over [0, h] of the polynomial fitted through the
+    three points (and of the line through two), nodes behind or one of them ahead."""
+    from steerpath.follower import _mean_weights
+
+    rng = np.random.default_rng(7 + ahead)
+    for _ in range(200):
+        d1, d2, h = rng.uniform(1e-4, 2e-2, 3)
+        xa, xb = (h, -d1) if ahead else (-d1, -d1 - d2)
+        f, fa, fb = rng.normal(0, 3, 3)
+        wa, wb = _mean_weights(h, xa, xb)
+        poly = np.polyint(np.polyfit([0.0, xa, xb], [f, fa, fb], 2))
+        want = (np.polyval(poly, h) - np.polyval(poly, 0.0)) / h
+        assert f + wa * (f - fa) + wb * (f - fb) == pytest.approx(want, rel=1e-8, abs=1e-8)
+        wa, wb = _mean_weights(h, xa, None)
+        assert wb == 0.0
+        line = np.polyint(np.polyfit([0.0, xa], [f, fa], 1))
+        want = (np.polyval(line, h) - np.polyval(line, 0.0)) / h
+        assert f + wa * (f - fa) == pytest.approx(want, rel=1e-8, abs=1e-8)

@@ -24,9 +24,9 @@ the slowest wheels' tracks faster than they steered (up to 1.08, and 10 where v 
 crawl, in about 0.5 % of random cases at dt = 10-20 ms); a switch between the look-ahead's
 interpolation towards a probed end state and its extrapolation, whose second-order errors
 differ (a run start in a tight curve, a curvature peak passed at the drive bound); and the
-drive speed of a wheel passing the ICR extrapolated from |w_i|, which has a corner there. A
-case found outside the four properties still exceeds 1.01 (a swing of the steering demand
-that no probe precedes); it is an ``xfail(strict=True)`` case.
+drive speed of a wheel passing the ICR extrapolated from |w_i|, which has a corner there;
+and a swing of the steering demand that no probe preceded (found in a further random sample),
+which the linear extrapolation missed until a probe snapped the means back.
 
 The cases are plain dicts of numbers, so a falsifying example can be pasted into
 ``@example(...)`` as it is printed. ``derandomize=True`` makes every CI run the same cases.
@@ -506,12 +506,33 @@ WHEEL_AT_ICR = {
         [0.41831592758534647, -0.733019005777998], [0.26352185607758977, -0.4690416041595348]]},
     "heading": ["tangent", 0.0], "start": None, "dt": 0.010294640218048814}
 
+SWING_WITHOUT_PROBE = {
+    # found in a further random sample (not the four properties): 8 wheels, tangent heading
+    # near the end of a Bezier, v at the drive bound; the limiting wheel's steering rate rises
+    # from -0.12 to +1.0 of its bound within three periods. The linear extrapolation of the
+    # period's means (error 5/12 f'' h^2) drifted off one rigid motion over the unprobed
+    # periods (the slowest wheel's track 0.09 steering steps off its steering angle), and the
+    # first probed period (interpolation, -1/12 f'' h^2) snapped it back in one period (1.038).
+    # The means are now those of the quadratic through the last three states (fused and
+    # extrapolated) or through the last, now and the probed end state: both errors O(h^3)
+    "robot": {"wheels": [[-0.11999, -0.16961494583695957], [-0.5563877006366703, -0.6011864157675636],
+                         [-0.20611121635635551, -0.238582887814713], [-0.56, 6.305752892183197e-144],
+                         [-0.360076777674589, -0.32], [0.24, -2.220446049250313e-16],
+                         [0.48392023828151254, 0.32], [0.512329445042468, -0.36]],
+              "max_drive_speed": 0.35675722588729236, "max_steer_rate": 1.9965331895533787,
+              "wheel_reversal": False},
+    "path": {"kind": "bezier", "points": [
+        [0.1409146577231049, -1.7001008610847004], [-0.03516963272083978, -1.5956086881143805],
+        [-0.21946289884733922, -1.0565914667904641], [-0.31878841488734755, -0.9292298611186163],
+        [-0.3592384944289857, -0.8773621512906337], [-0.4119267318511165, -0.8098018833997539]]},
+    "heading": ["tangent", -2.0964117620139975], "start": None, "dt": 0.019736737743953906}
+
 KNOWN_CASES = {"first-period": FIRST_PERIOD, "line-arc-turning": LINE_ARC_TURNING,
                "bezier-end": BEZIER_END, "mean-at-start-speed": MEAN_AT_START_SPEED,
                "line-heading-blend": LINE_HEADING_BLEND, "limit-switch": LIMIT_SWITCH,
                "curvature-peak": CURVATURE_PEAK, "curvature-peak-crawl": CURVATURE_PEAK_CRAWL,
                "wheel-at-icr": WHEEL_AT_ICR, "start-in-tight-curve": START_IN_TIGHT_CURVE,
-               "peak-at-drive-bound": PEAK_AT_DRIVE_BOUND}
+               "peak-at-drive-bound": PEAK_AT_DRIVE_BOUND, "swing-without-probe": SWING_WITHOUT_PROBE}
 
 
 @pytest.mark.parametrize("name", sorted(KNOWN_CASES))
@@ -523,47 +544,6 @@ def test_known_cases_keep_the_other_properties(name):
 @pytest.mark.parametrize("name", sorted(KNOWN_CASES))
 def test_known_cases_pose_measured_bounds(name):
     res, _ = simulate_case(KNOWN_CASES[name], check_steps=False)
-    check_measured(res)
-
-
-#: cases still over MEASURED_LIMIT: none of the four properties' 1,400 (the largest of them
-#: 1.008), nor of test_pose_measured_bounds' 200; one found in a sample of 2,000 further random
-#: cases() (seed 12345, dt = 10-20 ms; 1.038 without the correction too), below
-RESIDUAL = "second-order discretisation of the look-ahead (see the case)"
-RESIDUAL_CASES = {
-    # found by hypothesis (random seed): 8 wheels, tangent heading near the end of a Bezier, v
-    # at the drive bound; the limiting wheel's steering rate rises from -0.12 to +1.0 of its
-    # bound within three periods. No period before it probes the end state, so the
-    # correction after a probe (DISAGREE) never starts, and the extrapolated means miss the
-    # bend (1.038, as before the correction; 1.0016 when every period is corrected). A
-    # trigger on the change of the largest mean steering rate (10 % of the bound a period)
-    # fixed it (1.0036, tried with DISAGREE = 0.003) but put one of the 1,400 cases above the
-    # limit (1.0145)
-    "swing-without-probe": {
-        "robot": {"wheels": [[-0.11999, -0.16961494583695957], [-0.5563877006366703, -0.6011864157675636],
-                             [-0.20611121635635551, -0.238582887814713], [-0.56, 6.305752892183197e-144],
-                             [-0.360076777674589, -0.32], [0.24, -2.220446049250313e-16],
-                             [0.48392023828151254, 0.32], [0.512329445042468, -0.36]],
-                  "max_drive_speed": 0.35675722588729236, "max_steer_rate": 1.9965331895533787,
-                  "wheel_reversal": False},
-        "path": {"kind": "bezier", "points": [
-            [0.1409146577231049, -1.7001008610847004], [-0.03516963272083978, -1.5956086881143805],
-            [-0.21946289884733922, -1.0565914667904641], [-0.31878841488734755, -0.9292298611186163],
-            [-0.3592384944289857, -0.8773621512906337], [-0.4119267318511165, -0.8098018833997539]]},
-        "heading": ["tangent", -2.0964117620139975], "start": None, "dt": 0.019736737743953906},
-}
-
-
-@pytest.mark.parametrize("name", sorted(RESIDUAL_CASES))
-def test_residual_cases_keep_the_other_properties(name):
-    res, t_star = simulate_case(RESIDUAL_CASES[name], check_steps=False)
-    check_run(res, t_star)
-
-
-@pytest.mark.xfail(strict=True, reason=RESIDUAL)
-@pytest.mark.parametrize("name", sorted(RESIDUAL_CASES))
-def test_residual_cases_pose_measured_bounds(name):
-    res, _ = simulate_case(RESIDUAL_CASES[name], check_steps=False)
     check_measured(res)
 
 

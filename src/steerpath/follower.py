@@ -62,6 +62,16 @@ def _signed_drive(drive: list[float], signs: list[float], now: list[float]) -> l
     return [d if a == b else -d for d, a, b in zip(drive, signs, now)]
 
 
+def _mean_weights(h: float, xa: float, xb: float | None) -> tuple[float, float]:
+    """The weights (wa, wb) of the mean over [0, h] of the quadratic through the rates f now
+    (at 0), fa at the distance ``xa`` and fb at ``xb`` [m] (either side, distinct, nonzero):
+    f + wa (f - fa) + wb (f - fb). ``xb`` None: of the line through the first two (wb = 0)."""
+    if xb is None:
+        return -0.5 * h / xa, 0.0
+    t = h * h / 3.0
+    return (0.5 * xb * h - t) / (xa * (xa - xb)), (0.5 * xa * h - t) / (xb * (xb - xa))
+
+
 @dataclass(frozen=True)
 class Gains:
     """Controller gains, all independent of the base speed.
@@ -289,6 +299,7 @@ class PathFollower:
         # last period's drive and steering rates per unit v, distance [m], period [s] and drive signs
         self._last_unit: tuple[list, list, float, float, list] | None = None
         self._recheck = False  # probe the end state again: the extrapolation disagreed with it
+        self._before: tuple[list, list, float, float, list] | None = None  # the period before it
         # _track bounds the extrapolated mean and writes the set-points itself when every
         # bound is uniform, _setpoints is not overridden (and look_ahead and catch_up are on)
         self._fusable = not self._other_bounds and type(self)._setpoints is PathFollower._setpoints
@@ -334,7 +345,7 @@ class PathFollower:
         self._stop_index = next(i for i, (t, _) in enumerate(self._stops) if t > s or t == self.path.length)
         self._angles = None if wheel_angles is None else [float(a) for a in wheel_angles]
         self._phases = []
-        self._last_unit = None
+        self._last_unit = self._before = None
         self._recheck = False
         self._at_junction = self._align = False
         self._finished = s >= self.path.length
@@ -402,17 +413,29 @@ class PathFollower:
         last = self._last_unit
         if last is not None and self._fusable and self.look_ahead and self.catch_up:
             last_drive, last_steer, distance, last_dt, last_signs = last
-            half = 0.5 * dt / last_dt
+            before = self._before
+            if before is None:  # linear in the last two states
+                half, half2 = 0.5 * dt / last_dt, 0.0
+                before_drive, before_steer = last_drive, last_steer
+            else:  # the mean of the quadratic through the three (_mean_weights, written out)
+                before_drive, before_steer, d2, _, before_signs = before
+                if before_signs != last_signs:
+                    before_drive = _signed_drive(before_drive, before_signs, last_signs)
+                h = distance * dt / last_dt
+                t = h * h / 3.0
+                d12 = distance + d2
+                half = (t + 0.5 * d12 * h) / (distance * d2)
+                half2 = -(t + 0.5 * distance * h) / (d12 * d2)
         else:
-            last_drive = last_steer = self._no_lags
+            last_drive = last_steer = before_drive = before_steer = self._no_lags
             last_signs = None
-            half = distance = 0.0
+            half = half2 = distance = 0.0
         step = self.robot.max_steer_rate * dt
         near = CATCH_UP * step
         (drive, steer, angles, signs, mean_drive, mean_steer, peak_drive, peak_steer, peak_mean_drive,
          peak_mean_steer, v_catch, jumped) = self._wheel_pass(
-            self._wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half, limit,
-            self.robot.wheel_reversal, step, near, dt)
+            self._wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half,
+            before_drive, before_steer, half2, limit, self.robot.wheel_reversal, step, near, dt)
         if jumped:
             self._phases = [("steer", angles)]
             return self._manoeuvre(pose, dt)
@@ -457,6 +480,7 @@ class PathFollower:
         command = _new(WheelCommands, (angles, speeds, steer_rates, v, psi_v, v * kb, s, errors, Mode.TRACK))
         self._s = s_new
         self._angles = ends
+        self._before = self._last_unit
         self._last_unit = (drive, steer, v * dt, dt, signs) if v > 0.0 else None
         if landed:
             self._floor = stop
@@ -518,19 +542,22 @@ class PathFollower:
         lagging steering set-points catch up.
 
         The rates per unit v change along the way; their mean over the period is
-        extrapolated from their change per metre over the last period. The state the period
+        extrapolated from the last two periods' start states. The state the period
         ends in is evaluated instead (and bounded too) in the first period after a stop or a
         kink, where the extrapolation lowers v by more than FAST_CHANGE (the ICR nearing a
         wheel), and where v would rise by more than FAST_RISE (the extrapolation would reach
         far past the last period, e.g. across a sharp curvature peak; v is then at most RISE
         times the last period's). Without ``look_ahead`` the rates now are the period's.
 
-        The extrapolation's error is of second order, 5/12 f'' h^2 against -1/12 f'' h^2 for
-        the interpolation towards the probed end state, so where the rates bend sharply (a
-        run starting in a tight curve, a curvature peak passed at the drive bound) the switch
-        from one to the other jumps the means, and the wheel velocities of consecutive periods
-        are off one rigid motion by different amounts (pose-measured steering rates up to 4 %
-        past the bound). After a probed period the next one therefore probes again (a
+        A linear extrapolation's error is of second order, 5/12 f'' h^2 against -1/12 f'' h^2
+        for the interpolation towards the probed end state, so where the rates bend sharply (a
+        run starting in a tight curve, a curvature peak passed at the drive bound, a swing of
+        the steering demand) the switch from one to the other jumped the means, and the wheel
+        velocities of consecutive periods were off one rigid motion by different amounts
+        (pose-measured steering rates up to 4 % past the bound). Both means are therefore
+        those of a quadratic (:func:`_mean_weights`): through the last three states, or the
+        last, now and the probed end state (errors of third order; after a stop, linear in
+        the two there are). After a probed period the next one still probes again (a
         correction of the means: the end state itself is not bounded) while the extrapolation
         would differ from the interpolation by more than DISAGREE steering steps; not where
         the interpolation lowers v by more than FAST_CHANGE below the extrapolation (the probe
@@ -550,23 +577,25 @@ class PathFollower:
         now (+-1 per wheel; None: as the last period's). Returns the period's rates per unit
         v and its speed."""
         look_ahead = self.look_ahead
-        probed = self._last_unit is None
+        last = self._last_unit
+        probed = last is None
+        if look_ahead and last is not None:
+            last_drive, last_steer, distance, before = self._behind(signs)
         corrector = None  # the extrapolated means, when the end state is probed to correct them
         for _ in range(2):
             if not look_ahead:
-                other_drive, other_steer, distance = drive, steer, math.inf   # no extrapolation
+                other_drive, other_steer, xa, third = drive, steer, math.inf, None  # no extrapolation
             elif probed:
                 other = self._probe(pose, terms, v, dt)
-                other_drive, other_steer, distance = other.drive, other.steer, -v * dt  # ahead
+                other_drive, other_steer, xa = other.drive, other.steer, v * dt     # ahead
                 if self.robot.wheel_reversal:
                     other_drive = self._signed_probe(pose, terms, other)
+                third = None if last is None else (last_drive, last_steer, -distance)
             else:
-                other_drive, other_steer, distance, _, last_signs = self._last_unit     # behind
-                if signs is not None and last_signs != signs:
-                    other_drive = _signed_drive(other_drive, last_signs, signs)
-            half = 0.5 * v * dt / distance
+                other_drive, other_steer, xa, third = last_drive, last_steer, -distance, before
+            weights = _mean_weights(v * dt, xa, third and third[2])
             mean_drive, mean_steer, peak_drive, peak_steer, v_catch = self._period_rates(
-                drive, steer, other_drive, other_steer, half, lags, dt)
+                drive, steer, other_drive, other_steer, weights, third, lags, dt)
             v_mean = self._speed_from_peaks(mean_drive, mean_steer, peak_drive, peak_steer)
             if probed or not look_ahead:
                 break
@@ -576,12 +605,12 @@ class PathFollower:
                 if not self._recheck:
                     break
                 # the extrapolation disagreed with the probed end state last period: correct it
-                corrector = (mean_drive, mean_steer, v_mean, v_catch, other_drive, other_steer, half)
+                corrector = (mean_drive, mean_steer, v_mean, v_catch, other_drive, other_steer, xa, third)
             probed = True
         if corrector is not None and v_mean < (1.0 - FAST_CHANGE) * corrector[2]:
             # the end state is too far off for a correction (a rate spike: a wheel passing near
             # the ICR; its mean over a period at v would stall v): the extrapolation stands
-            mean_drive, mean_steer, v_mean, v_catch, other_drive, other_steer, half = corrector
+            mean_drive, mean_steer, v_mean, v_catch, other_drive, other_steer, xa, third = corrector
             probed = self._recheck = False
         v_out = v_mean if v_mean < v else v  # min(v, v_mean), as a comparison (faster)
         if probed and look_ahead:
@@ -589,10 +618,16 @@ class PathFollower:
                 v_out = min(v_out, self._admissible(other))
             self._recheck = self._disagrees(drive, steer, mean_drive, mean_steer, signs, v, dt)
         if v_out < (1.0 - RESCALE) * v:
-            # the drive speeds of the period actually travelled (between those at the start and
-            # the mean at v, so still within the bounds at v_out)
-            mean_drive = self._period_rates(drive, steer, other_drive, other_steer,
-                                            half * v_out / v, None, dt)[0]
+            # the drive speeds of the period actually travelled; the quadratic's mean over the
+            # shorter distance need not lie between those at the start and the mean at v (a
+            # sharp bend, pose noise), so it is bounded again
+            mean_drive, _, peak_drive = self._period_rates(drive, steer, other_drive, other_steer,
+                _mean_weights(v_out * dt, xa, third and third[2]), third, None, dt)[:3]
+            if self._drive_limit < v_out * peak_drive:
+                v_out = self._drive_limit / peak_drive
+            if self._other_bounds:
+                v_out = min(v_out, self._speed_from_peaks(mean_drive, mean_steer, peak_drive,
+                                                          max(map(abs, mean_steer))))
         return _new(UnitRates, (mean_drive, mean_steer)), v_catch if v_catch < v_out else v_out
 
     def _disagrees(self, drive: list[float], steer: list[float], mean_drive: list[float],
@@ -602,14 +637,11 @@ class PathFollower:
         last period (and the state now: ``drive``, ``steer``, drive ``signs``; ``v`` [m/s],
         ``dt`` [s]) would differ from them by more than DISAGREE (so the next period probes
         again). True after a stop (no last period)."""
-        last = self._last_unit
-        if last is None:
+        if self._last_unit is None:
             return True
-        other_drive, other_steer, distance, _, last_signs = last
-        if signs is not None and last_signs != signs:
-            other_drive = _signed_drive(other_drive, last_signs, signs)
-        ext_drive, ext_steer = self._period_rates(drive, steer, other_drive, other_steer,
-                                                  0.5 * v * dt / distance, None, dt)[:2]
+        other_drive, other_steer, distance, before = self._behind(signs)
+        ext_drive, ext_steer = self._period_rates(drive, steer, other_drive, other_steer, _mean_weights(
+            v * dt, -distance, before and before[2]), before, None, dt)[:2]
         step = self.robot.max_steer_rate * dt  # [rad]
         peak = max(map(abs, mean_drive))
         # a relative mismatch of the drive speeds turns the tracks by about as many rad, a
@@ -618,11 +650,30 @@ class PathFollower:
         ds = v * dt * max(abs(a - b) for a, b in zip(ext_steer, mean_steer))
         return dd > DISAGREE * step or ds > DISAGREE * step
 
-    def _period_rates(self, drive, steer, other_drive, other_steer, half: float,
-                      lags: list[float] | None, dt: float):
-        """The rates per unit v over the period, extrapolated linearly from the state now
-        (``drive``, ``steer``) away from another (``other_drive``, ``other_steer``) by the
-        fraction ``half`` of their difference, their peak magnitudes, and the catch-up speed:
+    def _behind(self, signs: list[float] | None):
+        """The last period's drive speeds and steering rates per unit v (drive speeds in the
+        sign convention of ``signs``, the drive signs now; None: the last period's), its
+        distance [m], and (drive, steer, -distance to it [m]) of the period before it (None
+        if there was none since the last stop)."""
+        last_drive, last_steer, distance, _, last_signs = self._last_unit
+        if signs is None:
+            signs = last_signs
+        elif last_signs != signs:
+            last_drive = _signed_drive(last_drive, last_signs, signs)
+        before = self._before
+        if before is not None:
+            before_drive, before_steer, d2, _, before_signs = before
+            if before_signs != signs:
+                before_drive = _signed_drive(before_drive, before_signs, signs)
+            before = (before_drive, before_steer, -(distance + d2))
+        return last_drive, last_steer, distance, before
+
+    def _period_rates(self, drive, steer, other_drive, other_steer, weights: tuple[float, float],
+                      third: tuple | None, lags: list[float] | None, dt: float):
+        """The rates per unit v over the period, from the state now (``drive``, ``steer``), another
+        (``other_drive``, ``other_steer``) and optionally a third (``third``: (drive, steer,
+        ...)): f + wa (f - f_other) + wb (f - f_third), ``weights`` = (wa, wb) (see
+        :func:`_mean_weights`); their peak magnitudes, and the catch-up speed:
         the largest v at which every steering set-point lagging its desired angle by a few
         steering steps (``lags`` [rad], a step in the steering demand) catches up within the
         period ``dt`` [s], |lag_i + v phi_dot_i/v dt| <= max_steer_rate dt. Larger lags (pose
@@ -633,9 +684,12 @@ class PathFollower:
         mean_drive, mean_steer = [], []
         peak_drive = peak_steer = 0.0
         v_catch = math.inf
-        for d, p, r, q, lag in zip(drive, other_drive, steer, other_steer, lags or self._no_lags):
-            d += half * (d - p)
-            r += half * (r - q)
+        wa, wb = weights
+        third_drive, third_steer = (drive, steer) if third is None else third[:2]
+        for d, p, p2, r, q, q2, lag in zip(drive, other_drive, third_drive, steer, other_steer,
+                                           third_steer, lags or self._no_lags):
+            d += wa * (d - p) + wb * (d - p2)
+            r += wa * (r - q) + wb * (r - q2)
             if d < 0.0:  # the wheel's drive changes sign within the period (it passes the ICR)
                 if not self.robot.wheel_reversal:
                     d = 0.0

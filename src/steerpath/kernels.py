@@ -52,8 +52,8 @@ _WHEEL = """
         a{i} = p{i}
     if q{i} > peak_drive:
         peak_drive = q{i}
-    m{i} = q{i} + half * (q{i} - lq{i})
-    n{i} = r{i} + half * (r{i} - lr{i})
+    m{i} = q{i} + half * (q{i} - lq{i}) + half2 * (q{i} - bq{i})
+    n{i} = r{i} + half * (r{i} - lr{i}) + half2 * (r{i} - br{i})
     if m{i} < 0.0:  # the drive changes sign within the period: the wheel passes the ICR
         if not reversal:
             m{i} = 0.0
@@ -74,13 +74,16 @@ _WHEEL = """
 """
 
 _WHEEL_PASS = """
-def wheel_pass(wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half, limit,
-               reversal, step, near, dt, sqrt=math.sqrt, atan2=math.atan2, pi=math.pi,
-               two_pi=2.0 * math.pi, half_pi=0.5 * math.pi, singular=SINGULAR_D, slow=SLOW_WHEEL):
+def wheel_pass(wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half,
+               before_drive, before_steer, half2, limit, reversal, step, near, dt,
+               sqrt=math.sqrt, atan2=math.atan2, pi=math.pi, two_pi=2.0 * math.pi,
+               half_pi=0.5 * math.pi, singular=SINGULAR_D, slow=SLOW_WHEEL):
     {lxy} = wheels
     {p}, = prev
     {lq}, = last_drive
     {lr}, = last_steer
+    {bq}, = before_drive
+    {br}, = before_steer
     peak_drive = peak_steer = peak_mean_drive = peak_mean_steer = 0.0
     v_catch = math.inf
     jumped = False
@@ -117,7 +120,7 @@ def _names(prefix: str, n: int) -> str:
 
 @lru_cache(maxsize=None)
 def _compile(n: int) -> tuple[Callable, Callable]:
-    names = {key: _names(key, n) for key in ("p", "lq", "lr", "q", "r", "a", "g", "m", "n", "w")}
+    names = {key: _names(key, n) for key in ("p", "lq", "lr", "bq", "br", "q", "r", "a", "g", "m", "n", "w")}
     first = _WHEEL_PASS.format(lxy=", ".join(f"(lx{i}, ly{i})" for i in range(n)) + ",",
                                body="".join(_WHEEL.format(i=i) for i in range(n)), **names)
     second = _SETPOINT_PASS.format(body="".join(_SETPOINT.format(i=i) for i in range(n)),
@@ -131,19 +134,22 @@ def _compile(n: int) -> tuple[Callable, Callable]:
 def wheel_pass(n: int) -> Callable:
     """The per-wheel pass for ``n`` wheels: a function of
 
-    ``(wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half, limit, reversal,
-    step, near, dt)``: the wheels' positions l_i = (x, y) [m] (body frame); the velocity
-    direction in the body frame (cos, sin); kb [rad/m]; g = (kv - kb) v_hat [rad/m]; kb'
-    [rad/m^2]; the steering set-points at the start of the period [rad]; last period's drive
-    speeds and steering rates per unit v; ``half``, the fraction of their change to
-    extrapolate by; the angle ``limit`` [rad] beyond which a wheel must stop to steer;
+    ``(wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half, before_drive,
+    before_steer, half2, limit, reversal, step, near, dt)``: the wheels' positions l_i = (x, y)
+    [m] (body frame); the velocity direction in the body frame (cos, sin); kb [rad/m];
+    g = (kv - kb) v_hat [rad/m]; kb' [rad/m^2]; the steering set-points at the start of the
+    period [rad]; last period's drive speeds and steering rates per unit v and ``half``, the
+    fraction of their change to extrapolate by; those of the period before it and ``half2``,
+    likewise (the mean of a quadratic through the three states; 0: linear in the last two);
+    the angle ``limit`` [rad] beyond which a wheel must stop to steer;
     wheel reversal on or off; one steering step and the catch-up window [rad]; the period [s].
 
     It returns, per wheel, the drive speed |w_i| and steering rate N_i / D_i per unit v
     (MATH.md 8; 0 at the ICR), the desired angle nearest the set-point (modulo pi with
     reversal), the drive sign (-1 reversed), the extrapolated mean drive speed (signed along
     the wheel's drive direction now: < 0 only with reversal, where the wheel passes the ICR
-    within the period; else clipped at 0) and steering rate per unit v; then the peak
+    within the period; else clipped at 0) and steering rate per unit v, f + half (f - f_last)
+    + half2 (f - f_before) for either rate f; then the peak
     magnitudes of the four, the catch-up speed [m/s]
     (the largest v at which every set-point lagging by at most ``near`` catches up within the
     period) and whether a wheel jumped (must stop to steer).
