@@ -70,20 +70,23 @@ def test_wheel_pass_matches_wheel_rates_and_nearest_direction(n, reversal):
         half2 = 0.0 if case % 3 == 0 else rng.uniform(-0.6, 0.0)  # linear / quadratic
         step = rng.uniform(0.001, 0.05)
         near, limit = 1.5 * step, rng.choice([0.3, 1.0, math.inf])
+        limits = (rng.choice([math.inf, rng.uniform(0.01, 0.5)]), rng.uniform(0.05, 1.0), rng.uniform(0.1, 2.0))
         alpha = terms.velocity_direction - theta
         dk = terms.velocity_turn - terms.yaw
         got = kernel(tuple(wheels), math.cos(alpha), math.sin(alpha), terms.yaw, dk * math.cos(alpha),
                      dk * math.sin(alpha), terms.yaw_change, prev, last_drive, last_steer, half,
-                     before_drive, before_steer, half2, limit, reversal, step, near, dt)
+                     before_drive, before_steer, half2, limit, reversal, step, near, dt, limits)
         ref = reference(wheels, terms, theta, prev, last_drive, last_steer, half, before_drive,
                         before_steer, half2, limit, reversal, step, near, dt)
         for k, name in enumerate(("drive", "steer", "angles", "signs", "mean_drive", "mean_steer")):
             np.testing.assert_allclose(got[k], ref[name], rtol=1e-12, atol=1e-12, err_msg=name)
-        peaks = (max(ref["drive"]), max(map(abs, ref["steer"])), max(map(abs, ref["mean_drive"])),
-                 max(map(abs, ref["mean_steer"])))
-        np.testing.assert_allclose(got[6:10], peaks, rtol=1e-12, atol=1e-15)
-        assert got[10] == pytest.approx(ref["v_catch"], rel=1e-12)
-        assert got[11] is ref["jumped"]
+        # the uniform bounds' speeds, at the start state's rates and at the means
+        for k, (drive, steer) in enumerate(((ref["drive"], ref["steer"]), (ref["mean_drive"], ref["mean_steer"]))):
+            want = min([limits[0]] + [limits[1] / abs(d) for d in drive if d]
+                       + [limits[2] / abs(r) for r in steer if r])
+            assert got[6 + k] == pytest.approx(want, rel=1e-12)
+        assert got[8] == pytest.approx(ref["v_catch"], rel=1e-12)
+        assert got[9] is ref["jumped"]
         seen_jump += ref["jumped"]
         seen_catch += ref["v_catch"] < math.inf
         seen_flip += -1.0 in ref["signs"]

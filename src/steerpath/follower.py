@@ -284,6 +284,7 @@ class PathFollower:
         self._jump_step = self.jump_factor * robot.max_steer_rate  # [rad/s]
         (self._drive_limit, self._steer_limit, self._base_limit,
          self._other_bounds) = uniform_limits(self.bounds)
+        self._uniform = (self._base_limit, self._drive_limit, self._steer_limit)
         self._stops = self._plan_stops()
         self._stop_index = 0
         self._next_segment = 0
@@ -432,22 +433,22 @@ class PathFollower:
             half = half2 = distance = 0.0
         step = self.robot.max_steer_rate * dt
         near = CATCH_UP * step
-        (drive, steer, angles, signs, mean_drive, mean_steer, peak_drive, peak_steer, peak_mean_drive,
-         peak_mean_steer, v_catch, jumped) = self._wheel_pass(
+        drive, steer, angles, signs, mean_drive, mean_steer, v, v_mean, v_catch, jumped = self._wheel_pass(
             self._wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half,
-            before_drive, before_steer, half2, limit, self.robot.wheel_reversal, step, near, dt)
+            before_drive, before_steer, half2, limit, self.robot.wheel_reversal, step, near, dt,
+            self._uniform)
         if jumped:
             self._phases = [("steer", angles)]
             return self._manoeuvre(pose, dt)
 
-        v = self._speed_from_peaks(drive, steer, peak_drive, peak_steer)
+        # v, v_mean: the uniform bounds' speeds at the start state and at the mean (as
+        # _speed_from_peaks); any other bound is asked here
+        if self._other_bounds:
+            v = min(v, admissible_speed(self._other_bounds, UnitRates(drive, steer)))
+        if v == math.inf:
+            v = 0.0  # no actuator moves at all
         fused = False
-        if v > 0.0 and distance > 0.0:  # every bound uniform: _speed_from_peaks, written out
-            v_mean = self._base_limit
-            if peak_mean_drive > 0.0 and self._drive_limit < v_mean * peak_mean_drive:
-                v_mean = self._drive_limit / peak_mean_drive
-            if peak_mean_steer > 0.0 and self._steer_limit < v_mean * peak_mean_steer:
-                v_mean = self._steer_limit / peak_mean_steer
+        if v > 0.0 and distance > 0.0:  # (then every bound is uniform)
             v_out = v_mean if v_mean < v else v
             # the guess held (the period runs within RESCALE of the last one's distance), no
             # check of the end state is due and no wheel reversed its drive since the last

@@ -52,8 +52,8 @@ _WHEEL = """
         a{i} = p{i}
     if q{i} > peak_drive:
         peak_drive = q{i}
-    m{i} = q{i} + half * (q{i} - lq{i}) + half2 * (q{i} - bq{i})
-    n{i} = r{i} + half * (r{i} - lr{i}) + half2 * (r{i} - br{i})
+    m{i} = grow * q{i} - half * lq{i} - half2 * bq{i}
+    n{i} = grow * r{i} - half * lr{i} - half2 * br{i}
     if m{i} < 0.0:  # the drive changes sign within the period: the wheel passes the ICR
         if not reversal:
             m{i} = 0.0
@@ -75,7 +75,7 @@ _WHEEL = """
 
 _WHEEL_PASS = """
 def wheel_pass(wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half,
-               before_drive, before_steer, half2, limit, reversal, step, near, dt,
+               before_drive, before_steer, half2, limit, reversal, step, near, dt, limits,
                sqrt=math.sqrt, atan2=math.atan2, pi=math.pi, two_pi=2.0 * math.pi,
                half_pi=0.5 * math.pi, singular=SINGULAR_D, slow=SLOW_WHEEL):
     {lxy} = wheels
@@ -87,9 +87,20 @@ def wheel_pass(wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, ha
     peak_drive = peak_steer = peak_mean_drive = peak_mean_steer = 0.0
     v_catch = math.inf
     jumped = False
+    grow = 1.0 + half + half2
 {body}
-    return ([{q}], [{r}], [{a}], [{g}], [{m}], [{n}], peak_drive, peak_steer,
-            peak_mean_drive, peak_mean_steer, 0.0 if v_catch < 0.0 else v_catch, jumped)
+    base, drive_limit, steer_limit = limits
+    v = v_mean = base
+    if peak_drive > 0.0 and drive_limit < v * peak_drive:
+        v = drive_limit / peak_drive
+    if peak_steer > 0.0 and steer_limit < v * peak_steer:
+        v = steer_limit / peak_steer
+    if peak_mean_drive > 0.0 and drive_limit < v_mean * peak_mean_drive:
+        v_mean = drive_limit / peak_mean_drive
+    if peak_mean_steer > 0.0 and steer_limit < v_mean * peak_mean_steer:
+        v_mean = steer_limit / peak_mean_steer
+    return ([{q}], [{r}], [{a}], [{g}], [{m}], [{n}], v, v_mean,
+            0.0 if v_catch < 0.0 else v_catch, jumped)
 """
 
 _SETPOINT = """
@@ -135,22 +146,24 @@ def wheel_pass(n: int) -> Callable:
     """The per-wheel pass for ``n`` wheels: a function of
 
     ``(wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half, before_drive,
-    before_steer, half2, limit, reversal, step, near, dt)``: the wheels' positions l_i = (x, y)
+    before_steer, half2, limit, reversal, step, near, dt, limits)``: the wheels' positions l_i = (x, y)
     [m] (body frame); the velocity direction in the body frame (cos, sin); kb [rad/m];
     g = (kv - kb) v_hat [rad/m]; kb' [rad/m^2]; the steering set-points at the start of the
     period [rad]; last period's drive speeds and steering rates per unit v and ``half``, the
     fraction of their change to extrapolate by; those of the period before it and ``half2``,
     likewise (the mean of a quadratic through the three states; 0: linear in the last two);
     the angle ``limit`` [rad] beyond which a wheel must stop to steer;
-    wheel reversal on or off; one steering step and the catch-up window [rad]; the period [s].
+    wheel reversal on or off; one steering step and the catch-up window [rad]; the period [s];
+    the uniform bounds' limits (base speed [m/s], drive speed [m/s], steering rate [rad/s]).
 
     It returns, per wheel, the drive speed |w_i| and steering rate N_i / D_i per unit v
     (MATH.md 8; 0 at the ICR), the desired angle nearest the set-point (modulo pi with
     reversal), the drive sign (-1 reversed), the extrapolated mean drive speed (signed along
     the wheel's drive direction now: < 0 only with reversal, where the wheel passes the ICR
     within the period; else clipped at 0) and steering rate per unit v, f + half (f - f_last)
-    + half2 (f - f_before) for either rate f; then the peak
-    magnitudes of the four, the catch-up speed [m/s]
+    + half2 (f - f_before) for either rate f; then the largest v [m/s] the uniform bounds
+    admit at the start state's rates and at the mean rates (inf where nothing bounds it),
+    the catch-up speed [m/s]
     (the largest v at which every set-point lagging by at most ``near`` catches up within the
     period) and whether a wheel jumped (must stop to steer).
     """
