@@ -4,7 +4,7 @@ Every period :class:`~steerpath.follower.PathFollower` runs two passes over the 
 plain scalar math. As a Python loop, each wheel costs its iteration, tuple unpacking and
 list appends, about as much as its arithmetic. So each pass is generated once per wheel
 count n, with every wheel's values in local variables and the results built as list and
-tuple displays: only the arithmetic is left (4 wheels: 2.5 us less per period).
+tuple displays: only the arithmetic is left (4 wheels: update() 9.3 -> 8.0 us, measured hot).
 
 The templates below are the one definition of each pass; :func:`wheel_pass` and
 :func:`setpoint_pass` document them. tests/test_kernels.py checks both against
