@@ -26,7 +26,7 @@ def random_state(rng, n: int, singular: bool):
 
 
 def reference(wheels, terms, theta, prev, last_drive, last_steer, half, before_drive, before_steer,
-              half2, limit, reversal, step, near, dt):
+              half2, limit, slow, reversal, step, near, dt):
     rates = wheel_rates(wheels, terms, theta)
     out = {"drive": list(rates.drive), "steer": list(rates.steer), "angles": [], "signs": [],
            "mean_drive": [], "mean_steer": [], "jumped": False, "v_catch": math.inf}
@@ -37,7 +37,7 @@ def reference(wheels, terms, theta, prev, last_drive, last_steer, half, before_d
         else:
             a, sign = p, 1.0
         lag = a - p
-        if abs(lag) > limit and (q >= SLOW_WHEEL or abs(lag) > 0.5 * math.pi):
+        if abs(lag) > limit and (q >= slow or abs(lag) > 0.5 * math.pi):
             out["jumped"] = True
         md = q + half * (q - lq) + half2 * (q - bq)
         mr = r + half * (r - lr) + half2 * (r - br)
@@ -70,14 +70,15 @@ def test_wheel_pass_matches_wheel_rates_and_nearest_direction(n, reversal):
         half2 = 0.0 if case % 3 == 0 else rng.uniform(-0.6, 0.0)  # linear / quadratic
         step = rng.uniform(0.001, 0.05)
         near, limit = 1.5 * step, rng.choice([0.3, 1.0, math.inf])
+        slow = SLOW_WHEEL if case % 4 else 0.0  # tracking / at a junction
         limits = (rng.choice([math.inf, rng.uniform(0.01, 0.5)]), rng.uniform(0.05, 1.0), rng.uniform(0.1, 2.0))
         alpha = terms.velocity_direction - theta
         dk = terms.velocity_turn - terms.yaw
         got = kernel(tuple(wheels), math.cos(alpha), math.sin(alpha), terms.yaw, dk * math.cos(alpha),
                      dk * math.sin(alpha), terms.yaw_change, prev, last_drive, last_steer, half,
-                     before_drive, before_steer, half2, limit, reversal, step, near, dt, limits)
+                     before_drive, before_steer, half2, limit, slow, reversal, step, near, dt, limits)
         ref = reference(wheels, terms, theta, prev, last_drive, last_steer, half, before_drive,
-                        before_steer, half2, limit, reversal, step, near, dt)
+                        before_steer, half2, limit, slow, reversal, step, near, dt)
         for k, name in enumerate(("drive", "steer", "angles", "signs", "mean_drive", "mean_steer")):
             np.testing.assert_allclose(got[k], ref[name], rtol=1e-12, atol=1e-12, err_msg=name)
         # the uniform bounds' speeds, at the start state's rates and at the means

@@ -45,7 +45,6 @@ from hypothesis import strategies as st
 from steerpath import (Arc, Bezier, ConstantHeading, Line, LinearHeading, Mode, Path, Pose2d,
                        Robot, SmoothstepHeading, TangentHeading, simulate)
 from steerpath.analysis import measured_bound_ratios
-from steerpath.follower import SLOW_WHEEL
 from steerpath.lower_bound import lower_bound
 
 #: lower-bound grid spacing [m] used to choose t_max
@@ -218,6 +217,9 @@ def check_run(res, t_star: float) -> None:
     assert speeds.max() <= robot.max_drive_speed * (1 + COMMAND_TOL), describe
     assert rates.max() <= robot.max_steer_rate * (1 + COMMAND_TOL), describe
     assert res.reached_end, f"t_max ran out at s = {res.data[-1, 4]:.4g} of {path.length:.4g} m; {describe}"
+    if np.abs(res.data[0, 7:10]).max() < 1e-9:  # started on the path (xe, ye, theta_e = 0)
+        # no faster than the exact minimum, which steers every wheel at every junction
+        assert res.traversal_time >= t_star - 2.0 * res.dt, describe
     assert res.modes[-1] == Mode.DONE
     assert res.data[-1, 4] == pytest.approx(path.length, abs=1e-9)
 
@@ -232,9 +234,8 @@ def check_measured(res) -> None:
 def junction_wheel_jump(robot: Robot, path: Path, heading, index: int) -> float:
     """Largest change [rad] of a wheel's zero-error direction across junction ``index``,
     from the geometry alone: dr_i/ds = t_hat + theta_d' R(theta_d) J l_i on either side,
-    compared modulo pi with wheel reversal (2 pi without). A wheel rolling at under
-    SLOW_WHEEL of the speed of Q on either side counts only for a jump over pi / 2 (the
-    follower steers such a wheel while driving, see PathFollower)."""
+    compared modulo pi with wheel reversal (2 pi without), for every wheel: at a junction the
+    follower steers a slowly rolling wheel too before it drives on (see PathFollower)."""
     s = path.segment_start(index)
     period = math.pi if robot.wheel_reversal else 2.0 * math.pi
     sides = []
@@ -248,12 +249,8 @@ def junction_wheel_jump(robot: Robot, path: Path, heading, index: int) -> float:
             dx, dy = math.cos(f.tangent_angle) - h.rate * by, math.sin(f.tangent_angle) + h.rate * bx
             wheels.append((math.atan2(dy, dx), math.hypot(dx, dy)))
         sides.append(wheels)
-    jumps = []
-    for (a, da), (b, db) in zip(*sides):
-        jump = abs((b - a + 0.5 * period) % period - 0.5 * period)
-        if min(da, db) >= SLOW_WHEEL or jump > 0.5 * math.pi:
-            jumps.append(jump)
-    return max(jumps, default=0.0)
+    return max(abs((b - a + 0.5 * period) % period - 0.5 * period)
+               for (a, _), (b, _) in zip(*sides))
 
 
 def max_junction_jump(res) -> float:
@@ -527,12 +524,32 @@ SWING_WITHOUT_PROBE = {
         [-0.3592384944289857, -0.8773621512906337], [-0.4119267318511165, -0.8098018833997539]]},
     "heading": ["tangent", -2.0964117620139975], "start": None, "dt": 0.019736737743953906}
 
+SLOW_WHEEL_AT_JUNCTION = {
+    # found in a further random sample (seed 4242): a 2-wheel robot, tangent heading on a
+    # line-arc chain; at the line -> arc junction the curvature (so theta_d') jumps, and wheel 1's
+    # direction with it by 0.74 rad, while it rolls at 0.28 v on the arc: under SLOW_WHEEL, so
+    # it was steered while driving instead of before (58.5 x the steering bound measured from
+    # the poses, the wheel scrubbing sideways at 0.19 v; T = 8.98 s under T* = 10.25 s, which
+    # counts that re-orientation). At a junction every wheel is now steered first
+    "robot": {"wheels": [[-0.1200001192092896, -0.5112884267964073],
+                         [0.00840095436514962, 0.4802370904809174]],
+              "max_drive_speed": 0.4890533821358923, "max_steer_rate": 0.5065187502317874,
+              "wheel_reversal": True},
+    "path": {"kind": "chain", "start": [0.99999, -3.544547036011121e-306],
+             "direction": 1.5011213670885946,
+             "segments": [["arc", 0.7691993263201906, -0.5872988879394022, 0.0],
+                          ["line", 0.4517499089515853, 0.0],
+                          ["arc", 0.6427453093971537, -0.7028443496153903, 0.0],
+                          ["line", 0.14475027314524416, 1.1431462615367676]]},
+    "heading": ["tangent", 1.192092896e-07], "start": None, "dt": 0.010377772468170478}
+
 KNOWN_CASES = {"first-period": FIRST_PERIOD, "line-arc-turning": LINE_ARC_TURNING,
                "bezier-end": BEZIER_END, "mean-at-start-speed": MEAN_AT_START_SPEED,
                "line-heading-blend": LINE_HEADING_BLEND, "limit-switch": LIMIT_SWITCH,
                "curvature-peak": CURVATURE_PEAK, "curvature-peak-crawl": CURVATURE_PEAK_CRAWL,
                "wheel-at-icr": WHEEL_AT_ICR, "start-in-tight-curve": START_IN_TIGHT_CURVE,
-               "peak-at-drive-bound": PEAK_AT_DRIVE_BOUND, "swing-without-probe": SWING_WITHOUT_PROBE}
+               "peak-at-drive-bound": PEAK_AT_DRIVE_BOUND, "swing-without-probe": SWING_WITHOUT_PROBE,
+               "slow-wheel-at-junction": SLOW_WHEEL_AT_JUNCTION}
 
 
 @pytest.mark.parametrize("name", sorted(KNOWN_CASES))

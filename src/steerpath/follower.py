@@ -49,7 +49,7 @@ DISAGREE = 0.01
 #: (max_steer_rate * dt) is caught up by slowing down; beyond, it is steered out while driving
 CATCH_UP = 1.5
 
-#: see :data:`steerpath.kernels.SLOW_WHEEL` (the wheel pass uses it)
+#: see :data:`steerpath.kernels.SLOW_WHEEL` (the jump check of the wheel pass, while tracking)
 SLOW_WHEEL = kernels.SLOW_WHEEL
 
 
@@ -251,7 +251,7 @@ class PathFollower:
         direction is ill-conditioned near the ICR), are steered out at up to max_steer_rate
         while driving.
     look_ahead: bound the actuator rates averaged over the coming period (extrapolated
-        from the last period) rather than only at its start, which keeps the realised
+        from the last periods) rather than only at its start, which keeps the realised
         motion within the bounds to O(dt^2) instead of O(dt) under a zero-order hold.
     catch_up: slow down for a period when a steering set-point lags its desired angle by a
         few steering steps (after a step in the steering demand), so that it catches up and
@@ -399,11 +399,13 @@ class PathFollower:
         dk = kv - kb
         gx, gy = dk * ca, dk * sa
         prev = self._angles
+        slow = SLOW_WHEEL
         if prev is None:  # the first command: every wheel points the way it is to go
             prev = self._first_angles(terms, theta)
             limit = math.inf
-        elif self._align:  # just past a junction: steer to the new configuration first
-            limit, self._align = self._jump_step * dt, False
+        elif self._align:  # just past a junction: steer to the new configuration first, every
+            # wheel that rolls (a slow one too: its angle jumps by the geometry, not by noise)
+            limit, self._align, slow = self._jump_step * dt, False, 0.0
         else:
             limit, step = self.angle_tolerance, self._jump_step * dt
             if step > limit:
@@ -435,7 +437,7 @@ class PathFollower:
         near = CATCH_UP * step
         drive, steer, angles, signs, mean_drive, mean_steer, v, v_mean, v_catch, jumped = self._wheel_pass(
             self._wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half,
-            before_drive, before_steer, half2, limit, self.robot.wheel_reversal, step, near, dt,
+            before_drive, before_steer, half2, limit, slow, self.robot.wheel_reversal, step, near, dt,
             self._uniform)
         if jumped:
             self._phases = [("steer", angles)]

@@ -75,9 +75,9 @@ _WHEEL = """
 
 _WHEEL_PASS = """
 def wheel_pass(wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half,
-               before_drive, before_steer, half2, limit, reversal, step, near, dt, limits,
+               before_drive, before_steer, half2, limit, slow, reversal, step, near, dt, limits,
                sqrt=math.sqrt, atan2=math.atan2, pi=math.pi, two_pi=2.0 * math.pi,
-               half_pi=0.5 * math.pi, singular=SINGULAR_D, slow=SLOW_WHEEL):
+               half_pi=0.5 * math.pi, singular=SINGULAR_D):
     {lxy} = wheels
     {p}, = prev
     {lq}, = last_drive
@@ -146,13 +146,15 @@ def wheel_pass(n: int) -> Callable:
     """The per-wheel pass for ``n`` wheels: a function of
 
     ``(wheels, ca, sa, kb, gx, gy, kbp, prev, last_drive, last_steer, half, before_drive,
-    before_steer, half2, limit, reversal, step, near, dt, limits)``: the wheels' positions l_i = (x, y)
+    before_steer, half2, limit, slow, reversal, step, near, dt, limits)``: the wheels' positions l_i = (x, y)
     [m] (body frame); the velocity direction in the body frame (cos, sin); kb [rad/m];
     g = (kv - kb) v_hat [rad/m]; kb' [rad/m^2]; the steering set-points at the start of the
     period [rad]; last period's drive speeds and steering rates per unit v and ``half``, the
     fraction of their change to extrapolate by; those of the period before it and ``half2``,
     likewise (the mean of a quadratic through the three states; 0: linear in the last two);
-    the angle ``limit`` [rad] beyond which a wheel must stop to steer;
+    the angle ``limit`` [rad] beyond which a wheel must stop to steer, unless it rolls at
+    under ``slow`` times v and needs less than a quarter turn (SLOW_WHEEL while tracking, 0
+    at a junction);
     wheel reversal on or off; one steering step and the catch-up window [rad]; the period [s];
     the uniform bounds' limits (base speed [m/s], drive speed [m/s], steering rate [rad/s]).
 
