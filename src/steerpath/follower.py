@@ -182,10 +182,11 @@ def control_terms(pose: Pose2d, frame: PathFrame, heading: HeadingSample, gains:
     xe = c * dx + sn * dy
     ye = -sn * dx + c * dy
     th_e = (theta_d - pose[2] + math.pi) % TWO_PI - math.pi  # wrap_angle, inline
-    aye = abs(ye)
-    a = aye + eps
-    u = k2 * ye / a
-    r = math.sqrt((1.0 - k2 * k2) * ye * ye + 2.0 * eps * aye + eps * eps)
+    a = (ye if ye > 0.0 else -ye) + eps
+    kye = k2 * ye
+    u = kye / a
+    # sqrt((1 - k2^2) ye^2 + 2 eps |ye| + eps^2) = sqrt(a^2 - (k2 ye)^2), a - |k2 ye| >= eps
+    r = math.sqrt((a - kye) * (a + kye))
     sin_sig, cos_sig = -u, r / a
     sigma = -math.asin(u)
     dsig = -k2 * eps / (a * r)

@@ -70,6 +70,8 @@ class _Blend(HeadingProfile):
         self.start = check_number(start, "start")
         self.end = check_number(end, "end")
         self.length = check_number(length, "length", "> 0")
+        change = self.end - self.start
+        self._scale = (1.0 / self.length, change, change / self.length, change / self.length**2)
 
     @staticmethod
     def _blend(u: float) -> tuple[float, float, float]:  # pragma: no cover - interface
@@ -80,12 +82,12 @@ class _Blend(HeadingProfile):
         return (self.length,) if self.start != self.end else ()
 
     def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
-        u = s / self.length
-        d = self.end - self.start
+        inv_length, change, rate, acceleration = self._scale
+        u = s * inv_length
         if not 0.0 <= u <= 1.0:  # held constant beyond the ends
             return HeadingSample(self.start if u < 0.0 else self.end, 0.0, 0.0)
         b, db, ddb = self._blend(u)
-        return _new(HeadingSample, (self.start + d * b, d * db / self.length, d * ddb / self.length**2))
+        return _new(HeadingSample, (self.start + change * b, rate * db, acceleration * ddb))
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(start={self.start}, end={self.end}, length={self.length})"
