@@ -106,3 +106,16 @@ def test_samples_array_form():
     out = prof.samples(s)
     assert out.shape == (3, 4, 3)
     np.testing.assert_array_equal(out.reshape(-1, 3), evaluate(prof, s.ravel()))
+
+
+@pytest.mark.parametrize("cls", [LinearHeading, SmoothstepHeading])
+def test_one_ulp_past_the_end_is_past_it(cls):
+    """The follower evaluates a breakpoint's right-hand side one ulp past it: there the blend
+    has ended (rate 0, the end value) for every length, and one ulp before it has not."""
+    rng = np.random.default_rng(5)
+    for length in rng.uniform(0.05, 20.0, 2000):
+        h = cls(-2.0, 1.5, float(length))
+        after = h.evaluate(math.nextafter(length, math.inf))
+        assert after.rate == 0.0 and after.acceleration == 0.0 and after.theta == 1.5
+        if cls is LinearHeading:
+            assert h.evaluate(math.nextafter(length, 0.0)).rate == pytest.approx(3.5 / length)

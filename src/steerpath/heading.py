@@ -71,7 +71,7 @@ class _Blend(HeadingProfile):
         self.end = check_number(end, "end")
         self.length = check_number(length, "length", "> 0")
         change = self.end - self.start
-        self._scale = (1.0 / self.length, change, change / self.length, change / self.length**2)
+        self._scale = (change, change / self.length, change / self.length**2)
 
     @staticmethod
     def _blend(u: float) -> tuple[float, float, float]:  # pragma: no cover - interface
@@ -82,8 +82,8 @@ class _Blend(HeadingProfile):
         return (self.length,) if self.start != self.end else ()
 
     def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
-        inv_length, change, rate, acceleration = self._scale
-        u = s * inv_length
+        change, rate, acceleration = self._scale
+        u = s / self.length  # (not s * (1 / length): one ulp past the end must be past it)
         if not 0.0 <= u <= 1.0:  # held constant beyond the ends
             return HeadingSample(self.start if u < 0.0 else self.end, 0.0, 0.0)
         b, db, ddb = self._blend(u)
