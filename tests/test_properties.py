@@ -543,13 +543,27 @@ SLOW_WHEEL_AT_JUNCTION = {
                           ["line", 0.14475027314524416, 1.1431462615367676]]},
     "heading": ["tangent", 1.192092896e-07], "start": None, "dt": 0.010377772468170478}
 
+LANDING_PERIOD = {
+    # found in a further random sample (seed 777): 4 wheels on one arc, smoothstep heading; the
+    # last period lands the target on the path end at 7 % of the speed its means were taken
+    # at, and the drive means of the full period then were off one rigid motion (1.0095). The
+    # period that lands on a stop now takes its drive means over the distance it travels
+    "robot": {"wheels": [[0.2442200759177705, -0.44566583808868504], [0.35730657071505073, -0.119999999999999],
+                         [-0.5192325750423475, 0.61], [0.27867631629408346, 0.12]],
+              "max_drive_speed": 0.35588499055639955, "max_steer_rate": 0.6845997629825192,
+              "wheel_reversal": True},
+    "path": {"kind": "chain", "start": [-0.09471243897165782, 0.4381539802155092],
+             "direction": 2.220446049250313e-16,
+             "segments": [["arc", 0.8487170764836501, 0.5891244725174705, 0.0]]},
+    "heading": ["smoothstep", 2.3245334837899954, 5.832124953134146, 1.0], "start": None, "dt": 0.02}
+
 KNOWN_CASES = {"first-period": FIRST_PERIOD, "line-arc-turning": LINE_ARC_TURNING,
                "bezier-end": BEZIER_END, "mean-at-start-speed": MEAN_AT_START_SPEED,
                "line-heading-blend": LINE_HEADING_BLEND, "limit-switch": LIMIT_SWITCH,
                "curvature-peak": CURVATURE_PEAK, "curvature-peak-crawl": CURVATURE_PEAK_CRAWL,
                "wheel-at-icr": WHEEL_AT_ICR, "start-in-tight-curve": START_IN_TIGHT_CURVE,
                "peak-at-drive-bound": PEAK_AT_DRIVE_BOUND, "swing-without-probe": SWING_WITHOUT_PROBE,
-               "slow-wheel-at-junction": SLOW_WHEEL_AT_JUNCTION}
+               "slow-wheel-at-junction": SLOW_WHEEL_AT_JUNCTION, "landing-period": LANDING_PERIOD}
 
 
 @pytest.mark.parametrize("name", sorted(KNOWN_CASES))
@@ -563,6 +577,14 @@ def test_known_cases_pose_measured_bounds(name):
     res, _ = simulate_case(KNOWN_CASES[name], check_steps=False)
     check_measured(res)
 
+
+
+def test_landing_period_takes_its_drive_means_over_its_distance():
+    """The period landing on the path end runs at 7 % of the speed its means were taken at:
+    with the drive means of the full period the last track turned at 1.0095 x the steering
+    bound (pose-measured); over the distance it travels, within 1.003."""
+    res, _ = simulate_case(LANDING_PERIOD, check_steps=False)
+    assert measured_bound_ratios(res)["steer"] <= 1.003
 
 #: smooth paths (tangential joints, constant heading), started on the path, on which the
 #: robot used to stop to steer: the set-points lagged until angle_tolerance (0.5 rad)

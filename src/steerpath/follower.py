@@ -432,7 +432,7 @@ class PathFollower:
                 half2 = -(t + 0.5 * distance * h) / (d12 * d2)
         else:
             last_drive = last_steer = before_drive = before_steer = self._no_lags
-            last_signs = None
+            last_signs = before = None
             half = half2 = distance = 0.0
         step = self.robot.max_steer_rate * dt
         near = CATCH_UP * step
@@ -460,18 +460,27 @@ class PathFollower:
             fused = (v * dt <= (1.0 + FAST_RISE) * distance and v_mean >= (1.0 - FAST_CHANGE) * v
                      and v_out >= (1.0 - RESCALE) * v and -RESCALE * distance <= gap <= RESCALE * distance
                      and not self._recheck and signs == last_signs)
+        stop, stop_segment = self._stops[self._stop_index]
+        v_land = (stop - s) / (ks * dt) if ks > 0.0 else math.inf  # lands exactly on the stop
         if fused:
             v = v_out if v_catch >= v_out else v_catch
         elif v > 0.0 and (self.look_ahead or self.catch_up):
             lags = [a - p for a, p in zip(angles, prev)] if self.catch_up and self._angles is not None else None
-            unit, v = self._look_ahead(pose, terms, drive, steer, lags, v, dt, signs)
+            unit, v = self._look_ahead(pose, terms, drive, steer, lags, v, dt, signs, v_land)
         else:
             unit = _new(UnitRates, (drive, steer))
-        stop, stop_segment = self._stops[self._stop_index]
         s_new = s + ks * v * dt
         landed = False
-        if ks > 0.0 and s_new >= stop:
-            v = (stop - s) / (ks * dt)
+        if ks > 0.0 and (v >= v_land or s_new >= stop):
+            if fused and v_land < (1.0 - RESCALE) * v:
+                # landing shortens the period: its mean drive speeds are taken again over the
+                # distance it travels (as RESCALE in _look_ahead), kept where still admissible
+                third = None if before is None else (before_drive, before_steer, -(distance + before[2]))
+                landing = self._period_rates(drive, steer, last_drive, last_steer, _mean_weights(
+                    v_land * dt, -distance, third and third[2]), third, None, dt)
+                if v_land * landing[2] <= self._drive_limit:
+                    mean_drive = landing[0]
+            v = v_land
             s_new, landed = stop, True
         elif s_new < self._floor:
             s_new = self._floor  # the target waits at the last stop, never runs back past it
@@ -541,7 +550,7 @@ class PathFollower:
 
     def _look_ahead(self, pose: Pose2d, terms: ControlTerms, drive: list[float], steer: list[float],
                     lags: list[float] | None, v: float, dt: float,
-                    signs: list[float] | None = None) -> tuple[UnitRates, float]:
+                    signs: list[float] | None = None, cap: float = math.inf) -> tuple[UnitRates, float]:
         """Bound the actuator rates over the coming period, not only at its start, and let
         lagging steering set-points catch up.
 
@@ -578,8 +587,9 @@ class PathFollower:
         ``pose``, ``terms``, ``drive``, ``steer``: the state now and its rates per unit v;
         ``lags``: the steering set-points' lags to catch up (None: none); ``v`` [m/s]: the
         speed the state's own bounds admit; ``dt``: the period [s]; ``signs``: the drive signs
-        now (+-1 per wheel; None: as the last period's). Returns the period's rates per unit
-        v and its speed."""
+        now (+-1 per wheel; None: as the last period's); ``cap`` [m/s]: the speed that lands the
+        target on the next stop (the period is then that much shorter, and its drive means are
+        taken over it). Returns the period's rates per unit v and its speed."""
         look_ahead = self.look_ahead
         last = self._last_unit
         probed = last is None
@@ -621,6 +631,8 @@ class PathFollower:
             if corrector is None:  # (a correction is of the means only)
                 v_out = min(v_out, self._admissible(other))
             self._recheck = self._disagrees(drive, steer, mean_drive, mean_steer, signs, v, dt)
+        if cap < v_out:
+            v_out = cap
         if v_out < (1.0 - RESCALE) * v:
             # the drive speeds of the period actually travelled; the quadratic's mean over the
             # shorter distance need not lie between those at the start and the mean at v (a
