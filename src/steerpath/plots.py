@@ -474,41 +474,27 @@ def plot_speed_profile(result: "SimulationResult", ax: "Axes | None" = None) -> 
 
 # --------------------------------------------------------------------------- files
 
-def _footprint_figure(result: "SimulationResult") -> "Figure":
-    fig, (ax,) = new_figure(1, layout=None)
-    plot_footprint(result, ax)
+#: per file: its panels top to bottom, whether they share the x axis, and a title over them
+#: all (None: each panel keeps its own title and x label)
+_BUILDERS = {"footprint.png": ((plot_footprint,), True, None),
+             "steer_rates.png": ((plot_steer_angles, plot_steer_rates), True, "{}: steering angles and rates"),
+             "drive_speeds.png": ((plot_drive_speeds,), True, None),
+             "speed.png": ((plot_speed, plot_speed_profile), False, None)}
+
+
+def _figure(result: "SimulationResult", name: str) -> "Figure":
+    """The figure ``name`` (a key of _BUILDERS) of ``result``."""
+    panels, sharex, title = _BUILDERS[name]
+    fig, axes = new_figure(len(panels), sharex=sharex, layout=None)
+    for plot, ax in zip(panels, axes):
+        plot(result, ax)
+    if title is not None:  # one title above the panels, the shared x label below them
+        axes[0].set_xlabel("")
+        axes[0].set_title(title.format(result.name))
+        for ax in axes[1:]:
+            ax.set_title("")
     fit_layout(fig)
     return fig
-
-
-def _steer_figure(result: "SimulationResult") -> "Figure":
-    fig, (top, bottom) = new_figure(2, layout=None)
-    plot_steer_angles(result, top)
-    plot_steer_rates(result, bottom)
-    top.set_xlabel("")
-    top.set_title(f"{result.name}: steering angles and rates")
-    bottom.set_title("")
-    fit_layout(fig)
-    return fig
-
-
-def _drive_figure(result: "SimulationResult") -> "Figure":
-    fig, (ax,) = new_figure(1, layout=None)
-    plot_drive_speeds(result, ax)
-    fit_layout(fig)
-    return fig
-
-
-def _speed_figure(result: "SimulationResult") -> "Figure":
-    fig, (top, bottom) = new_figure(2, sharex=False, layout=None)
-    plot_speed(result, top)
-    plot_speed_profile(result, bottom)
-    fit_layout(fig)
-    return fig
-
-
-_BUILDERS = {"footprint.png": _footprint_figure, "steer_rates.png": _steer_figure,
-             "drive_speeds.png": _drive_figure, "speed.png": _speed_figure}
 
 
 def _names(names: Sequence[str] | None) -> list[str]:
@@ -524,7 +510,7 @@ def make_figures(result: "SimulationResult", names: Sequence[str] | None = None)
     """The four standard figures of ``result`` (a :class:`~steerpath.sim.SimulationResult`),
     keyed by their file names (:data:`FIGURE_NAMES`), or only those in ``names``.
     ``steer_rates.png`` has two panels: steering angles above, steering rates below."""
-    return {name: _BUILDERS[name](result) for name in _names(names)}
+    return {name: _figure(result, name) for name in _names(names)}
 
 
 def save_png(fig: "Figure", target) -> pathlib.Path:
@@ -548,7 +534,7 @@ def write_figures(result: "SimulationResult", out_dir, names: Sequence[str] | No
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for name in _names(names):
-        paths.append(save_png(_BUILDERS[name](result), out / name))
+        paths.append(save_png(_figure(result, name), out / name))
     return paths
 
 
