@@ -421,7 +421,8 @@ class PathFollower:
             if before is None:  # linear in the last two states
                 half, half2 = 0.5 * dt / last_dt, 0.0
                 before_drive, before_steer = last_drive, last_steer
-            else:  # the mean of the quadratic through the three (_mean_weights, written out)
+            else:  # the mean of the quadratic through the three (_mean_weights and _behind,
+                # written out for this hot path)
                 before_drive, before_steer, d2, _, before_signs = before
                 if before_signs != last_signs:
                     before_drive = _signed_drive(before_drive, before_signs, last_signs)
