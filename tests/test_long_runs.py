@@ -104,16 +104,17 @@ def _slow_long_path(tmp_path) -> Path:
     return f
 
 
-@pytest.mark.parametrize("sig, group", [(signal.SIGINT, False), (signal.SIGTERM, False), (signal.SIGINT, True)])
+@pytest.mark.parametrize("sig, group", [(signal.SIGINT, False), (signal.SIGTERM, False), (signal.SIGHUP, False),
+                                        (signal.SIGINT, True)])
 def test_interrupted_run_keeps_the_steps_done(tmp_path, sig, group):
     """A signal to the process, or Ctrl-C as a terminal sends it (to the whole process
-    group, helper processes included): the steps done are written, marked incomplete."""
+    group): the steps done are written, marked incomplete."""
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "steerpath.cli", "run", str(_slow_long_path(tmp_path)),
                              "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=group)
     deadline = time.time() + 60
-    while not list(out.glob(".log.csv.*.tmp")) and time.time() < deadline:
+    while not list(out.glob(".steerpath-run-*/.log.csv.*.tmp")) and time.time() < deadline:
         time.sleep(0.05)
     time.sleep(1.5)
     if group:
@@ -130,7 +131,7 @@ def test_interrupted_run_keeps_the_steps_done(tmp_path, sig, group):
     assert len(rows) - 1 == summary["steps"] + 1 > 100
     assert all(len(r) == len(rows[0]) for r in rows)  # no truncated row
     assert float(rows[-1][0]) == pytest.approx(summary["traversal_time"])
-    assert not list(out.glob(".*.tmp"))
+    assert not list(out.glob(".*"))  # no temporary file, no staging folder
     assert {p.name for p in out.iterdir()} == {"log.csv", "summary.json", "scenario.toml", "footprint.png",
                                                "steer_rates.png", "drive_speeds.png", "speed.png"}
 
@@ -194,14 +195,12 @@ def test_recorder_refuses_a_row_of_the_wrong_length():
         rec.add([0.0] * 22, Mode.TRACK)
 
 
-@pytest.mark.parametrize("background", [False, True])
-def test_streaming_log_rows_and_blocks(tmp_path, background):
+def test_streaming_log_rows_and_blocks(tmp_path):
     """Rows and blocks in any mix come out in order, floats as repr; nothing is under the
     final name before finish()."""
     data, _ = _rows(5000)
     data[7, 3], data[8, 4], data[9, 5] = -0.0, 1e-300, 12345678.9
-    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=background)
-    assert log.background == background
+    log = StreamingLog(tmp_path / "log.csv", log_columns(4))
     for row in data[:10].tolist():
         log.write(row)
     log.write_block(data[10:3000])
@@ -218,112 +217,23 @@ def test_streaming_log_rows_and_blocks(tmp_path, background):
         StreamingLog(tmp_path / "other.csv", log_columns(4)).write_block(data[:, :5])
 
 
-def test_background_log_discard_leaves_nothing(tmp_path):
-    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
-    pid = log._writer._proc.pid
+def test_discarded_log_leaves_nothing(tmp_path):
+    log = StreamingLog(tmp_path / "log.csv", log_columns(4))
     log.write_block(_rows(100)[0])
     log.discard()
     assert os.listdir(tmp_path) == []
-    with pytest.raises(ProcessLookupError):
-        os.kill(pid, 0)  # the writer is gone (and reaped)
 
 
-def _log_text(columns, blocks) -> str:
-    from steerpath.record import format_rows
-
-    return ",".join(columns) + "\n" + "".join(format_rows(b) for b in blocks)
-
-
-def test_background_writer_failure_is_taken_over(tmp_path, monkeypatch):
-    """A writer process that fails mid-run: this process writes every row again from the
-    spool and the rest itself, with a warning; the log is complete, row for row."""
-    from steerpath import record
-
-    parent, real = os.getpid(), record.format_rows
-
-    def broken_in_the_child(rows):
-        if os.getpid() != parent:
-            raise OSError("disk full (simulated)")
-        return real(rows)
-
-    monkeypatch.setattr(record, "format_rows", broken_in_the_child)  # the forked writer inherits it
-    blocks = [_rows(50, seed=k)[0] for k in range(6)]
-    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
-    assert log.background
-    with pytest.warns(RuntimeWarning, match="disk full"):
-        for block in blocks:
-            log.write_block(block)
-            time.sleep(0.05)
-        log.finish()
-    assert not log.background
-    assert (tmp_path / "log.csv").read_text() == _log_text(log_columns(4), blocks)
-    assert os.listdir(tmp_path) == ["log.csv"]
-
-
-def test_background_writer_death_is_taken_over(tmp_path):
-    """A writer killed mid-run (no hang): the log is completed here, every row once."""
-    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
-    blocks = [_rows(100, seed=1)[0], _rows(100, seed=2)[0]]
-    log.write_block(blocks[0])
-    os.kill(log._writer._proc.pid, signal.SIGKILL)
-    log._writer._proc.join(10)
-    t0 = time.time()
-    with pytest.warns(RuntimeWarning, match="exited with status -9"):
-        log.write_block(blocks[1])
-        log.finish()
-    assert time.time() - t0 < 10
-    assert (tmp_path / "log.csv").read_text() == _log_text(log_columns(4), blocks)
-    assert os.listdir(tmp_path) == ["log.csv"]
-
-
-def test_a_log_that_cannot_be_written_anywhere_is_an_error(tmp_path, monkeypatch):
-    """Where this process fails too, the error surfaces and nothing is left behind."""
+def test_a_log_that_cannot_be_written_is_an_error(tmp_path, monkeypatch):
+    """A write that fails (a full disk) surfaces, and nothing is left behind."""
     from steerpath import record
 
     def broken(rows):
         raise OSError("disk full (simulated)")
 
+    log = StreamingLog(tmp_path / "log.csv", log_columns(4))
     monkeypatch.setattr(record, "format_rows", broken)
-    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
     with pytest.raises(OSError, match="disk full"):
-        for _ in range(20):
-            log.write_block(_rows(50)[0])
-            time.sleep(0.05)
-        log.finish()
+        log.write_block(_rows(50)[0])
+    log.discard()
     assert os.listdir(tmp_path) == []
-
-
-def test_unfinished_background_log_does_not_hang_the_exit(tmp_path):
-    code = ("import sys; from steerpath.record import StreamingLog\n"
-            "log = StreamingLog(sys.argv[1], ['a', 'b'], background=True)\n"
-            "log.write([1.0, 2.0])\n")
-    proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "log.csv")], capture_output=True,
-                          text=True, timeout=60)
-    assert proc.returncode == 0, proc.stderr
-    assert not (tmp_path / "log.csv").exists()
-
-
-def test_a_full_spool_is_taken_over(tmp_path, monkeypatch):
-    """The spool cannot grow (ENOSPC): the rows spooled so far and the block that did not fit
-    are written here, each once."""
-    import errno
-
-    from steerpath import record
-
-    real, calls = os.pwrite, []
-
-    def pwrite(fd, data, offset):
-        calls.append(offset)
-        if len(calls) > 1:
-            raise OSError(errno.ENOSPC, "No space left on device (simulated)")
-        return real(fd, data, offset)
-
-    log = StreamingLog(tmp_path / "log.csv", log_columns(4), background=True)
-    monkeypatch.setattr(record.os, "pwrite", pwrite)
-    blocks = [_rows(80, seed=k)[0] for k in range(3)]
-    with pytest.warns(RuntimeWarning, match="No space left"):
-        for block in blocks:
-            log.write_block(block)
-    log.finish()
-    assert (tmp_path / "log.csv").read_text() == _log_text(log_columns(4), blocks)
-    assert os.listdir(tmp_path) == ["log.csv"]

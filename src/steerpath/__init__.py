@@ -3,26 +3,44 @@ heading profile as fast as their wheel actuators allow.
 
 Units are SI (m, rad, s); frames follow REP-103 (x forward, y left, angles
 counter-clockwise).
+
+The names below are imported on first use (``from steerpath import Robot`` imports
+:mod:`steerpath.robot`, and numpy with it), so ``import steerpath`` alone, and the command
+line's ``--help`` and ``--version``, stay light.
 """
 
-from .bounds import ActuatorBound, DriveSpeedBound, SteerRateBound, UnitRates
-from .errors import InvalidParameter
-from .faults import Faults
-from .follower import Gains, Mode, PathFollower, TrackingErrors, WheelCommands
-from .geometry import Pose2d, Twist2d, WheelState
-from .heading import ConstantHeading, LinearHeading, SmoothstepHeading, TangentHeading
-from .kinematics import ForwardKinematics, inverse_kinematics
-from .paths import Arc, Bezier, Line, Path
-from .plant import KinematicPlant, PlantState
-from .robot import Robot
-from .sim import SimulationResult, simulate
+from __future__ import annotations
+
+import importlib
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "ActuatorBound", "Arc", "Bezier", "ConstantHeading", "DriveSpeedBound", "Faults", "ForwardKinematics",
-    "Gains", "InvalidParameter", "KinematicPlant", "Line", "LinearHeading", "Mode", "Path",
-    "PathFollower", "PlantState", "Pose2d", "Robot", "SimulationResult", "SmoothstepHeading",
-    "SteerRateBound", "TangentHeading", "TrackingErrors", "Twist2d", "UnitRates", "WheelCommands",
-    "WheelState", "inverse_kinematics", "simulate",
-]
+#: public name -> the module that defines it
+_EXPORTS = {
+    "ActuatorBound": "bounds", "DriveSpeedBound": "bounds", "SteerRateBound": "bounds", "UnitRates": "bounds",
+    "InvalidParameter": "errors", "Faults": "faults",
+    "Gains": "follower", "Mode": "follower", "PathFollower": "follower", "TrackingErrors": "follower",
+    "WheelCommands": "follower",
+    "Pose2d": "geometry", "Twist2d": "geometry", "WheelState": "geometry",
+    "ConstantHeading": "heading", "LinearHeading": "heading", "SmoothstepHeading": "heading",
+    "TangentHeading": "heading",
+    "ForwardKinematics": "kinematics", "inverse_kinematics": "kinematics",
+    "Arc": "paths", "Bezier": "paths", "Line": "paths", "Path": "paths",
+    "KinematicPlant": "plant", "PlantState": "plant", "Robot": "robot",
+    "SimulationResult": "sim", "simulate": "sim",
+}
+
+__all__ = sorted(_EXPORTS, key=str.lower)
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -1,59 +1,84 @@
-"""Command line: ``steerpath run SCENARIO.toml --out DIR``, ``steerpath demo --out DIR``
-and ``steerpath bound SCENARIO.toml [--json] [--ds DS]``.
+"""Command line: ``steerpath run SCENARIO.toml --out DIR [--no-figures]``, ``steerpath demo
+--out DIR [--no-figures]``, ``steerpath bound SCENARIO.toml [--json] [--ds DS]`` and
+``steerpath --version`` (docs/cli.md).
 
 Exit status: 0 the path end was reached; 3 ``t_max`` ran out first (outputs still
-written); 2 a usage error or an invalid scenario (one line on stderr, no outputs);
-130 interrupted by Ctrl-C or SIGTERM (the steps done are written, summary.json says
-``"complete": false``).
+written); 2 a usage error, an invalid scenario or an output folder that cannot take the
+outputs (one line on stderr, nothing written); 4 the run ended but an output could not be
+written (a figure that cannot be drawn, a full disk: one line on stderr says what is kept);
+130 interrupted by SIGINT, SIGTERM or SIGHUP (the steps done are written, summary.json says
+``"complete": false``); 1 an internal error (one line on stderr; a bug to report).
+
+Nothing here imports numpy or matplotlib until a command needs them, so ``--help`` and
+``--version`` answer at once.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import signal
 import sys
 import time
 from pathlib import Path
 from typing import Sequence
 
-EXIT_OK, EXIT_INVALID, EXIT_TIMEOUT, EXIT_INTERRUPTED = 0, 2, 3, 130
+from . import __version__, console
+
+EXIT_OK, EXIT_INTERNAL, EXIT_INVALID, EXIT_TIMEOUT, EXIT_OUTPUT, EXIT_INTERRUPTED = 0, 1, 2, 3, 4, 130
 
 #: rows a run keeps in memory for its figures (the log file gets every row)
 MAX_ROWS_IN_MEMORY = 50_000
 
+#: most samples ``steerpath bound`` takes (path length / ds)
+MAX_BOUND_SAMPLES = 10**8
+
 
 class _Progress:
-    """A progress line on stderr, shown only once a run has taken over a second."""
+    """Progress of a run on ``stream`` (default: stderr), shown only once the run has taken
+    over a second: redrawn in place on a terminal, else a plain line at most every
+    :attr:`PLAIN_EVERY` seconds (so a log file gets whole lines)."""
 
-    def __init__(self, stream=sys.stderr):
+    PLAIN_EVERY = 10.0
+
+    def __init__(self, stream=None, tty: bool | None = None):
         self.stream = stream
+        self.tty = _isatty(stream if stream is not None else sys.stderr) if tty is None else tty
         self.start = time.perf_counter()
         self.shown = False
+        self._last = -float("inf")
 
     def __call__(self, s: float, length: float) -> None:
-        if time.perf_counter() - self.start < 1.0:
+        now = time.perf_counter()
+        if now - self.start < 1.0 or (not self.tty and now - self._last < self.PLAIN_EVERY):
             return
-        self.shown = True
+        self._last = now
         frac = s / length if length > 0 else 1.0
-        self.stream.write(f"\rsteerpath: s = {s:.3f} / {length:.3f} m ({100 * frac:5.1f} %)")
-        self.stream.flush()
+        text = f"steerpath: s = {s:.3f} / {length:.3f} m ({100 * frac:5.1f} %)"
+        self.shown = True
+        console.write(f"\r{text}" if self.tty else f"{text}\n", self.stream)
 
     def close(self) -> None:
-        if self.shown:
-            self.stream.write("\n")
-            self.stream.flush()
+        if self.shown and self.tty:
+            console.write("\n", self.stream)
+
+
+def _isatty(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, OSError, ValueError):
+        return False
 
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="steerpath", description=(
         "Bounded-velocity path following for robots with independently steered wheels."))
+    p.add_argument("--version", action="version", version=f"steerpath {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a scenario file and write its outputs")
     run.add_argument("scenario", help="scenario file (TOML)")
-    run.add_argument("--out", required=True, help="output folder (created if needed)")
     demo = sub.add_parser("demo", help="run the built-in iMoro experiment")
-    demo.add_argument("--out", required=True, help="output folder (created if needed)")
+    for cmd in (run, demo):
+        cmd.add_argument("--out", required=True, help="output folder (created if needed)")
+        cmd.add_argument("--no-figures", action="store_true", help="write no PNG figures")
     bound = sub.add_parser("bound", help="the zero-error minimum traversal time T* of a scenario")
     bound.add_argument("scenario", help="scenario file (TOML)")
     bound.add_argument("--json", action="store_true", help="print a JSON object")
@@ -74,7 +99,36 @@ def _positive(text: str) -> float:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status. ``argv``: the command-line arguments without the
     program name (default ``sys.argv[1:]``)."""
-    args = _parser().parse_args(argv)
+    console.guard_streams()
+    signals = console.Signals()
+    try:
+        signals.install()
+        try:
+            args = _parser().parse_args(argv)
+        except SystemExit as exc:  # --help, --version or a usage error, printed by argparse
+            return exc.code if isinstance(exc.code, int) else EXIT_INVALID
+        return _command(args, signals)
+    except console.Interrupted as exc:
+        console.say(f"steerpath: interrupted ({exc.name}); nothing written", err=True)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # a bug: one line, not a traceback
+        console.say(f"steerpath: internal error: {_where(exc)}; please report it", err=True)
+        return EXIT_INTERNAL
+    finally:
+        signals.restore()
+        console.flush()
+
+
+def _where(exc: BaseException) -> str:
+    """``Type: message (at file:line)`` of ``exc``'s innermost frame."""
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    where = f" (at {Path(tb.tb_frame.f_code.co_filename).name}:{tb.tb_lineno})" if tb is not None else ""
+    return f"{type(exc).__name__}: {exc}{where}"
+
+
+def _command(args, signals: console.Signals) -> int:
     from .scenario import ScenarioError, load_scenario
 
     try:
@@ -85,275 +139,131 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             scenario = imoro_demo()
     except ScenarioError as err:
-        print(f"steerpath: error: {err}", file=sys.stderr)
+        console.say(f"steerpath: error: {err}", err=True)
         return EXIT_INVALID
-
     if args.command == "bound":
         return _bound(scenario, args.ds, args.json)
-
-    result = _run(scenario, Path(args.out))
-    s = result.summary()
-    if not result.complete:
-        print(f"{scenario.name}: interrupted after {s['traversal_time']:.2f} s ({s['steps']} steps); "
-              f"the steps done are in {args.out}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    print(f"{scenario.name}: {'end reached' if s['reached_end'] else 't_max reached'} after "
-          f"{s['traversal_time']:.2f} s ({s['steps']} steps); final position error "
-          f"{1000 * s['final_position_error']:.3f} mm; max drive ratio {s['max_drive_ratio']:.4f}, "
-          f"max steer ratio {s['max_steer_ratio']:.4f}; outputs in {args.out}")
-    return EXIT_OK if result.reached_end else EXIT_TIMEOUT
+    return _run_command(scenario, args, signals)
 
 
-def _run(scenario, out: Path):
-    """Run ``scenario``, streaming log.csv into ``out``, then write the other outputs. Ctrl-C
-    or SIGTERM ends the run after the period under way: the rows done so far are kept and the
-    summary says incomplete (no row is ever cut in half); until the outputs are written,
-    further signals are ignored.
+def _output_names() -> tuple[str, ...]:
+    """Every file of an output folder, summary.json last (see OutputFolder.commit)."""
+    from .plots import FIGURE_NAMES
 
-    Where processes can be forked, the second core works alongside the loop: a writer
-    process formats log.csv, and a helper process computes the lower bound T* and imports
-    matplotlib, then draws the figures after the run, two at a time (itself and a child).
-    A writer or helper that dies is replaced by this process (with a warning); an error
-    inside the helper (a figure that cannot be drawn) raises :class:`HelperError` with its
-    traceback, after log.csv and summary.json are written."""
-    from .record import StreamingLog, fork_context, write_outputs
+    return ("log.csv", "scenario.toml", *FIGURE_NAMES, "summary.json")
+
+
+def _run_command(scenario, args, signals: console.Signals) -> int:
+    from .record import OutputError, OutputFolder
+
+    with signals.deferred():  # from here on a signal ends the run, not the program
+        try:
+            folder = OutputFolder(args.out, _output_names(), protect=getattr(args, "scenario", None))
+        except OutputError as err:
+            console.say(f"steerpath: error: --out {err}", err=True)
+            return EXIT_INVALID
+        try:
+            result, failure = _run(scenario, folder, not args.no_figures, signals)
+            folder.commit()
+        except (OSError, OutputError) as err:
+            folder.discard()
+            detail = f"{err.strerror or err} ({type(err).__name__})" if isinstance(err, OSError) else str(err)
+            console.say(f"steerpath: error: {args.out}: the outputs could not be written: {detail}; "
+                        "the folder keeps the files it had", err=True)
+            return EXIT_OUTPUT
+        except BaseException:
+            folder.discard()
+            raise
+        return _report(scenario, result, failure, args.out, signals)
+
+
+def _run(scenario, folder, figures: bool, signals: console.Signals):
+    """Run ``scenario``, streaming log.csv into ``folder`` (an OutputFolder), then write
+    scenario.toml, summary.json and, with ``figures``, the figures; ``signals`` are
+    deferred (recorded, not raised) meanwhile. A signal ends the run after the period under way (the rows done so far are kept, the summary says
+    incomplete; no row is ever cut in half), and a signal while the figures are drawn
+    skips the rest of them. Returns the result and the first figure error's message (or
+    None)."""
+    from .record import StreamingLog, write_json, write_text
     from .sim import Recorder, log_columns
 
-    out.mkdir(parents=True, exist_ok=True)
+    log = StreamingLog(folder.path("log.csv"), log_columns(scenario.robot.n_wheels))
     progress = _Progress()
-    stop = []
-
-    def request_stop(signum, frame):
-        stop.append(signum)
-
-    previous = {sig: signal.signal(sig, request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
-    ctx = fork_context()
-    helper = log = None
     try:
-        try:
-            if ctx is not None:
-                with contextlib.suppress(OSError):  # no process to be had: all done here
-                    helper = _Helper(ctx, scenario)
-            log = StreamingLog(out / "log.csv", log_columns(scenario.robot.n_wheels), background=True)
-            recorder = Recorder(scenario.robot, block_sink=log.write_block, max_rows=MAX_ROWS_IN_MEMORY)
-            result = scenario.run(progress=progress, recorder=recorder, should_stop=lambda: bool(stop))
-        except BaseException:
-            if log is not None:
-                log.discard()
-            raise
-        finally:
-            progress.close()
-        if helper is None:
-            log.finish()
-            write_outputs(result, scenario, out, log=False)
-            return result
-        figures = len(result.data) >= 2
-        here = False  # the helper died: T* and the figures are done in this process
-        try:
-            try:
-                if figures:
-                    helper.start_figures(result, out)  # drawn while the log is completed
-                result.lower_bound = helper.lower_bound()  # the summary's T* (read at once:
-                # the helper waits for it to be taken before it draws)
-            except HelperDied as err:
-                _warn_died(err)
-                here = True
-        finally:
-            log.finish()  # every completed row is kept, whatever else fails
-        write_outputs(result, scenario, out, figures=here, log=False)
-        if figures and not here:
-            try:
-                helper.figures()
-            except HelperDied as err:
-                _warn_died(err)
-                result.plot(out)
-        return result
+        recorder = Recorder(scenario.robot, block_sink=log.write_block, max_rows=MAX_ROWS_IN_MEMORY)
+        result = scenario.run(progress=progress, recorder=recorder, should_stop=lambda: bool(signals))
+    except BaseException:
+        log.discard()
+        raise
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-        if helper is not None:
-            helper.close()
+        progress.close()
+    log.finish()
+    write_text(scenario.to_toml(), folder.path("scenario.toml"))
+    write_json(result.summary(), folder.path("summary.json"))
+    seen = len(signals.received)
+    if not figures or len(result.data) < 2:
+        return result, None
+    return result, _figures(result, folder, lambda: len(signals.received) > seen)
 
 
-class HelperError(RuntimeError):
-    """A helper process of ``steerpath run`` failed (its traceback is in the message) or died."""
+def _figures(result, folder, stop) -> str | None:
+    """Draw the figures of ``result`` into ``folder`` one by one until ``stop()``; returns
+    the message of the first that cannot be drawn (the others are drawn), or None."""
+    from .plots import FIGURE_NAMES, write_figures
 
-
-def _warn_died(err: HelperError) -> None:
-    import warnings
-
-    warnings.warn(f"{err}; done in this process instead", RuntimeWarning, stacklevel=3)
-
-
-class HelperDied(HelperError):
-    """The helper process ended without an answer (killed, or crashed): :func:`_run` then
-    computes T* and draws the figures in this process instead."""
-
-
-class _Helper:
-    """The parent's end of the helper process of :func:`_run`. It computes T* and loads
-    matplotlib as soon as it starts, then waits for one request: ``("figures", fields, out)``
-    (answered with T*, then with the figures' paths) or ``("bound",)`` (answered with T*)."""
-
-    def __init__(self, ctx, scenario):
-        from .record import start_process
-
-        self._proc, self._conn = start_process(ctx, _helper_main, ctx, scenario, name="steerpath-helper")
-        self._asked = False
-        self._bound = None
-
-    def _recv(self, what: str):
-        from multiprocessing.connection import wait
-
-        while not self._conn.poll():
-            if not self._proc.is_alive() and not self._conn.poll():
-                break
-            wait([self._conn, self._proc.sentinel])
+    failures = []
+    for name in FIGURE_NAMES:
+        if stop():
+            break
         try:
-            kind, value = self._conn.recv()
-        except (EOFError, OSError):  # the helper died (a reset connection, on a socket pair)
-            self._proc.join()
-            raise HelperDied(f"{what}: the helper process exited with status {self._proc.exitcode}") from None
-        if kind == "error":
-            raise HelperError(f"{what} failed in the helper process:\n{value}")
-        return value
-
-    def _ask(self, request: tuple) -> None:
-        if self._asked:
-            raise RuntimeError("the helper takes one request")
-        self._asked = True
-        try:
-            self._conn.send(request)
-        except OSError:
-            pass  # the helper is gone: _recv reports how it ended
-
-    def start_figures(self, result, out: Path) -> None:
-        """Hand ``result`` over for its figures, to be written into ``out``."""
-        import dataclasses
-
-        fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(result)
-                  if f.name not in ("robot", "path", "heading")}
-        self._ask(("figures", fields, str(out)))
-
-    def lower_bound(self):
-        """The run's :class:`~steerpath.lower_bound.LowerBound` (waits for it)."""
-        if self._bound is None:
-            if not self._asked:
-                self._ask(("bound",))
-            self._bound = self._recv("the lower bound T*")
-        return self._bound
-
-    def figures(self) -> list[str]:
-        """Wait for the figures asked for by :meth:`start_figures`; returns their paths."""
-        self.lower_bound()
-        return self._recv("the figures")
-
-    def close(self) -> None:
-        """End the helper (at once, if it is still working)."""
-        if self._proc.is_alive():
-            self._proc.kill()
-        self._proc.join()
-        self._conn.close()
+            write_figures(result, folder.staging, [name])
+        except Exception as exc:
+            failures.append(f"{name}: cannot draw it ({_where(exc)})")
+    if not failures:
+        return None
+    more = f" (and {len(failures) - 1} other figures)" if len(failures) > 1 else ""
+    return failures[0] + more
 
 
-#: the figures the helper draws itself; its child draws the others
-_HELPER_FIGURES = ("footprint.png", "drive_speeds.png")
-
-
-def _helper_main(conn, parent_end, ctx, scenario) -> None:
-    """The helper process (see :class:`_Helper`)."""
-    import traceback
-
-    from .record import detach_signals
-
-    detach_signals()
-    parent_end.close()
-    try:
-        from .lower_bound import lower_bound
-        from .sim import LOWER_BOUND_DS
-
-        bound = ("bound", lower_bound(scenario.robot, scenario.path, scenario.heading, LOWER_BOUND_DS))
-    except Exception:
-        bound = ("error", traceback.format_exc())
-    try:
-        from . import plots
-
-        plots.preload()
-        loaded = None
-    except Exception:
-        loaded = traceback.format_exc()
-    try:
-        msg = conn.recv()
-    except (EOFError, OSError):  # the parent is gone
-        return
-    if not msg:
-        return
-    with contextlib.suppress(OSError):  # the parent may be gone
-        conn.send(bound)
-    if msg[0] != "figures" or bound[0] == "error":
-        return
-    try:
-        if loaded is not None:
-            raise RuntimeError(f"loading matplotlib failed:\n{loaded}")
-        from .sim import SimulationResult
-
-        _, fields, out = msg
-        result = SimulationResult(scenario.robot, scenario.path, scenario.heading, **fields)
-        result.lower_bound = bound[1]
-        from .record import start_process
-
-        theirs = [n for n in plots.FIGURE_NAMES if n not in _HELPER_FIGURES]
-        child, inbox = start_process(ctx, _render_main, conn, result, theirs, out,
-                                     name="steerpath-figures", daemon=True)
-        try:
-            plots.write_figures(result, out, _HELPER_FIGURES)
-        finally:
-            try:
-                kind, value = inbox.recv()
-            except EOFError:
-                kind, value = "error", "the figure process ended without answering"
-            child.join()
-        if kind == "error" or child.exitcode != 0:
-            raise RuntimeError(f"{', '.join(theirs)} (process exit status {child.exitcode}):\n{value}")
-        answer = ("figures", [str(Path(out) / n) for n in plots.FIGURE_NAMES])
-    except Exception:
-        answer = ("error", traceback.format_exc())
-    with contextlib.suppress(OSError):
-        conn.send(answer)
-
-
-def _render_main(outbox, inbox, helper_conn, result, names, out) -> None:
-    """The helper's child: draw ``names`` of ``result`` into ``out``; answer ("ok", None) or
-    ("error", traceback) through ``outbox`` (``inbox``: the helper's end; ``helper_conn``:
-    the helper's pipe to the parent, which only the helper answers)."""
-    import traceback
-
-    inbox.close()
-    helper_conn.close()
-    try:
-        from .plots import write_figures
-
-        write_figures(result, out, names)
-        answer = ("ok", None)
-    except Exception:
-        answer = ("error", traceback.format_exc())
-    with contextlib.suppress(OSError):  # the helper may be gone (killed by the parent)
-        outbox.send(answer)
-    if answer[0] == "error":
-        raise SystemExit(1)
+def _report(scenario, result, failure: str | None, out: str, signals: console.Signals) -> int:
+    """The one-line result of a run on stdout (or stderr), and its exit status."""
+    s = result.summary()
+    if not result.complete:
+        console.say(f"{scenario.name}: interrupted after {s['traversal_time']:.2f} s ({s['steps']} steps); "
+                    f"the steps done are in {out}", err=True)
+        return EXIT_INTERRUPTED
+    console.say(f"{scenario.name}: {'end reached' if s['reached_end'] else 't_max reached'} after "
+                f"{s['traversal_time']:.2f} s ({s['steps']} steps); final position error "
+                f"{1000 * s['final_position_error']:.3f} mm; max drive ratio {s['max_drive_ratio']:.4f}, "
+                f"max steer ratio {s['max_steer_ratio']:.4f}; outputs in {out}")
+    if signals:
+        console.say(f"{scenario.name}: interrupted while drawing the figures; log.csv, summary.json and "
+                    f"scenario.toml are in {out}, the figures not drawn are not", err=True)
+        return EXIT_INTERRUPTED
+    if failure is not None:
+        console.say(f"steerpath: error: {out}: {failure}; log.csv, summary.json, scenario.toml and the "
+                    "other figures are written", err=True)
+        return EXIT_OUTPUT
+    return EXIT_OK if result.reached_end else EXIT_TIMEOUT
 
 
 def _bound(scenario, ds: float, as_json: bool) -> int:
     import json
 
+    samples = scenario.path.length / ds
+    if not samples <= MAX_BOUND_SAMPLES:
+        console.say(f"steerpath: error: --ds: expected a grid of at most {MAX_BOUND_SAMPLES:.0e} samples over the "
+                    f"path's {scenario.path.length:.6g} m, i.e. ds >= {scenario.path.length / MAX_BOUND_SAMPLES:.3g} m, "
+                    f"found {ds!r}", err=True)
+        return EXIT_INVALID
     from .lower_bound import lower_bound
 
     lb = lower_bound(scenario.robot, scenario.path, scenario.heading, ds)
     if as_json:
-        print(json.dumps({"name": scenario.name, **lb.to_dict()}))
+        console.say(json.dumps({"name": scenario.name, **lb.to_dict()}))
     else:
-        print(f"{scenario.name}: T* = {lb.time:.6f} s over {lb.length:.6f} m (min v* = "
-              f"{lb.min_speed:.6g} m/s, junction stops {lb.junction_time:.3f} s, ds = {ds:g} m)")
+        console.say(f"{scenario.name}: T* = {lb.time:.6f} s over {lb.length:.6f} m (min v* = "
+                    f"{lb.min_speed:.6g} m/s, junction stops {lb.junction_time:.3f} s, ds = {ds:g} m)")
     return EXIT_OK
 
 
