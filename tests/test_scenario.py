@@ -808,11 +808,11 @@ def test_round_trip_awkward_values():
     d["name"] = 'a "quoted"\\ name\twith\nnewline, ünïcode \x01'
     d["robot"]["max_drive_speed"] = 0.1 + 0.2
     d["robot"]["wheel_radius"] = 1e-05
-    d["robot"]["max_steer_rate"] = 1.2345678901234567e300
+    d["robot"]["max_steer_rate"] = 999.99999999999989  # the largest float below the range's 1000
     d["robot"]["wheel_reversal"] = False
     d["robot"]["wheels"][0] = [-0.0, 1e-300]
     d["heading"] = {"type": "linear", "from": -0.0, "to": 1 / 3}
-    d["start"] = {"pose": [1e20, -5e-324, math.pi]}
+    d["start"] = {"pose": [1e6, -5e-324, math.pi]}
     d["sim"] = {"dt": 0.001, "t_max": 7}
     s = scenario_from_dict(d)
     again = parse_scenario(s.to_toml())

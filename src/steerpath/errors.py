@@ -55,6 +55,7 @@ class InvalidParameter(ValueError):
 # -- describing values --------------------------------------------------------------
 
 _MAX_ITEMS = 8  # longer arrays are shortened in messages
+_MAX_DEPTH = 4  # arrays nested deeper are shown as [...]
 
 
 def describe(value: object) -> str:
@@ -74,7 +75,7 @@ def _quote(text: str) -> str:
     return json.dumps(text, ensure_ascii=False)
 
 
-def _plain(value: object) -> str:
+def _plain(value: object, depth: int = 0) -> str:
     if isinstance(value, str):
         return _quote(value)
     if isinstance(value, (bool, np.bool_)):
@@ -90,8 +91,10 @@ def _plain(value: object) -> str:
     if isinstance(value, np.ndarray) and value.ndim == 0:
         return f"{_plain(value.item())} (a 0-d array)"
     if isinstance(value, (list, tuple, np.ndarray)):
+        if depth >= _MAX_DEPTH:
+            return "[...]"
         items = list(value)
-        shown = [_plain(v) for v in items[:_MAX_ITEMS]]
+        shown = [_plain(v, depth + 1) for v in items[:_MAX_ITEMS]]
         if len(items) > _MAX_ITEMS:
             shown.append(f"... ({len(items)} items)")
         return "[" + ", ".join(shown) + "]"

@@ -18,6 +18,7 @@ controller on a real robot. All default to off.
 
 from __future__ import annotations
 
+import bisect
 import math
 import random
 from dataclasses import dataclass
@@ -104,6 +105,8 @@ class FaultInjector:
         self.dt = dt
         self._rng = random.Random(faults.seed)
         self._next_jump = 0
+        self._dropouts = _union(faults.invalid_poses)
+        self._dropout_starts = [a for a, _ in self._dropouts]
 
     def period(self) -> float:
         """The next control period [s]: dt, or drawn uniformly from [dt_min, dt_max]."""
@@ -122,11 +125,23 @@ class FaultInjector:
     def measure(self, pose: Pose2d, t: float) -> Pose2d:
         """The pose the controller sees at time ``t``."""
         f = self.faults
-        for a, b in f.invalid_poses:
-            if a <= t < b:
-                return Pose2d(math.nan, math.nan, math.nan)
+        k = bisect.bisect_right(self._dropout_starts, t) - 1  # the last span starting at or before t
+        if k >= 0 and t < self._dropouts[k][1]:
+            return Pose2d(math.nan, math.nan, math.nan)
         if f.position_noise == 0.0 and f.heading_noise == 0.0:
             return pose
         g = self._rng.gauss
         return Pose2d(pose.x + g(0.0, f.position_noise), pose.y + g(0.0, f.position_noise),
                       pose.theta + g(0.0, f.heading_noise))
+
+
+def _union(spans) -> list[tuple[float, float]]:
+    """The half-open spans [a, b) merged into disjoint ones, in time order (empty ones
+    dropped): a time lies in one of ``spans`` exactly when it lies in one of these."""
+    merged: list[list[float]] = []
+    for a, b in sorted(s for s in spans if s[0] < s[1]):
+        if merged and a <= merged[-1][1]:
+            merged[-1][1] = max(merged[-1][1], b)
+        else:
+            merged.append([a, b])
+    return [(a, b) for a, b in merged]

@@ -144,6 +144,12 @@ def fit_layout(fig: "Figure") -> None:
         ax.set_position([left / width, y0 / height, (right - left) / width, hh / height])
 
 
+def _name(result: "SimulationResult") -> str:
+    """The run's name for a title: a ``$`` is shown as it is (matplotlib would start a
+    formula at a pair of them)."""
+    return result.name.replace("$", r"\$")
+
+
 def _axes(ax: "Axes | None") -> "Axes":
     return new_figure()[1][0] if ax is None else ax
 
@@ -328,7 +334,7 @@ def plot_footprint(result: "SimulationResult", ax: "Axes | None" = None) -> "Axe
     ax.autoscale_view()
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"{result.name}: footprint")
+    ax.set_title(f"{_name(result)}: footprint")
     ax.grid(True, alpha=0.3)
     handles, _ = ax.get_legend_handles_labels()
     handles.insert(robot.n_wheels + 2, outline_handle)
@@ -346,7 +352,7 @@ def plot_steer_angles(result: "SimulationResult", ax: "Axes | None" = None) -> "
     _wheel_series(result, ax, "phi")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("steering angle [rad]")
-    ax.set_title(f"{result.name}: steering angles")
+    ax.set_title(f"{_name(result)}: steering angles")
     ax.grid(True, alpha=0.3)
     _legend(ax)
     return ax
@@ -363,7 +369,7 @@ def plot_steer_rates(result: "SimulationResult", ax: "Axes | None" = None) -> "A
     _bound_lines(ax, result.robot.max_steer_rate, f"bound ±{result.robot.max_steer_rate:g} rad/s")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("steering rate [rad/s]")
-    ax.set_title(f"{result.name}: steering rates")
+    ax.set_title(f"{_name(result)}: steering rates")
     ax.grid(True, alpha=0.3)
     _legend(ax)
     return ax
@@ -394,7 +400,7 @@ def plot_drive_speeds(result: "SimulationResult", ax: "Axes | None" = None) -> "
     sec.set_ylabel(f"drive motor speed [rad/s], r = {radius:g} m")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("wheel speed [m/s]")
-    ax.set_title(f"{result.name}: drive speeds")
+    ax.set_title(f"{_name(result)}: drive speeds")
     ax.grid(True, alpha=0.3)
     if own:  # a figure legend clears the right-hand axis' label under constrained layout
         handles, labels = ax.get_legend_handles_labels()
@@ -441,7 +447,7 @@ def plot_speed(result: "SimulationResult", ax: "Axes | None" = None,
     ax.set_ylim(lo - (pad if lo < 0 else 0.0), hi + pad)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("base speed v [m/s]")
-    ax.set_title(f"{result.name}: base speed")
+    ax.set_title(f"{_name(result)}: base speed")
     ax.grid(True, alpha=0.3)
     _legend(ax)
     return ax
@@ -466,7 +472,7 @@ def plot_speed_profile(result: "SimulationResult", ax: "Axes | None" = None) -> 
     ax.set_ylim(0.0, 1.08 * max(float(np.max(lb.speed)), float(np.max(v)) if len(v) else 0.0, 1e-9))
     ax.set_xlabel("path parameter s [m]")
     ax.set_ylabel("base speed [m/s]")
-    ax.set_title(f"{result.name}: speed along the path")
+    ax.set_title(f"{_name(result)}: speed along the path")
     ax.grid(True, alpha=0.3)
     _legend(ax)
     return ax
@@ -490,7 +496,7 @@ def _figure(result: "SimulationResult", name: str) -> "Figure":
         plot(result, ax)
     if title is not None:  # one title above the panels, the shared x label below them
         axes[0].set_xlabel("")
-        axes[0].set_title(title.format(result.name))
+        axes[0].set_title(title.format(_name(result)))
         for ax in axes[1:]:
             ax.set_title("")
     fit_layout(fig)
@@ -538,23 +544,6 @@ def write_figures(result: "SimulationResult", out_dir, names: Sequence[str] | No
     return paths
 
 
-def preload() -> None:
-    """Import the parts of matplotlib the figures use and load the font, so that a later
-    :func:`write_figures` (e.g. in a process forked from this one) starts drawing at once."""
-    import importlib
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    importlib.import_module("matplotlib.collections")
-    fig = Figure(figsize=(1.0, 1.0), dpi=DPI)
-    FigureCanvasAgg(fig)
-    ax = fig.subplots()
-    ax.set_title("warm-up")
-    ax.legend(handles=ax.plot([0.0, 1.0], [0.0, 1.0], label="x")[0:1], fontsize="small")
-    fig.canvas.draw()
-
-
 __all__ = ["FIGURE_NAMES", "decimate_indices", "fit_layout", "make_figures", "mode_intervals", "new_figure",
            "outline_times", "plot_drive_speeds", "plot_footprint", "plot_speed", "plot_speed_profile", "plot_steer_angles",
-           "plot_steer_rates", "preload", "save_png", "shade_stops", "write_figures"]
+           "plot_steer_rates", "save_png", "shade_stops", "write_figures"]

@@ -42,13 +42,16 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 import re
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 from typing import Any, Callable
 
-from .errors import POINT, InvalidParameter, check_number, check_numbers, check_point, describe
+from . import ranges
+from .errors import POINT, InvalidParameter, check_number, check_numbers, check_point, check_points, describe
 from .faults import Faults
 from .follower import Gains
 from .geometry import Pose2d, wrap_angle
@@ -59,6 +62,9 @@ from .robot import Robot
 
 #: largest gap [m] (and tangent mismatch [rad]) accepted between consecutive segments
 CONTINUITY_TOLERANCE = 1e-9
+
+#: largest scenario file [bytes] read
+MAX_FILE_BYTES = 1 << 20
 
 _MISSING = object()
 _MISSING_TEXT = "no value (required key missing)"
@@ -81,6 +87,8 @@ _SIM_DEFAULTS = {"dt": 0.01, "t_max": 600.0}
 _FAULT_KEYS = ("position_noise", "heading_noise", "actuator_lag", "dt_min", "dt_max",
                "pose_jumps", "invalid_poses", "seed")
 _POSE = "[x, y, theta] (three finite numbers)"
+_POINT_RANGES = (ranges.COORDINATE, ranges.COORDINATE)
+_POINT_IN_RANGE = f"a pair of numbers [x, y] in {ranges.COORDINATE.bounds}"
 
 
 # -- errors -------------------------------------------------------------------
@@ -151,6 +159,24 @@ class _Context:
                                     message=f"unknown key ({hint})")
         return value
 
+    def limit(self, value: object, key: str, rng: ranges.Range) -> None:
+        """Refuse ``value`` (at the key path ``key``) outside ``rng`` (see ranges.Range)."""
+        try:
+            rng.check(value, key)
+        except InvalidParameter as err:
+            raise self.wrap(err, None) from None
+
+    def limit_items(self, value: object, key: str, rngs: tuple[ranges.Range, ...], expected: str) -> None:
+        """Refuse the array ``value`` with an item outside its range (ranges.check_items)."""
+        try:
+            ranges.check_items(value, key, rngs, expected)
+        except InvalidParameter as err:
+            raise self.wrap(err, None) from None
+
+    def limit_point(self, value: object, key: str) -> None:
+        """Refuse a point [x, y] with a coordinate outside ranges.COORDINATE."""
+        self.limit_items(value, key, _POINT_RANGES, _POINT_IN_RANGE)
+
     def require(self, table: dict, key: str, path: str, expected: str) -> Any:
         """``table[key]``, refused as missing when absent."""
         if key not in table:
@@ -161,22 +187,59 @@ class _Context:
 # -- parsing ------------------------------------------------------------------
 
 def load_scenario(path) -> Scenario:
-    """Read and validate the scenario file at ``path``; ``name`` defaults to the file stem."""
+    """Read and validate the scenario file at ``path``; ``name`` defaults to the file stem.
+    Only a regular file of at most :data:`MAX_FILE_BYTES` is read (a FIFO or a device is
+    refused without waiting on it)."""
     source = str(path)
-    try:
-        raw = FilePath(path).read_bytes()
-    except FileNotFoundError:
-        raise ScenarioError(source, "", message="no such file") from None
-    except IsADirectoryError:
-        raise ScenarioError(source, "", message="is a directory, not a scenario file") from None
-    except OSError as exc:
-        raise ScenarioError(source, "", message=f"cannot read ({exc.strerror or exc})") from None
+    raw = _read_file(path, source)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = raw[:exc.start].count(b"\n") + 1
         raise ScenarioError(source, f"line {line}", message="not UTF-8 text") from None
     return parse_scenario(text, source, default_name=FilePath(path).stem)
+
+
+_FILE_KINDS = ((stat.S_ISDIR, "is a directory, not a scenario file"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+               (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+               (stat.S_ISSOCK, "a socket"))
+
+
+def _read_file(path, source: str) -> bytes:
+    """The bytes of the regular file at ``path``, refused (ScenarioError) when it is
+    missing, unreadable, not a regular file or larger than MAX_FILE_BYTES."""
+    def refuse(message: str) -> ScenarioError:
+        return ScenarioError(source, "", message=message)
+
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
+    except FileNotFoundError:
+        raise refuse("no such file") from None
+    except IsADirectoryError:
+        raise refuse("is a directory, not a scenario file") from None
+    except OSError as exc:
+        raise refuse(f"cannot read ({exc.strerror or exc})") from None
+    except ValueError as exc:  # an embedded NUL character
+        raise refuse(f"not a usable file name ({exc})") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        for kind, what in _FILE_KINDS:
+            if kind(mode):
+                raise refuse(what if kind is stat.S_ISDIR else f"not a regular file ({what})")
+        chunks, size = [], 0
+        while size <= MAX_FILE_BYTES:
+            chunk = os.read(fd, MAX_FILE_BYTES + 1 - size)
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exc:
+        raise refuse(f"cannot read ({exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+    if size > MAX_FILE_BYTES:
+        raise refuse(f"too large (a scenario file has at most {MAX_FILE_BYTES} bytes)")
+    return b"".join(chunks)
 
 
 def parse_scenario(text: str, source: str = "<string>", *, default_name: str = "scenario") -> Scenario:
@@ -192,6 +255,10 @@ def parse_scenario(text: str, source: str = "<string>", *, default_name: str = "
         else:
             line, detail = max(len(text.splitlines()), 1), msg
         raise ScenarioError(source, f"line {line}", message=detail) from None
+    except RecursionError:
+        raise ScenarioError(source, "", message="arrays or inline tables nested too deeply") from None
+    except ValueError:  # the only other error tomllib raises: an integer of over 4300 digits
+        raise ScenarioError(source, "", message="an integer too long to read (more than 4300 digits)") from None
     return scenario_from_dict(data, source, default_name=default_name)
 
 
@@ -203,6 +270,9 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
     name = data.get("name", default_name)
     if not isinstance(name, str):
         raise ctx.error("name", "a string", name)
+    if len(name) > ranges.MAX_NAME_LENGTH:
+        raise ctx.error("name", f"a string of at most {ranges.MAX_NAME_LENGTH} characters",
+                        f"one of {len(name)} characters")
 
     robot, robot_spec = _robot(ctx, ctx.require(data, "robot", "robot", "a table [robot]"))
     path, path_spec = _path(ctx, ctx.require(data, "path", "path", "one or more [[path]] tables"))
@@ -212,35 +282,63 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
     start = None
     if "start" in data:
         t = ctx.table(data["start"], "start", ("pose",), "[start]")
-        pose = ctx.build("start", lambda: check_numbers(ctx.require(t, "pose", "start.pose", _POSE),
-                                                        "pose", 3, _POSE))
+        raw = ctx.require(t, "pose", "start.pose", _POSE)
+        ctx.limit_items(raw, "start.pose", (ranges.COORDINATE, ranges.COORDINATE, ranges.ANGLE),
+                        f"[x, y, theta] with x, y in {ranges.COORDINATE.bounds} and theta in {ranges.ANGLE.bounds}")
+        pose = ctx.build("start", lambda: check_numbers(raw, "pose", 3, _POSE))
         start = Pose2d(*pose)
         spec["start"] = {"pose": pose}
 
     t = ctx.table(data.get("controller", {}), "controller", tuple(_CONTROLLER_DEFAULTS), "[controller]")
     k = {key: t.get(key, d) for key, d in _CONTROLLER_DEFAULTS.items()}
+    for key, rng in (("k1", ranges.GAIN), ("k3", ranges.GAIN), ("epsilon", ranges.BOUNDARY_LAYER)):
+        ctx.limit(k[key], f"controller.{key}", rng)
     gains = ctx.build("controller", lambda: Gains(along_track=k["k1"], approach_sine=k["k2"],
                                                   heading=k["k3"], boundary_layer=k["epsilon"]))
     spec["controller"] = {"k1": gains.along_track, "k2": gains.approach_sine, "k3": gains.heading,
                           "epsilon": gains.boundary_layer}
 
     t = ctx.table(data.get("sim", {}), "sim", tuple(_SIM_DEFAULTS), "[sim]")
+    for key, rng in (("dt", ranges.PERIOD), ("t_max", ranges.T_MAX)):
+        ctx.limit(t.get(key, _SIM_DEFAULTS[key]), f"sim.{key}", rng)
     dt, t_max = (ctx.build("sim", lambda key=key, d=d: check_number(t.get(key, d), key, "> 0"))
                  for key, d in _SIM_DEFAULTS.items())
+    _limit_steps(ctx, t_max, dt, "sim.dt")
     spec["sim"] = {"dt": dt, "t_max": t_max}
 
     faults = None
     if "faults" in data:
         faults, spec["faults"] = _faults(ctx, data["faults"])
+        if faults.dt_min is not None:
+            _limit_steps(ctx, t_max, faults.dt_min, "faults.dt_min")
 
     return Scenario(name, robot, path, heading, gains, start, dt, t_max, spec, faults)
+
+
+def _limit_steps(ctx: _Context, t_max: float, dt: float, key: str) -> None:
+    """Refuse a run of more than ranges.MAX_STEPS control periods of ``dt`` (``key``)."""
+    if t_max / dt > ranges.MAX_STEPS:
+        raise ScenarioError(ctx.source, "sim.t_max", f"at most {ranges.MAX_STEPS:.0e} control periods "
+                            f"(t_max <= {ranges.MAX_STEPS * dt:g} s at {key} = {dt!r} s)",
+                            f"{t_max!r} ({t_max / dt:.3g} periods)")
+
+
+_WHEEL_IN_RANGE = f"a pair of numbers [x, y] in {ranges.WHEEL_COORDINATE.bounds}"
 
 
 def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
     t = ctx.table(value, "robot", _ROBOT_KEYS, "[robot]")
     args = {"wheels": ctx.require(t, "wheels", "robot.wheels", "an array of [x, y] pairs")}
-    for key in ("wheel_radius", "max_drive_speed", "max_steer_rate"):
+    if isinstance(args["wheels"], list):
+        if len(args["wheels"]) > ranges.MAX_WHEELS:
+            raise ctx.error("robot.wheels", f"at most {ranges.MAX_WHEELS} wheels", f"{len(args['wheels'])} wheels")
+        for i, w in enumerate(args["wheels"]):
+            ctx.limit_items(w, f"robot.wheels[{i}]", (ranges.WHEEL_COORDINATE,) * 2, _WHEEL_IN_RANGE)
+    limits = {"wheel_radius": ranges.WHEEL_RADIUS, "max_drive_speed": ranges.DRIVE_SPEED,
+              "max_steer_rate": ranges.STEER_RATE}
+    for key, rng in limits.items():
         args[key] = ctx.require(t, key, f"robot.{key}", "a finite number > 0")
+        ctx.limit(args[key], f"robot.{key}", rng)
     robot = ctx.build("robot", lambda: Robot(wheel_reversal=t.get("wheel_reversal", True), **args))
     spec = {"wheels": [list(w) for w in robot.wheels], "wheel_radius": robot.wheel_radius,
             "max_drive_speed": robot.max_drive_speed, "max_steer_rate": robot.max_steer_rate,
@@ -281,6 +379,8 @@ def _path(ctx: _Context, value: object) -> tuple[Path, list[dict]]:
         path = Path(segments, CONTINUITY_TOLERANCE)
     except InvalidParameter as err:
         raise ctx.wrap(rename(err), "path") from None
+    if path.length > ranges.MAX_PATH_LENGTH:
+        raise ctx.error("path", f"a path of at most {ranges.MAX_PATH_LENGTH:g} m", f"one of {path.length:.6g} m")
     return path, specs
 
 
@@ -289,11 +389,13 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
     their errors are re-raised under ``key`` with their parameter names as file keys."""
     rename = {"start": "from", "end": "to"}
     if kind == "bezier":
-        points = ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs")
+        points = _bezier_points(ctx, ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs"), key)
         seg = ctx.build(key, lambda: Bezier(points), rename)
         return seg, {"type": "bezier", "points": [list(p) for p in seg.points]}
 
     start: object = [0.0, 0.0]
+    ctx.limit_point(item.get("from"), f"{key}.from")
+    ctx.limit_point(item.get("to"), f"{key}.to")
     if prev is None:
         start = item.get("from", start)
     else:
@@ -316,6 +418,9 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
     # arc
     radius = ctx.require(item, "radius", f"{key}.radius", "a finite number > 0")
     angle = ctx.require(item, "angle", f"{key}.angle", "a finite number != 0")
+    ctx.limit(radius, f"{key}.radius", ranges.ARC_RADIUS)
+    ctx.limit(angle, f"{key}.angle", ranges.ARC_ANGLE)
+    ctx.limit(item.get("direction"), f"{key}.direction", ranges.ANGLE)
     if prev is None:
         direction = item.get("direction", 0.0)
     else:
@@ -335,6 +440,22 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
     return seg, spec
 
 
+def _bezier_points(ctx: _Context, value: object, key: str) -> list[tuple[float, float]]:
+    """A Bezier's control points, refused beyond the ranges: at most
+    ranges.MAX_BEZIER_POINTS, coordinates in ranges.COORDINATE, each within
+    ranges.MAX_BEZIER_EXTENT of the first."""
+    points = ctx.build(key, lambda: check_points(value, "points"))
+    if len(points) > ranges.MAX_BEZIER_POINTS:
+        raise ctx.error(f"{key}.points", f"at most {ranges.MAX_BEZIER_POINTS} control points (degree "
+                        f"{ranges.MAX_BEZIER_POINTS - 1}; split the curve)", f"{len(points)} points")
+    for i, p in enumerate(points):
+        ctx.limit_point(list(p), f"{key}.points[{i}]")
+        if math.hypot(p[0] - points[0][0], p[1] - points[0][1]) > ranges.MAX_BEZIER_EXTENT:
+            raise ctx.error(f"{key}.points[{i}]", f"a control point within {ranges.MAX_BEZIER_EXTENT:g} m "
+                            "of the first (split the curve)", list(p))
+    return points
+
+
 def _heading(ctx: _Context, value: object, path: Path) -> tuple[HeadingProfile, dict]:
     if not isinstance(value, dict):
         raise ctx.error("heading", "a table [heading]", value)
@@ -342,6 +463,8 @@ def _heading(ctx: _Context, value: object, path: Path) -> tuple[HeadingProfile, 
     if not isinstance(kind, str) or kind not in _HEADING_KEYS:
         raise ctx.error("heading.type", 'one of "constant", "linear", "smoothstep", "tangent"', kind)
     ctx.table(value, "heading", _HEADING_KEYS[kind], f"[heading] of type {kind}")
+    for key in _HEADING_KEYS[kind][1:]:
+        ctx.limit(value.get(key), f"heading.{key}", ranges.ANGLE)
     rename = {"start": "from", "end": "to"}
     if kind == "constant":
         v = ctx.require(value, "value", "heading.value", "a finite number")
@@ -361,6 +484,7 @@ def _faults(ctx: _Context, value: object) -> tuple[Faults, dict]:
     """The optional [faults] table -> Faults and its spec (defaults filled in; dt_min and
     dt_max only when given)."""
     t = ctx.table(value, "faults", _FAULT_KEYS, "[faults]")
+    _limit_faults(ctx, t)
     faults = ctx.build("faults", lambda: Faults(**t))
     spec: dict[str, Any] = {"position_noise": faults.position_noise, "heading_noise": faults.heading_noise,
                             "actuator_lag": faults.actuator_lag}
@@ -370,6 +494,28 @@ def _faults(ctx: _Context, value: object) -> tuple[Faults, dict]:
     spec["invalid_poses"] = [[float(v) for v in span] for span in faults.invalid_poses]
     spec["seed"] = faults.seed
     return faults, spec
+
+
+_FAULT_RANGES = {"position_noise": ranges.POSITION_NOISE, "heading_noise": ranges.HEADING_NOISE,
+                 "actuator_lag": ranges.ACTUATOR_LAG, "dt_min": ranges.PERIOD, "dt_max": ranges.PERIOD}
+_JUMP_RANGES = (ranges.EVENT_TIME, ranges.COORDINATE, ranges.COORDINATE, ranges.ANGLE)
+_JUMP_IN_RANGE = (f"[t, dx, dy, dtheta] with t in {ranges.EVENT_TIME.bounds}, dx, dy in "
+                  f"{ranges.COORDINATE.bounds} and dtheta in {ranges.ANGLE.bounds}")
+_SPAN_IN_RANGE = f"[t_start, t_end] in {ranges.EVENT_TIME.bounds}"
+
+
+def _limit_faults(ctx: _Context, t: dict) -> None:
+    """Refuse the [faults] values beyond the ranges (the Faults constructor checks the rest)."""
+    for key, rng in _FAULT_RANGES.items():
+        ctx.limit(t.get(key), f"faults.{key}", rng)
+    for key, rngs, expected in (("pose_jumps", _JUMP_RANGES, _JUMP_IN_RANGE),
+                                ("invalid_poses", (ranges.EVENT_TIME,) * 2, _SPAN_IN_RANGE)):
+        items = t.get(key)
+        for i, item in enumerate(items if isinstance(items, list) else ()):
+            ctx.limit_items(item, f"faults.{key}[{i}]", rngs, expected)
+    seed, (lo, hi) = t.get("seed"), ranges.SEED_RANGE
+    if isinstance(seed, int) and not isinstance(seed, bool) and not lo <= seed <= hi:
+        raise ctx.error("faults.seed", "an integer in [-2**63, 2**63 - 1] (a TOML integer)", seed)
 
 
 # -- the scenario ---------------------------------------------------------------

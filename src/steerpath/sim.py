@@ -19,8 +19,15 @@ from .paths import Path
 from .plant import KinematicPlant, PlantState
 from .robot import Robot
 
-#: grid spacing [m] of the lower bound T* reported with every run
+#: grid spacing [m] of the lower bound T* reported with every run (on paths up to 200 m)
 LOWER_BOUND_DS = 1e-3
+#: most samples of that T*: on a longer path its grid is length / MAX_LOWER_BOUND_SAMPLES
+MAX_LOWER_BOUND_SAMPLES = 200_000
+
+
+def lower_bound_ds(length: float) -> float:
+    """Grid spacing [m] of the T* reported with a run on a path of ``length`` [m]."""
+    return max(LOWER_BOUND_DS, length / MAX_LOWER_BOUND_SAMPLES)
 
 #: log.csv columns before the per-wheel ones
 BASE_COLUMNS = ("t", "x", "y", "theta", "s", "v", "omega", "xe", "ye", "theta_e", "psi_e")
@@ -205,10 +212,10 @@ class SimulationResult:
     @functools.cached_property
     def lower_bound(self):
         """The zero-error minimum time T* for this path (:mod:`steerpath.lower_bound`,
-        grid spacing LOWER_BOUND_DS)."""
+        grid spacing :func:`lower_bound_ds`)."""
         from .lower_bound import lower_bound
 
-        return lower_bound(self.robot, self.path, self.heading, LOWER_BOUND_DS)
+        return lower_bound(self.robot, self.path, self.heading, lower_bound_ds(self.path.length))
 
     @property
     def traversal_time(self) -> float:
@@ -242,7 +249,7 @@ class SimulationResult:
             "final_heading_error": float(abs(wrap_angle(theta_d - theta))),
             "final_s": float(self.data[-1, 4]),
             "lower_bound_time": self.lower_bound.time,
-            "lower_bound_ds": LOWER_BOUND_DS,
+            "lower_bound_ds": lower_bound_ds(self.path.length),
             "wheel_reversal": r.wheel_reversal,
             "reorientation_time": st["reorientation_time"],
             "spot_turn_time": st["spot_turn_time"],
