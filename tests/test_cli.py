@@ -1,4 +1,4 @@
-"""The command line as INTERFACE.md fixes it: outputs, exit statuses, error messages."""
+"""The command line as docs/cli.md describes it: outputs, exit statuses, error messages."""
 
 from __future__ import annotations
 
@@ -122,7 +122,7 @@ def test_bound_command(tmp_path):
     assert proc.returncode == 0
     data = json.loads(proc.stdout)
     sc = load_scenario(EXAMPLES / "singular_pass.toml")
-    expected = 15.268827 if sc.robot.wheel_reversal else 21.549813  # REFERENCE_VALUES.md
+    expected = 15.268827 if sc.robot.wheel_reversal else 21.549813  # docs/controller.md, Reference values
     assert data["lower_bound_time"] == pytest.approx(expected, rel=1e-6)
     assert data["length"] == pytest.approx(math.pi / 2)
     assert data["min_speed"] > 0

@@ -1,4 +1,4 @@
-"""The controller's closed forms (MATH.md sec. 1-9) against finite differences along a
+"""The controller's closed forms (docs/controller.md: error signals, control laws, wheels, speed selection) against finite differences along a
 continuous-time trajectory with tracking errors and a varying base speed.
 
 The test integrates its own kinematic model with RK4,
@@ -255,7 +255,7 @@ def test_steering_rate_12b(traj):
     np.testing.assert_allclose(vi2, (v * interior(traj.drive)) ** 2, rtol=1e-12)
     general = (ln * (om_dot * v - vd * om) * np.cos(eta) + v * (om_v - om) * (v + ln * om * np.sin(eta))) / vi2
     assert np.all(np.max(np.abs(rate - general), axis=0) < 1e-7 * scale)
-    # the other orientation of eta (from v_hat to l_i) breaks (9a): MATH.md sec. 8
+    # the other orientation of eta (from v_hat to l_i) breaks |v_i| (docs/controller.md, Wheels)
     wrong = v**2 + om**2 * ln**2 - 2 * v * om * ln * np.sin(eta)
     assert np.max(np.abs(np.sqrt(wrong) - v * interior(traj.drive))) > 0.1 * np.max(v * interior(traj.drive))
 

@@ -79,7 +79,7 @@ def test_pose_measured_bounds_hold(offset_run, zero_error_run):
 
 def test_look_ahead_removes_the_zero_order_hold_overshoot():
     """With a plain zero-order hold (no look-ahead, no catch-up) the start-of-period speed
-    choice overshoots the steering bound by O(dt) (MATH.md 12: about 0.3 % at 10 ms); with
+    choice overshoots the steering bound by O(dt) (docs/controller.md, Discretisation: 0.2-0.4 % at 10 ms); with
     them the overshoot is O(dt^2)."""
     path, heading = bezier_spin()
     robot = imoro()
@@ -204,7 +204,7 @@ def test_demo_offset_converges(offset_run):
 
 
 def test_zero_error_time_near_lower_bound(zero_error_run):
-    # REFERENCE_VALUES.md: T* = 104.080264 s for bezier_spin (independent computation)
+    # docs/controller.md, Reference values: T* = 104.080264 s for bezier_spin (independent computation)
     assert zero_error_run.traversal_time == pytest.approx(104.080264, rel=2e-3)
 
 

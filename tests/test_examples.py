@@ -46,7 +46,7 @@ def test_example_runs_to_the_end_within_bounds(stem):
     assert r.column("s")[-1] == pytest.approx(s.path.length, abs=1e-12)
 
 
-# reference traversal times (REFERENCE_VALUES.md: zero-error minimum times; the closed loop
+# reference traversal times (docs/controller.md, Reference values: zero-error minimum times; the closed loop
 # from the path start is within a few dt of them)
 @pytest.mark.parametrize("stem,t_star", [("bezier_spin", 104.080264), ("singular_pass", 15.268827),
                                          ("straight_crab", 40.0)])

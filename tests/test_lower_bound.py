@@ -31,7 +31,7 @@ def straight_crab(reversal):
     return Robot(IMORO, 0.105, 0.05, 0.4, reversal), path, ConstantHeading(1.0)
 
 
-# REFERENCE_VALUES.md: computed independently by dense sampling, an analytic integral and toppra
+# docs/controller.md, Reference values: computed independently by dense sampling, an analytic integral and toppra
 REFERENCE = [(bezier_spin, False, 104.080264), (bezier_spin, True, 104.080264),
              (singular_pass, False, 21.549813), (singular_pass, True, 15.268827),
              (straight_crab, False, 40.0), (straight_crab, True, 40.0)]
@@ -63,7 +63,7 @@ def test_converges_under_refinement():
     args = bezier_spin(True)
     coarse, fine = lower_bound(*args, ds=1e-3).time, lower_bound(*args, ds=1e-4).time
     assert abs(coarse - fine) / fine < 1e-5
-    # an exact cusp without reversal converges like O(ds) (MATH.md 12)
+    # an exact cusp without reversal converges like O(ds) (docs/controller.md, The minimum time T*)
     args = singular_pass(False)
     coarse, fine = lower_bound(*args, ds=1e-3).time, lower_bound(*args, ds=1e-4).time
     assert abs(coarse - 21.549813) > abs(fine - 21.549813)

@@ -1,4 +1,4 @@
-"""Lyapunov function V = (xe^2 + ye^2 + theta_e^2) / 2 along closed loops (MATH.md sec. 4, 5).
+"""Lyapunov function V = (xe^2 + ye^2 + theta_e^2) / 2 along closed loops (docs/controller.md, Control laws).
 
 A continuous-time closed loop is integrated here with RK4 from the controller's laws
 (``control_terms``); the errors are recomputed from pose and path frame by the test.
@@ -111,7 +111,7 @@ def test_lyapunov_non_increasing_and_its_rate(case, seed):
 
 def test_printed_sign_of_4c_breaks_monotonicity():
     """psi_v = psi_t - sigma as printed: V rises and ye is pushed away from the path,
-    while the corrected law from the same start converges (MATH.md erratum (a))."""
+    while the corrected law from the same start converges (docs/controller.md, Control laws: the printed sign)."""
     path, heading = CASES["bezier"]
     for ye0 in (0.047, -0.03):
         z0 = start_state(path, heading, 0.0, 0.0, ye0, 0.0)

@@ -1,4 +1,4 @@
-"""Path geometry (MATH.md sec. 0, 12) against independent computations.
+"""Path geometry (docs/controller.md: notation, junctions) against independent computations.
 
 Bezier curves are re-evaluated here from their control points (de Casteljau),
 their arc length is integrated with scipy's adaptive quadrature and inverted with
@@ -95,7 +95,7 @@ def angle_diff(a, b):
 def test_reference_bezier_length():
     ref = ReferenceBezier(REFERENCE_POINTS)
     path = Path([Bezier(REFERENCE_POINTS)])
-    assert ref.length == pytest.approx(2.990563, abs=5e-7)  # REFERENCE_VALUES.md
+    assert ref.length == pytest.approx(2.990563, abs=5e-7)  # docs/controller.md, Reference values
     assert path.length == pytest.approx(ref.length, abs=1e-10)
 
 

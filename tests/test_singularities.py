@@ -1,7 +1,7 @@
 """Singular configurations: the instantaneous centre of rotation (ICR) exactly on, or close
 to, a steering axis, in closed loop.
 
-The main construction (MATH.md 12): a rectangular robot with every wheel at |l| = 0.5 m from
+The main construction (docs/controller.md, Singularities): a rectangular robot with every wheel at |l| = 0.5 m from
 Q, a straight line along +x of length pi/2 and a heading linear in s at 2 rad/m. The ICR is
 then 1/theta_d' = 0.5 m left of Q; in the body frame it sits at 0.5 (sin theta, cos theta), so
 it sweeps the circle through all four steering axes. Wheel (lx, ly) is exactly singular where
@@ -180,7 +180,7 @@ def test_lower_bound_counts_only_inner_cusps(case):
     t_flip, _ = analytic_tstar(W4, VMAX, WMAX, a, rate, LENGTH)
     assert bound_case(case, True) == pytest.approx(t_flip, rel=1e-7)
     extra = bound_case(case, False) - bound_case(case, True)
-    # the discrete bound misses O(ds / v*) ~ 1e-3 s per cusp (MATH.md 12)
+    # the discrete bound misses O(ds / v*) ~ 1e-3 s per cusp (docs/controller.md, The minimum time T*)
     assert extra == pytest.approx(inner * math.pi / WMAX, abs=2e-3 * inner + 1e-9)
     assert inner == (2 if case == "middle" else 1)
 

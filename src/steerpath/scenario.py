@@ -1,4 +1,4 @@
-"""Scenario files: TOML -> validated objects, and back (INTERFACE.md "Scenario file").
+"""Scenario files: TOML -> validated objects, and back (docs/scenario.md).
 
 A scenario names a robot, a path of one or more segments, a desired heading profile
 theta_d(s), an optional start pose, controller gains, simulation settings and optional
@@ -189,9 +189,11 @@ class _Context:
 def load_scenario(path) -> Scenario:
     """Read and validate the scenario file at ``path``; ``name`` defaults to the file stem.
     Only a regular file of at most :data:`MAX_FILE_BYTES` is read (a FIFO or a device is
-    refused without waiting on it)."""
+    refused without waiting on it), as UTF-8 (a leading byte order mark is skipped)."""
     source = str(path)
     raw = _read_file(path, source)
+    if raw.startswith(b"\xef\xbb\xbf"):  # a UTF-8 byte order mark, as some editors write
+        raw = raw[3:]
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -200,7 +202,7 @@ def load_scenario(path) -> Scenario:
     return parse_scenario(text, source, default_name=FilePath(path).stem)
 
 
-_FILE_KINDS = ((stat.S_ISDIR, "is a directory, not a scenario file"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+_FILE_KINDS = ((stat.S_ISDIR, "is a directory, not a scenario file"), (stat.S_ISFIFO, "a FIFO"),
                (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
                (stat.S_ISSOCK, "a socket"))
 
@@ -271,8 +273,8 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
     if not isinstance(name, str):
         raise ctx.error("name", "a string", name)
     if len(name) > ranges.MAX_NAME_LENGTH:
-        raise ctx.error("name", f"a string of at most {ranges.MAX_NAME_LENGTH} characters",
-                        f"one of {len(name)} characters")
+        raise ScenarioError(source, "name", f"a string of at most {ranges.MAX_NAME_LENGTH} characters",
+                            f"one of {len(name)} characters")
 
     robot, robot_spec = _robot(ctx, ctx.require(data, "robot", "robot", "a table [robot]"))
     path, path_spec = _path(ctx, ctx.require(data, "path", "path", "one or more [[path]] tables"))
@@ -331,7 +333,8 @@ def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
     args = {"wheels": ctx.require(t, "wheels", "robot.wheels", "an array of [x, y] pairs")}
     if isinstance(args["wheels"], list):
         if len(args["wheels"]) > ranges.MAX_WHEELS:
-            raise ctx.error("robot.wheels", f"at most {ranges.MAX_WHEELS} wheels", f"{len(args['wheels'])} wheels")
+            raise ScenarioError(ctx.source, "robot.wheels", f"at most {ranges.MAX_WHEELS} wheels",
+                                f"{len(args['wheels'])} wheels")
         for i, w in enumerate(args["wheels"]):
             ctx.limit_items(w, f"robot.wheels[{i}]", (ranges.WHEEL_COORDINATE,) * 2, _WHEEL_IN_RANGE)
     limits = {"wheel_radius": ranges.WHEEL_RADIUS, "max_drive_speed": ranges.DRIVE_SPEED,
@@ -380,7 +383,8 @@ def _path(ctx: _Context, value: object) -> tuple[Path, list[dict]]:
     except InvalidParameter as err:
         raise ctx.wrap(rename(err), "path") from None
     if path.length > ranges.MAX_PATH_LENGTH:
-        raise ctx.error("path", f"a path of at most {ranges.MAX_PATH_LENGTH:g} m", f"one of {path.length:.6g} m")
+        raise ScenarioError(ctx.source, "path", f"a path of at most {ranges.MAX_PATH_LENGTH:g} m",
+                            f"one of {path.length:.6g} m")
     return path, specs
 
 
@@ -446,8 +450,8 @@ def _bezier_points(ctx: _Context, value: object, key: str) -> list[tuple[float, 
     ranges.MAX_BEZIER_EXTENT of the first."""
     points = ctx.build(key, lambda: check_points(value, "points"))
     if len(points) > ranges.MAX_BEZIER_POINTS:
-        raise ctx.error(f"{key}.points", f"at most {ranges.MAX_BEZIER_POINTS} control points (degree "
-                        f"{ranges.MAX_BEZIER_POINTS - 1}; split the curve)", f"{len(points)} points")
+        raise ScenarioError(ctx.source, f"{key}.points", f"at most {ranges.MAX_BEZIER_POINTS} control points "
+                            f"(degree {ranges.MAX_BEZIER_POINTS - 1}; split the curve)", f"{len(points)} points")
     for i, p in enumerate(points):
         ctx.limit_point(list(p), f"{key}.points[{i}]")
         if math.hypot(p[0] - points[0][0], p[1] - points[0][1]) > ranges.MAX_BEZIER_EXTENT:
@@ -608,7 +612,7 @@ def _toml_table(header: str, table: dict) -> list[str]:
 
 
 def spec_to_toml(spec: dict) -> str:
-    """TOML text for a normalised scenario spec (the schema of INTERFACE.md)."""
+    """TOML text for a normalised scenario spec (the schema of docs/scenario.md)."""
     lines = [f"name = {_toml_value(spec['name'])}", ""]
     lines += _toml_table("[robot]", spec["robot"]) + [""]
     for seg in spec["path"]:

@@ -34,7 +34,7 @@ BASE_COLUMNS = ("t", "x", "y", "theta", "s", "v", "omega", "xe", "ye", "theta_e"
 
 
 def log_columns(n_wheels: int) -> list[str]:
-    """The log.csv header for ``n_wheels`` wheels (INTERFACE.md)."""
+    """The log.csv header for ``n_wheels`` wheels (docs/cli.md)."""
     cols = list(BASE_COLUMNS)
     for name in ("phi", "speed", "steer_rate"):
         cols += [f"{name}_{i + 1}" for i in range(n_wheels)]
@@ -228,7 +228,7 @@ class SimulationResult:
         return self.rows - 1
 
     def summary(self) -> dict:
-        """The summary.json content (INTERFACE.md), plus pose-measured bound ratios."""
+        """The summary.json content (docs/cli.md), with the pose-measured bound ratios."""
         r, st = self.robot, self.stats
         x, y, theta = self.data[-1, 1:4]
         end = self.path.frame(self.path.length)

@@ -1,0 +1,304 @@
+"""The command line as a process: closed and broken standard streams, signals (also while
+the scenario loads), no process left behind (SIGKILL included), scenario inputs that are
+not regular files, messages that stay one line, plain progress lines, and what `--help`
+and `--version` import."""
+
+from __future__ import annotations
+
+import importlib.metadata
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+LINUX = sys.platform.startswith("linux")
+CLI = [sys.executable, "-m", "steerpath.cli"]
+
+
+def short(tmp_path, t_max: float = 0.5) -> Path:
+    f = tmp_path / "short.toml"
+    f.write_text((ROOT / "examples" / "straight_crab.toml").read_text() + f"\n[sim]\nt_max = {t_max}\n")
+    return f
+
+
+def slow(tmp_path) -> Path:
+    """long_path.toml at a fifth of the drive speed: a run still going after many seconds."""
+    text = (ROOT / "benchmarks" / "scenarios" / "long_path.toml").read_text()
+    f = tmp_path / "slow.toml"
+    f.write_text(text.replace("max_drive_speed = 0.05", "max_drive_speed = 0.01").replace("t_max = 3000.0", "t_max = 9000.0"))
+    return f
+
+
+def shell(command: str, *args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    """``command`` run by sh with the arguments $1... and the CLI as "$0"."""
+    return subprocess.run(["sh", "-c", command, sys.executable, *args], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def no_traceback(text: str) -> None:
+    assert "Traceback" not in text and "Exception ignored" not in text, text
+
+
+# ------------------------------------------------------------------ closed and broken streams
+
+def test_closed_stdout(tmp_path):
+    """`>&-`: the run still writes its outputs and ends with its own status."""
+    out = tmp_path / "out"
+    proc = shell('"$0" -m steerpath.cli run "$1" --out "$2" --no-figures >&-', str(short(tmp_path)), str(out))
+    assert proc.returncode == 3, proc.stderr
+    no_traceback(proc.stderr)
+    assert {p.name for p in out.iterdir()} == {"log.csv", "summary.json", "scenario.toml"}
+    assert json.loads((out / "summary.json").read_text())["steps"] == 50
+
+
+def test_closed_stderr(tmp_path):
+    """`2>&-`: the same; a refusal still exits 2 (its message has nowhere to go)."""
+    out = tmp_path / "out"
+    proc = shell('"$0" -m steerpath.cli run "$1" --out "$2" 2>&-', str(short(tmp_path)), str(out))
+    assert proc.returncode == 3 and "t_max reached" in proc.stdout
+    assert (out / "speed.png").exists()
+    (tmp_path / "bad.toml").write_text("[robot\n")
+    proc = shell('"$0" -m steerpath.cli run "$1" --out "$2" 2>&-', str(tmp_path / "bad.toml"), str(out))
+    assert proc.returncode == 2 and proc.stdout == ""
+
+
+def test_both_closed(tmp_path):
+    proc = shell('"$0" -m steerpath.cli run "$1" --out "$2" --no-figures >&- 2>&-', str(short(tmp_path)),
+                 str(tmp_path / "out"))
+    assert proc.returncode == 3
+    assert (tmp_path / "out" / "summary.json").exists()
+
+
+def test_broken_pipe(tmp_path):
+    """`| head -c0`: stdout's reader is gone before the result line is written; the status
+    is the run's, with no BrokenPipeError."""
+    for argv, status in ((["run", str(short(tmp_path)), "--out", str(tmp_path / "out"), "--no-figures"], 3),
+                         (["bound", str(ROOT / "examples" / "singular_pass.toml"), "--ds", "1e-3"], 0),
+                         (["--help"], 0), (["--version"], 0)):
+        read, write = os.pipe()
+        os.close(read)  # the reader has gone: any write to stdout fails with EPIPE
+        try:
+            proc = subprocess.run(CLI + argv, stdout=write, stderr=subprocess.PIPE, text=True, timeout=120)
+        finally:
+            os.close(write)
+        assert proc.returncode == status, (argv, proc.stderr)
+        no_traceback(proc.stderr)
+
+
+def test_pipe_into_head(tmp_path):
+    proc = shell('"$0" -m steerpath.cli bound "$1" --ds 1e-3 | head -c 5',
+                 str(ROOT / "examples" / "singular_pass.toml"))
+    assert proc.stdout == "singu"
+    no_traceback(proc.stderr)
+
+
+# ------------------------------------------------------------------ signals
+
+def _children(pid: int) -> list[int]:
+    kids = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        kids += [int(k) for k in (task / "children").read_text().split()]
+    return kids
+
+
+def _in_session(sid: int) -> list[int]:
+    """Processes whose session id is ``sid`` (the fields after the command's closing ')')."""
+    found = []
+    for p in Path("/proc").iterdir():
+        if p.name.isdigit():
+            try:
+                fields = (p / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[3]) == sid and fields[0] != "Z":
+                found.append(int(p.name))
+    return found
+
+
+def _wait_for(predicate, timeout: float = 60.0) -> None:
+    deadline = time.time() + timeout
+    while not predicate():
+        if time.time() > deadline:
+            raise AssertionError("timed out")
+        time.sleep(0.05)
+
+
+@pytest.mark.skipif(not LINUX, reason="reads /proc")
+def test_no_helper_process_and_nothing_survives_sigkill(tmp_path):
+    """A run starts no other process, so a SIGKILL (or an OOM kill) leaves none behind."""
+    out = tmp_path / "out"
+    proc = subprocess.Popen(CLI + ["run", str(slow(tmp_path)), "--out", str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        _wait_for(lambda: list(out.glob(".steerpath-run-*/.log.csv.*.tmp")))
+        time.sleep(1.0)
+        assert proc.poll() is None and _children(proc.pid) == []
+    finally:
+        proc.kill()
+        proc.wait(30)
+    _wait_for(lambda: _in_session(proc.pid) == [], 10)
+    assert not (out / "log.csv").exists()  # an unfinished run is never mistaken for a finished one
+
+
+def _when_loading(tmp_path) -> Path:
+    """A scenario that takes seconds to load: five 1.5 km Bezier segments (their arc-length
+    tables take about a second each)."""
+    text = (ROOT / "examples" / "straight_crab.toml").read_text().split("[[path]]")[0]
+    x, segs = 0.0, []
+    for _ in range(5):
+        segs.append(f"[[path]]\ntype = \"bezier\"\npoints = [[{x}, 0.0], [{x + 333}, 400.0], [{x + 666}, -400.0], "
+                    f"[{x + 999}, 0.0]]\n")
+        x += 999
+    f = tmp_path / "slow_load.toml"
+    f.write_text(text + "".join(segs) + "[heading]\ntype = \"constant\"\nvalue = 0.0\n")
+    return f
+
+
+@pytest.mark.skipif(not LINUX, reason="reads /proc")
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
+def test_a_signal_while_loading(tmp_path, sig):
+    """Exit status 130 and one line, no traceback, nothing written (not 143 for SIGTERM)."""
+    out = tmp_path / "out"
+    proc = subprocess.Popen(CLI + ["run", str(_when_loading(tmp_path)), "--out", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    # numpy is imported after the handlers are in place, and before the scenario is loaded
+    _wait_for(lambda: "_multiarray_umath" in Path(f"/proc/{proc.pid}/maps").read_text())
+    time.sleep(0.3)
+    proc.send_signal(sig)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    no_traceback(stderr)
+    assert stderr.splitlines() == [f"steerpath: interrupted ({signal.Signals(sig).name}); nothing written"]
+    assert not out.exists()
+
+
+def test_sigint_ends_bound(tmp_path):
+    """`steerpath bound` on a long grid honours Ctrl-C at once."""
+    f = tmp_path / "long.toml"  # 10 km at 1e-4 m: 1e8 samples, the most accepted
+    f.write_text((ROOT / "examples" / "straight_crab.toml").read_text().replace("to = [2.0, 0.0]", "to = [10000.0, 0.0]"))
+    proc = subprocess.Popen(CLI + ["bound", str(f), "--ds", "1e-4"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    time.sleep(2.0)
+    assert proc.poll() is None
+    t0 = time.time()
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and time.time() - t0 < 10
+    no_traceback(stderr)
+    assert "interrupted (SIGINT)" in stderr
+
+
+def test_an_ignored_sighup_stays_ignored(tmp_path):
+    """Under nohup (SIGHUP ignored when the process starts) a hangup does not end the run;
+    a SIGTERM then does."""
+    out = tmp_path / "out"
+    proc = subprocess.Popen(CLI + ["run", str(slow(tmp_path)), "--out", str(out), "--no-figures"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_IGN))
+    _wait_for(lambda: list(out.glob(".steerpath-run-*/.log.csv.*.tmp")))
+    proc.send_signal(signal.SIGHUP)
+    time.sleep(1.0)
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert json.loads((out / "summary.json").read_text())["complete"] is False
+
+
+# ------------------------------------------------------------------ inputs
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs")
+def test_a_fifo_is_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "s.toml"
+    os.mkfifo(fifo)
+    proc = subprocess.run(CLI + ["run", str(fifo), "--out", str(tmp_path / "out")], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr == f"steerpath: error: {fifo}: not a regular file (a FIFO)\n"
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="no /dev/zero")
+def test_dev_zero_is_refused(tmp_path):
+    proc = subprocess.run(CLI + ["bound", "/dev/zero"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr == "steerpath: error: /dev/zero: not a regular file (a character device)\n"
+
+
+def test_a_huge_file_is_refused(tmp_path, capsys):
+    from steerpath.cli import main
+    from steerpath.scenario import MAX_FILE_BYTES
+
+    f = tmp_path / "big.toml"
+    f.write_bytes(b"# " + b"x" * MAX_FILE_BYTES + b"\n")
+    assert main(["run", str(f), "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err == f"steerpath: error: {f}: too large (a scenario file has at most {MAX_FILE_BYTES} bytes)\n"
+    f.write_bytes(b"# " + b"x" * (MAX_FILE_BYTES - 3) + b"\n")  # the largest file read: a comment
+    assert main(["run", str(f), "--out", str(tmp_path / "out")]) == 2
+    assert "robot: expected a table [robot], found no value" in capsys.readouterr().err
+
+
+def test_control_characters_cannot_forge_a_line(tmp_path, capsys):
+    """A key, a file name and a scenario name with a newline (and an escape sequence): each
+    message stays one line, the characters shown escaped."""
+    from steerpath.cli import main
+
+    f = tmp_path / "a\nsteerpath: error: forged.toml"
+    f.write_text('"x\\nsteerpath: error: forged\\u001b[2J" = 1\n')
+    assert main(["run", str(f), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "\x1b" not in err
+    assert "a\\nsteerpath: error: forged.toml: x\\nsteerpath: error: forged\\x1b[2J: unknown key" in err
+    g = short(tmp_path)
+    g.write_text(g.read_text().replace('name = "straight_crab"', 'name = "crab\\nsteerpath: error: forged"'))
+    assert main(["run", str(g), "--out", str(tmp_path / "out"), "--no-figures"]) == 3
+    out = capsys.readouterr().out
+    assert out.count("\n") == 1 and out.startswith("crab\\nsteerpath: error: forged: t_max reached")
+
+
+# ------------------------------------------------------------------ progress, --help, --version
+
+def test_progress_is_plain_lines_when_stderr_is_not_a_terminal(tmp_path):
+    """A run of a few seconds with stderr a pipe: whole progress lines, no carriage return."""
+    proc = subprocess.run(CLI + ["run", str(ROOT / "benchmarks" / "scenarios" / "long_path.toml"), "--out",
+                                 str(tmp_path / "out"), "--no-figures"], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "\r" not in proc.stderr
+    lines = proc.stderr.splitlines()
+    assert lines and all(line.startswith("steerpath: s = ") and line.endswith("%)") for line in lines)
+
+
+def test_progress_redraws_on_a_terminal():
+    import io
+
+    from steerpath.cli import _Progress
+
+    p = _Progress(io.StringIO(), tty=True)
+    p.start -= 2.0
+    p(1.0, 2.0)
+    p(1.5, 2.0)
+    p.close()
+    assert p.stream.getvalue().count("\r") == 2 and p.stream.getvalue().endswith("%)\n")
+    plain = _Progress(io.StringIO(), tty=False)
+    plain.start -= 2.0
+    plain(1.0, 2.0)
+    plain(1.5, 2.0)  # within PLAIN_EVERY of the first: not shown
+    plain.close()
+    assert plain.stream.getvalue() == "steerpath: s = 1.000 / 2.000 m ( 50.0 %)\n"
+
+
+@pytest.mark.parametrize("flag", ["--help", "--version"])
+def test_help_and_version_import_no_numpy(flag):
+    script = Path(sys.executable).parent / "steerpath"  # the installed entry point
+    proc = subprocess.run([sys.executable, "-X", "importtime", str(script), flag], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0
+    imported = [line.rsplit("|", 1)[-1].strip() for line in proc.stderr.splitlines() if line.startswith("import time:")]
+    assert "steerpath.cli" in imported and not any(m.split(".")[0] in ("numpy", "matplotlib") for m in imported)
+    if flag == "--version":
+        assert proc.stdout == f"steerpath {importlib.metadata.version('steerpath')}\n"

@@ -1,0 +1,320 @@
+"""Accepted ranges (steerpath.ranges, docs/scenario.md): a value just beyond a range is
+refused with the range in the message, exit status 2; a value at either end of it is
+accepted and runs (every logged number finite); the cases of issue 12 that used to crash
+are refused; the documented table is the code's."""
+
+from __future__ import annotations
+
+import copy
+import math
+import random
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from steerpath import ranges
+from steerpath.cli import MAX_BOUND_SAMPLES, main
+from steerpath.errors import RULES, describe
+from steerpath.faults import FaultInjector, Faults
+from steerpath.geometry import Pose2d
+from steerpath.scenario import MAX_FILE_BYTES, ScenarioError, scenario_from_dict, spec_to_toml
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def base() -> dict:
+    return {"name": "r",
+            "robot": {"wheels": [[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]], "wheel_radius": 0.05,
+                      "max_drive_speed": 1.0, "max_steer_rate": 5.0},
+            "path": [{"type": "line", "to": [1.0, 0.0]}],
+            "heading": {"type": "linear", "from": 0.0, "to": 1.0},
+            "sim": {"dt": 0.01, "t_max": 0.05}}
+
+
+def setter(*keys):
+    """A function setting ``data[keys...] = value`` (the last table created if missing)."""
+    def put(data, value):
+        d = data
+        for k in keys[:-1]:
+            d = d.setdefault(k, {}) if isinstance(k, str) else d[k]
+        d[keys[-1]] = value
+    return put
+
+
+def point_setter(*keys, index: int):
+    def put(data, value):
+        setter(*keys)(data, None)
+        d = data
+        for k in keys[:-1]:
+            d = d[k]
+        d[keys[-1]] = [0.0, 0.0]
+        d[keys[-1]][index] = value
+    return put
+
+
+#: key path in messages -> (how to set it, its range); values are set on base()
+CASES = {
+    "robot.wheel_radius": (setter("robot", "wheel_radius"), ranges.WHEEL_RADIUS),
+    "robot.max_drive_speed": (setter("robot", "max_drive_speed"), ranges.DRIVE_SPEED),
+    "robot.max_steer_rate": (setter("robot", "max_steer_rate"), ranges.STEER_RATE),
+    "path[0].radius": (lambda d, v: d.update(path=[{"type": "arc", "radius": v, "angle": 1e-3 / min(v, 1.0)}]),
+                       ranges.ARC_RADIUS),
+    "path[0].angle": (lambda d, v: d.update(path=[{"type": "arc", "radius": 1e-3, "angle": v}]), ranges.ARC_ANGLE),
+    "path[0].direction": (lambda d, v: d.update(path=[{"type": "arc", "radius": 1.0, "angle": 1.0, "direction": v}]),
+                          ranges.ANGLE),
+    "heading.to": (setter("heading", "to"), ranges.ANGLE),
+    "heading.from": (setter("heading", "from"), ranges.ANGLE),
+    "controller.k1": (setter("controller", "k1"), ranges.GAIN),
+    "controller.k3": (setter("controller", "k3"), ranges.GAIN),
+    "controller.epsilon": (setter("controller", "epsilon"), ranges.BOUNDARY_LAYER),
+    "sim.dt": (lambda d, v: d.update(sim={"dt": v, "t_max": 3 * v}), ranges.PERIOD),
+    "sim.t_max": (lambda d, v: d.update(sim={"dt": min(max(v / 5, 1e-6), 10.0), "t_max": v}), ranges.T_MAX),
+    "faults.position_noise": (setter("faults", "position_noise"), ranges.POSITION_NOISE),
+    "faults.heading_noise": (setter("faults", "heading_noise"), ranges.HEADING_NOISE),
+    "faults.actuator_lag": (setter("faults", "actuator_lag"), ranges.ACTUATOR_LAG),
+    "faults.dt_min": (lambda d, v: d.update(faults={"dt_min": v, "dt_max": 10.0}, sim={"dt": 0.01, "t_max": 3 * v}),
+                      ranges.PERIOD),
+}
+POINTS = {  # key path -> (setter of one coordinate, range); the other coordinate is 0
+    "robot.wheels[0]": (lambda d, v, i: d["robot"]["wheels"].__setitem__(0, [v, 0.5] if i == 0 else [0.5, v]),
+                        ranges.WHEEL_COORDINATE),
+    "path[0].to": (lambda d, v, i: d.update(path=[{"type": "line", "to": [v, 1.0] if i == 0 else [1.0, v]}]),
+                   ranges.COORDINATE),
+    "path[0].from": (lambda d, v, i: d.update(path=[{"type": "line", "from": [v, 1.0] if i == 0 else [1.0, v],
+                                                     "to": [v - math.copysign(1.0, v), 1.0] if i == 0
+                                                     else [1.0, v - math.copysign(1.0, v)]}]), ranges.COORDINATE),
+    "start.pose": (lambda d, v, i: d.update(start={"pose": [v, 0.0, 0.0] if i == 0 else [0.0, 0.0, v]}), None),
+}
+
+
+def _ends(rng: ranges.Range) -> list[float]:
+    """The range's ends that its rule admits (not 0 for "> 0")."""
+    return [v for v in (rng.lo, rng.hi) if RULES[rng.rule](v)]
+
+
+def _beyond(rng: ranges.Range) -> list[float]:
+    out = [math.nextafter(rng.hi, math.inf)]
+    if rng.lo > 0 or rng.rule in ("", "!= 0"):
+        out.append(math.nextafter(rng.lo, -math.inf))
+    return out
+
+
+def _finite_run(data: dict) -> None:
+    r = scenario_from_dict(copy.deepcopy(data), "s.toml").run()
+    assert r.rows >= 2 and np.isfinite(r.data).all()
+    s = r.summary()
+    assert all(math.isfinite(v) for v in s.values() if isinstance(v, float)), s
+    assert s["lower_bound_time"] > 0.0
+
+
+@pytest.mark.parametrize("key", sorted(CASES))
+def test_a_value_beyond_a_range_is_refused_naming_it(key):
+    put, rng = CASES[key]
+    for v in _beyond(rng):
+        data = base()
+        put(data, v)
+        with pytest.raises(ScenarioError) as info:
+            scenario_from_dict(data, "s.toml")
+        assert str(info.value) == f"s.toml: {key}: expected {rng.text}, found {describe(v)}"
+        assert rng.bounds in str(info.value)
+
+
+@pytest.mark.parametrize("key", sorted(CASES))
+def test_a_value_at_either_end_of_a_range_runs(key):
+    put, rng = CASES[key]
+    for v in _ends(rng):
+        data = base()
+        put(data, v)
+        _finite_run(data)
+
+
+@pytest.mark.parametrize("key", sorted(POINTS))
+def test_points_beyond_and_at_their_range(key):
+    put, rng = POINTS[key]
+    for i in (0, 1):
+        r = rng or (ranges.COORDINATE if i == 0 else ranges.ANGLE)
+        for v in (r.hi, r.lo):
+            data = base()
+            put(data, v, i)
+            _finite_run(data)
+        data = base()
+        put(data, math.nextafter(r.hi, math.inf), i)
+        with pytest.raises(ScenarioError, match=re.escape(r.bounds)) as info:
+            scenario_from_dict(data, "s.toml")
+        assert info.value.key == key
+
+
+def test_the_step_count_limit():
+    data = base()
+    data["sim"] = {"dt": 1e-6, "t_max": 10.0}  # exactly 1e7 periods: accepted (not run here)
+    scenario_from_dict(data)
+    data["sim"]["t_max"] = math.nextafter(10.0, 11.0)
+    with pytest.raises(ScenarioError, match=r"sim.t_max: expected at most 1e\+07 control periods \(t_max <= 10 s"):
+        scenario_from_dict(data)
+    data = base()
+    data["sim"] = {"dt": 0.01, "t_max": 100.0}
+    data["faults"] = {"dt_min": 1e-5, "dt_max": 0.01}  # 1e7 periods of dt_min
+    scenario_from_dict(data)
+    data["faults"]["dt_min"] = 9.99e-6
+    with pytest.raises(ScenarioError, match=r"at faults.dt_min = 9.99e-06 s\), found 100.0"):
+        scenario_from_dict(data)
+
+
+def test_counts_and_sizes():
+    data = base()
+    data["robot"]["wheels"] = [[math.cos(k / 10), math.sin(k / 10)] for k in range(ranges.MAX_WHEELS)]
+    _finite_run(data)
+    data["robot"]["wheels"].append([2.0, 2.0])
+    with pytest.raises(ScenarioError, match="robot.wheels: expected at most 64 wheels, found 65 wheels"):
+        scenario_from_dict(data)
+    data = base()
+    pts = [[k * 1000.0 / 7, (-1.0) ** k] for k in range(ranges.MAX_BEZIER_POINTS)]
+    pts[0], pts[-1] = [0.0, 0.0], [1000.0, 0.0]  # 1000 m apart: the largest extent
+    data["path"] = [{"type": "bezier", "points": pts}]
+    data["sim"]["dt"], data["sim"]["t_max"] = 1.0, 3.0
+    _finite_run(data)
+    data["path"][0]["points"] = pts + [[999.0, 0.0]]
+    with pytest.raises(ScenarioError, match=r"path\[0\].points: expected at most 8 control points .*found 9 points"):
+        scenario_from_dict(data)
+    data["path"][0]["points"] = pts[:-1] + [[math.nextafter(1000.0, 2000.0), 0.0]]
+    with pytest.raises(ScenarioError, match=r"path\[0\].points\[7\]: expected a control point within 1000 m"):
+        scenario_from_dict(data)
+    data = base()
+    data["path"] = [{"type": "arc", "radius": 1e6, "angle": 10.0}]  # 1e7 m: the longest path
+    scenario_from_dict(data)
+    data["path"][0]["angle"] = 10.000001
+    with pytest.raises(ScenarioError, match="path: expected a path of at most 1e\\+07 m, found one of 1e\\+07 m"):
+        scenario_from_dict(data)
+    data = base()
+    data["name"] = "n" * ranges.MAX_NAME_LENGTH
+    scenario_from_dict(data)
+    data["name"] += "n"
+    with pytest.raises(ScenarioError, match="name: expected a string of at most 256 characters, found one of 257"):
+        scenario_from_dict(data)
+    data = base()
+    data["faults"] = {"seed": 2**63 - 1}
+    assert scenario_from_dict(data).faults.seed == 2**63 - 1
+    data["faults"] = {"seed": -2**63 - 1}
+    with pytest.raises(ScenarioError, match=r"faults.seed: expected an integer in \[-2\*\*63, 2\*\*63 - 1\]"):
+        scenario_from_dict(data)
+
+
+ISSUE_CASES = [  # (what, TOML lines appended or replacing, key named)
+    ("dt = 5e-324", ("dt = 0.01", "dt = 5e-324"), "sim.dt"),
+    ("t_max = 1e308", ("t_max = 1.0", "t_max = 1e308"), "sim.t_max"),
+    ("a tiny max_drive_speed", ("max_drive_speed = 1.0", "max_drive_speed = 1e-300"), "robot.max_drive_speed"),
+    ("a subnormal faults.dt_min", ("#faults", "[faults]\ndt_min = 5e-324\ndt_max = 0.01"), "faults.dt_min"),
+    ("a wheel at 1e200", ("[0.3, 0.2], [-0.3", "[1e200, 0.2], [-0.3"), "robot.wheels[0]"),
+    ("a heading span of +-1e308", ('from = 0.0\nto = 1.0', 'from = -1e308\nto = 1e308'), "heading.from"),
+    ("an infinite line", ("to = [1.0, 0.0]", "to = [1e308, 0.0]"), "path[0].to"),
+    ("bounds of 1e308", ("max_steer_rate = 5.0", "max_steer_rate = 1e308"), "robot.max_steer_rate"),
+    ("a 1e7 m line", ("to = [1.0, 0.0]", "to = [1e7, 0.0]"), "path[0].to"),
+    ("an r = 1e9 arc", ('type = "line"\nto = [1.0, 0.0]', 'type = "arc"\nradius = 1e9\nangle = 1.0'), "path[0].radius"),
+    ("arrays nested 3,000 deep", ("#faults", "deep = " + "[" * 3000 + "]" * 3000), "nested too deeply"),
+]
+
+ISSUE_TEXT = """name = "r"
+[robot]
+wheels = [[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]]
+wheel_radius = 0.05
+max_drive_speed = 1.0
+max_steer_rate = 5.0
+[[path]]
+type = "line"
+to = [1.0, 0.0]
+[heading]
+type = "linear"
+from = 0.0
+to = 1.0
+[sim]
+dt = 0.01
+t_max = 1.0
+#faults
+"""
+
+
+@pytest.mark.parametrize("what, change, key", ISSUE_CASES, ids=[c[0] for c in ISSUE_CASES])
+@pytest.mark.parametrize("command", ["run", "bound"])
+def test_the_issues_crashing_scenarios_are_refused(tmp_path, capsys, what, change, key, command):
+    assert change[0] in ISSUE_TEXT
+    f = tmp_path / "s.toml"
+    f.write_text(ISSUE_TEXT.replace(change[0], change[1], 1))
+    argv = [command, str(f)] + (["--out", str(tmp_path / "out")] if command == "run" else [])
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"steerpath: error: {f}: ") and key in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_bound_refuses_a_grid_too_fine(tmp_path, capsys):
+    f = tmp_path / "s.toml"
+    f.write_text(ISSUE_TEXT.replace("to = [1.0, 0.0]", "to = [1e5, 0.0]"))
+    assert main(["bound", str(f), "--ds", "1e-4"]) == 2  # 1e9 samples
+    err = capsys.readouterr().err
+    assert err == ("steerpath: error: --ds: expected a grid of at most 1e+08 samples over the path's 100000 m, "
+                   "i.e. ds >= 0.001 m, found 0.0001\n")
+    assert main(["bound", str(f), "--ds", "1e300"]) == 0  # coarser than the path: one interval
+
+
+def _doc_tables() -> list[list[list[str]]]:
+    """The tables of docs/scenario.md's "Accepted ranges" section, as rows of cells (header
+    and rule lines dropped, backticks removed)."""
+    text = (ROOT / "docs" / "scenario.md").read_text().split("## Accepted ranges", 1)[1].split("\n## ", 1)[0]
+    tables, rows = [], []
+    for line in text.splitlines() + [""]:
+        if line.startswith("|"):
+            rows.append([c.strip().replace("`", "") for c in line.strip().strip("|").split("|")])
+        elif rows:
+            tables.append(rows[2:])
+            rows = []
+    return tables
+
+
+def test_the_documented_table_is_the_codes():
+    """docs/scenario.md, "Accepted ranges": every row's range and limit is the one the code
+    uses (read from the tables, compared with steerpath.ranges)."""
+    values, limits = _doc_tables()
+    by_key = {"sim.dt, faults.dt_min, faults.dt_max": ranges.PERIOD, "sim.t_max": ranges.T_MAX,
+              "robot.wheel_radius": ranges.WHEEL_RADIUS, "robot.max_drive_speed": ranges.DRIVE_SPEED,
+              "robot.max_steer_rate": ranges.STEER_RATE, "robot.wheels (each coordinate)": ranges.WHEEL_COORDINATE,
+              "path coordinates, start.pose x and y, faults.pose_jumps dx and dy": ranges.COORDINATE,
+              "heading values, arc direction, start.pose theta, faults.pose_jumps dtheta": ranges.ANGLE,
+              "arc radius": ranges.ARC_RADIUS, "arc angle": ranges.ARC_ANGLE,
+              "controller.k1, controller.k3": ranges.GAIN, "controller.epsilon": ranges.BOUNDARY_LAYER,
+              "faults.position_noise": ranges.POSITION_NOISE, "faults.heading_noise": ranges.HEADING_NOISE,
+              "faults.actuator_lag": ranges.ACTUATOR_LAG, "faults.pose_jumps t, faults.invalid_poses": ranges.EVENT_TIME}
+    assert {row[0]: (float(row[1]), float(row[2]), row[3]) for row in values} == {
+        k: (r.lo, r.hi, r.unit) for k, r in by_key.items()}
+    assert {row[0]: float(row[1]) for row in limits} == {
+        "control periods of a run (t_max / dt)": ranges.MAX_STEPS, "wheels": ranges.MAX_WHEELS,
+        "Bezier control points": ranges.MAX_BEZIER_POINTS, "path length [m]": ranges.MAX_PATH_LENGTH,
+        "distance of a Bezier control point from the first [m]": ranges.MAX_BEZIER_EXTENT,
+        "name length [characters]": ranges.MAX_NAME_LENGTH, "scenario file size [bytes]": MAX_FILE_BYTES,
+        "samples of steerpath bound (length / ds)": MAX_BOUND_SAMPLES}
+
+
+def test_dropout_lookup_against_brute_force():
+    """The injector's merged, bisected spans against checking every span, at random times
+    (and at every span's ends)."""
+    rng = random.Random(5)
+    for _ in range(50):
+        spans = [sorted((rng.uniform(0, 10), rng.uniform(0, 10))) for _ in range(rng.randint(0, 12))]
+        spans += [[t, t] for t in (rng.uniform(0, 10) for _ in range(2))]  # empty spans
+        injector = FaultInjector(Faults(invalid_poses=spans), 0.01)
+        times = [rng.uniform(-1, 11) for _ in range(200)] + [t for s in spans for t in s]
+        for t in times:
+            expected = any(a <= t < b for a, b in spans)
+            assert math.isnan(injector.measure(Pose2d(0.0, 0.0, 0.0), t).x) == expected, (spans, t)
+
+
+def test_accepted_ends_write_back_exactly():
+    """A scenario with every range at an end round-trips through the scenario as run."""
+    data = base()
+    data["robot"].update(wheel_radius=1e3, max_drive_speed=1e-6, max_steer_rate=1e3)
+    data["controller"] = {"k1": 1e6, "k3": 1e-6, "epsilon": 1e-9}
+    data["sim"] = {"dt": 10.0, "t_max": 1e7}
+    s = scenario_from_dict(data)
+    assert scenario_from_dict(tomllib.loads(spec_to_toml(s.spec))).spec == s.spec
