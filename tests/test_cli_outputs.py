@@ -262,3 +262,23 @@ def test_no_figures_writes_no_png_and_imports_no_matplotlib(tmp_path):
     assert proc.returncode == 3, proc.stderr
     assert proc.stdout.splitlines()[-1] == "False"
     assert {p.name for p in out.iterdir()} == SET
+
+
+def test_an_internal_error_is_one_line_and_leaves_the_folder(tmp_path, capsys, monkeypatch):
+    """A bug in the run (simulated): exit status 1, one line naming the exception and where
+    it was raised, no traceback; the output folder keeps its earlier set, no staging left."""
+    from steerpath import scenario
+
+    out = tmp_path / "out"
+    assert run(capsys, "run", str(short(tmp_path)), "--out", str(out), "--no-figures")[0] == 3
+    first = snapshot(out)
+
+    def broken(self, *args, **kwargs):
+        return 1 / 0
+
+    monkeypatch.setattr(scenario.Scenario, "run", broken)
+    status, stdout, err = run(capsys, "run", str(short(tmp_path)), "--out", str(out))
+    assert status == 1 and stdout == ""
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith("steerpath: internal error: ZeroDivisionError: division by zero (at test_cli_outputs.py:")
+    assert snapshot(out) == first

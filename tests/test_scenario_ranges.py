@@ -292,6 +292,7 @@ def test_the_documented_table_is_the_codes():
         "control periods of a run (t_max / dt)": ranges.MAX_STEPS, "wheels": ranges.MAX_WHEELS,
         "Bezier control points": ranges.MAX_BEZIER_POINTS, "path length [m]": ranges.MAX_PATH_LENGTH,
         "distance of a Bezier control point from the first [m]": ranges.MAX_BEZIER_EXTENT,
+        "largest curvature × length of a Bezier": ranges.MAX_BEZIER_SHARPNESS,
         "name length [characters]": ranges.MAX_NAME_LENGTH, "scenario file size [bytes]": MAX_FILE_BYTES,
         "samples of steerpath bound (length / ds)": MAX_BOUND_SAMPLES}
 
@@ -318,3 +319,41 @@ def test_accepted_ends_write_back_exactly():
     data["sim"] = {"dt": 10.0, "t_max": 1e7}
     s = scenario_from_dict(data)
     assert scenario_from_dict(tomllib.loads(spec_to_toml(s.spec))).spec == s.spec
+
+
+def _quadratic_turn(delta: float) -> tuple[float, float]:
+    """Largest curvature x length of the quadratic Bezier (0, 0), (1, 0), (0, delta), in
+    closed form: B' = 2 (1 - 2t, t delta), B' x B'' = 4 delta (constant), so the curvature
+    peaks where |B'| is least, at t = 2 / (4 + delta^2); the length by quadrature."""
+    from scipy.integrate import quad
+
+    t = 2.0 / (4.0 + delta**2)
+    slowest = 2.0 * math.hypot(1 - 2 * t, t * delta)
+    length = quad(lambda u: 2.0 * math.hypot(1 - 2 * u, u * delta), 0.0, 1.0, points=[t], epsabs=1e-13)[0]
+    return 4.0 * delta / slowest**3 * length, t
+
+
+@pytest.mark.parametrize("delta", [0.5, 0.1, 0.0895, 1e-3, 1e-5])
+def test_bezier_turn_against_the_closed_form(delta):
+    turn = ranges.bezier_turn([[0.0, 0.0], [1.0, 0.0], [0.0, delta]])
+    sharpness, t = _quadratic_turn(delta)
+    assert turn.sharpness == pytest.approx(sharpness, rel=1e-6)
+    assert turn.t == pytest.approx(t, abs=1e-6)
+
+
+def test_a_bezier_turning_too_sharply_is_refused():
+    """Just under and over the limit (delta = 0.0895 turns at 1/504 of its length): the
+    sharper one is refused at once, naming where it turns; a cusp keeps its own message."""
+    data = base()
+    data["path"] = [{"type": "bezier", "points": [[0.0, 0.0], [1.0, 0.0], [0.0, 0.0915]]}]
+    assert _quadratic_turn(0.0915)[0] < ranges.MAX_BEZIER_SHARPNESS
+    scenario_from_dict(data)
+    data["path"][0]["points"][2][1] = 0.0895
+    assert _quadratic_turn(0.0895)[0] > ranges.MAX_BEZIER_SHARPNESS
+    with pytest.raises(ScenarioError, match=r"path\[0\].points: expected a curve whose tightest radius of curvature "
+                                            r"is at least 1/500 of its length .* at t = 0.49"):
+        scenario_from_dict(data)
+    data["path"][0]["points"][2][1] = 0.0
+    with pytest.raises(ScenarioError, match=r"expected a regular curve \(B'\(t\) != 0\), found derivative vanishing "
+                                            r"at t = 0.5, point \[0.5, 0\]"):
+        scenario_from_dict(data)

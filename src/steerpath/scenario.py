@@ -447,7 +447,8 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
 def _bezier_points(ctx: _Context, value: object, key: str) -> list[tuple[float, float]]:
     """A Bezier's control points, refused beyond the ranges: at most
     ranges.MAX_BEZIER_POINTS, coordinates in ranges.COORDINATE, each within
-    ranges.MAX_BEZIER_EXTENT of the first."""
+    ranges.MAX_BEZIER_EXTENT of the first, no turn sharper than
+    ranges.MAX_BEZIER_SHARPNESS allows (its arc-length table would take minutes)."""
     points = ctx.build(key, lambda: check_points(value, "points"))
     if len(points) > ranges.MAX_BEZIER_POINTS:
         raise ScenarioError(ctx.source, f"{key}.points", f"at most {ranges.MAX_BEZIER_POINTS} control points "
@@ -457,6 +458,15 @@ def _bezier_points(ctx: _Context, value: object, key: str) -> list[tuple[float, 
         if math.hypot(p[0] - points[0][0], p[1] - points[0][1]) > ranges.MAX_BEZIER_EXTENT:
             raise ctx.error(f"{key}.points[{i}]", f"a control point within {ranges.MAX_BEZIER_EXTENT:g} m "
                             "of the first (split the curve)", list(p))
+    if len(points) < 2:
+        return points  # refused by the constructor
+    turn = ranges.bezier_turn(points)
+    if turn.slowest < 1e-6:  # a cusp, or as good as one: refused by the constructor, naming
+        ctx.build(key, lambda: Bezier(points, tolerance=1.0))  # where (no fine table is built)
+    if turn.sharpness > ranges.MAX_BEZIER_SHARPNESS:
+        raise ScenarioError(ctx.source, f"{key}.points", "a curve whose tightest radius of curvature is at least "
+                            f"1/{ranges.MAX_BEZIER_SHARPNESS:g} of its length (split it there, or use an arc)",
+                            f"a radius of {turn.radius:.3g} m at t = {turn.t:.6g} on a curve of {turn.length:.6g} m")
     return points
 
 
