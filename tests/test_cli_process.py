@@ -302,3 +302,14 @@ def test_help_and_version_import_no_numpy(flag):
     assert "steerpath.cli" in imported and not any(m.split(".")[0] in ("numpy", "matplotlib") for m in imported)
     if flag == "--version":
         assert proc.stdout == f"steerpath {importlib.metadata.version('steerpath')}\n"
+
+
+def test_a_warning_is_one_line(tmp_path):
+    """A scenario name with a glyph the font lacks: matplotlib's warning is one line."""
+    f = short(tmp_path)
+    f.write_text(f.read_text().replace('name = "straight_crab"', 'name = "crab \\U000ea7f2"'))
+    proc = subprocess.run(CLI + ["run", str(f), "--out", str(tmp_path / "out")], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 3
+    lines = proc.stderr.splitlines()
+    assert lines and all(line.startswith("steerpath: warning: UserWarning: Glyph 960498") for line in lines), lines

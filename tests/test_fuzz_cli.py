@@ -327,7 +327,8 @@ def check_run(tmp: Path, data: bytes, figures: bool = False) -> None:
         assert sum(1 for _ in fh) == summary["steps"] + 2  # header, a row per period, the final row
     names = {p.name for p in out.iterdir()}
     assert {"log.csv", "summary.json", "scenario.toml"} <= names and not any(n.startswith(".") for n in names)
-    assert err == "" and len(stdout.splitlines()) == 1
+    assert all(line.startswith("steerpath: warning: ") for line in err.splitlines()), err  # e.g. a missing glyph
+    assert len(stdout.splitlines()) == 1
     assert wall < 20.0 + 0.005 * summary["steps"], wall  # proportional to the work, not a hang
     again = load_scenario(out / "scenario.toml")  # the scenario as run is valid, and runs the same
     assert again.to_toml() == (out / "scenario.toml").read_text()

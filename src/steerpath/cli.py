@@ -99,8 +99,12 @@ def _positive(text: str) -> float:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status. ``argv``: the command-line arguments without the
     program name (default ``sys.argv[1:]``)."""
+    import warnings
+
     console.guard_streams()
     signals = console.Signals()
+    shown = warnings.showwarning
+    warnings.showwarning = _show_warning
     try:
         signals.install()
         try:
@@ -115,8 +119,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         console.say(f"steerpath: internal error: {_where(exc)}; please report it", err=True)
         return EXIT_INTERNAL
     finally:
+        warnings.showwarning = shown
         signals.restore()
         console.flush()
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as one line on stderr (``steerpath: warning: Category: message``)."""
+    console.say(f"steerpath: warning: {category.__name__}: {message}", err=True)
 
 
 def _where(exc: BaseException) -> str:

@@ -146,8 +146,10 @@ def fit_layout(fig: "Figure") -> None:
 
 def _name(result: "SimulationResult") -> str:
     """The run's name for a title: a ``$`` is shown as it is (matplotlib would start a
-    formula at a pair of them)."""
-    return result.name.replace("$", r"\$")
+    formula at a pair of them), control characters escaped (``\n``, ``\x1b``)."""
+    from .console import one_line
+
+    return one_line(result.name).replace("$", r"\$")
 
 
 def _axes(ax: "Axes | None") -> "Axes":
