@@ -341,7 +341,7 @@ def test_run_any_scenario_file(tmp_path_factory, data):
     check_run(tmp_path_factory.mktemp("run"), data)
 
 
-@fuzz_settings(10)
+@fuzz_settings(20)
 @seeded
 @given(doc=scenarios())
 def test_run_any_scenario_with_figures(tmp_path_factory, doc):
