@@ -111,6 +111,7 @@ def test_bad_out_names(tmp_path, capsys):
     f = str(short(tmp_path))
     refused(capsys, ["run", f, "--out", str(tmp_path / ("n" * 300))], "File name too long")
     refused(capsys, ["run", f, "--out", str(tmp_path / "a\x00b")], "not a usable path")
+    refused(capsys, ["run", f, "--out", ""], "an empty path")
     forged = tmp_path / "f\nsteerpath: error: forged"
     forged.write_text("")
     line = refused(capsys, ["run", f, "--out", str(forged)], "f\\nsteerpath: error: forged")

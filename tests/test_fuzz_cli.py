@@ -410,6 +410,7 @@ def test_run_any_out(tmp_path_factory, kind, t_max):
     assert status in (2, 3), (kind, status, err)
     assert_refusal_or_nothing(status, err)
     assert scenario.read_bytes() == before  # the input is never overwritten
+    assert not (Path.cwd() / "summary.json").exists()  # nor is the current folder written into
     if status == 3:
         assert {p.name for p in Path(out).iterdir()} >= {"log.csv", "summary.json", "scenario.toml"}
         assert len(stdout.splitlines()) == 1

@@ -187,14 +187,16 @@ class OutputFolder:
     leaves ``out`` as it was. ``protect``: a file that must not be replaced (the scenario
     file being run).
 
-    Raises :class:`OutputError` at once where ``out`` cannot take the outputs: it is a
-    file, a symbolic link to nothing, under a file, cannot be created or written in, or
-    one of ``names`` there is a folder or the file ``protect``.
+    Raises :class:`OutputError` at once where ``out`` cannot take the outputs: it is
+    empty, a file, a symbolic link to nothing, under a file, cannot be created or written
+    in, or one of ``names`` there is a folder or the file ``protect``.
     """
 
     PREFIX = ".steerpath-run-"
 
     def __init__(self, out: str | os.PathLike, names: Iterable[str], protect: str | os.PathLike | None = None):
+        if not str(out):
+            raise OutputError("'': an empty path, not a folder name")
         self.out = Path(out)
         self.names = tuple(names)
         try:
