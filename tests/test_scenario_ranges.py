@@ -111,24 +111,20 @@ def _finite_run(data: dict) -> None:
 
 
 @pytest.mark.parametrize("key", sorted(CASES))
-def test_a_value_beyond_a_range_is_refused_naming_it(key):
+def test_a_value_beyond_a_range_is_refused_and_its_ends_run(key):
+    """Just beyond an end: refused, the message naming the key and the range; at an end
+    (that the key's own rule admits): a run whose every logged number is finite."""
     put, rng = CASES[key]
-    for v in _beyond(rng):
+    for v in _beyond(rng) + _ends(rng):
         data = base()
         put(data, v)
+        if rng.lo <= v <= rng.hi:
+            _finite_run(data)
+            continue
         with pytest.raises(ScenarioError) as info:
             scenario_from_dict(data, "s.toml")
         assert str(info.value) == f"s.toml: {key}: expected {rng.text}, found {describe(v)}"
         assert rng.bounds in str(info.value)
-
-
-@pytest.mark.parametrize("key", sorted(CASES))
-def test_a_value_at_either_end_of_a_range_runs(key):
-    put, rng = CASES[key]
-    for v in _ends(rng):
-        data = base()
-        put(data, v)
-        _finite_run(data)
 
 
 @pytest.mark.parametrize("key", sorted(POINTS))
