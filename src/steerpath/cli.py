@@ -190,10 +190,10 @@ def _run_command(scenario, args, signals: console.Signals) -> int:
 def _run(scenario, folder, figures: bool, signals: console.Signals):
     """Run ``scenario``, streaming log.csv into ``folder`` (an OutputFolder), then write
     scenario.toml, summary.json and, with ``figures``, the figures; ``signals`` are
-    deferred (recorded, not raised) meanwhile. A signal ends the run after the period under way (the rows done so far are kept, the summary says
-    incomplete; no row is ever cut in half), and a signal while the figures are drawn
-    skips the rest of them. Returns the result and the first figure error's message (or
-    None)."""
+    deferred (recorded, not raised) meanwhile. A signal ends the run after the period
+    under way (the rows done so far are kept, the summary says incomplete; no row is ever
+    cut in half), and a signal while the figures are drawn skips the rest of them. Returns
+    the result and the first figure error's message (or None)."""
     from .record import StreamingLog, write_json, write_text
     from .sim import Recorder, log_columns
 
@@ -248,7 +248,7 @@ def _report(scenario, result, failure: str | None, out: str, signals: console.Si
                 f"max steer ratio {s['max_steer_ratio']:.4f}; outputs in {out}")
     if signals:
         console.say(f"{scenario.name}: interrupted while drawing the figures; log.csv, summary.json and "
-                    f"scenario.toml are in {out}, the figures not drawn are not", err=True)
+                    f"scenario.toml are in {out}, the figures not drawn yet are missing", err=True)
         return EXIT_INTERRUPTED
     if failure is not None:
         console.say(f"steerpath: error: {out}: {failure}; log.csv, summary.json, scenario.toml and the "

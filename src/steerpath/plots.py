@@ -145,7 +145,7 @@ def fit_layout(fig: "Figure") -> None:
 
 
 def _name(result: "SimulationResult") -> str:
-    """The run's name for a title: a ``$`` is shown as it is (matplotlib would start a
+    r"""The run's name for a title: a ``$`` is shown as it is (matplotlib would start a
     formula at a pair of them), control characters escaped (``\n``, ``\x1b``)."""
     from .console import one_line
 
