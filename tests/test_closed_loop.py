@@ -123,7 +123,7 @@ def test_look_ahead_switched_off_after_construction_is_honoured():
 
 
 def test_fused_period_commands_the_quadratic_mean_of_three_states():
-    """In a period that keeps its guess (no _look_ahead), each wheel's commanded drive speed
+    """In a period that keeps its guess (no LookAhead._corrected), each wheel's commanded drive speed
     is v times the mean over the period of the quadratic through its drive speeds per unit v
     at the start states of the period and of the two before it (wheel_rates there, the
     distances from the commanded v), computed here with numpy; and that differs from the
@@ -136,8 +136,8 @@ def test_fused_period_commands_the_quadratic_mean_of_three_states():
     plant = KinematicPlant(robot)
     follower = PathFollower(robot, path, heading)
     slow = []
-    look_ahead = follower._look_ahead
-    follower._look_ahead = lambda *a, **k: slow.append(1) or look_ahead(*a, **k)
+    corrected = follower.speed._corrected
+    follower.speed._corrected = lambda *a, **k: slow.append(1) or corrected(*a, **k)
     f0 = path.frame(0.0)
     pose, state, history, dt = Pose2d(f0.x, f0.y, 0.0), None, [], 0.01
     checked, worst, curve = 0, 0.0, 0.0

@@ -81,9 +81,12 @@ def constructor_owner(cls: type) -> tuple[type, object] | None:
     for attr in ("__init__", "__new__"):
         for klass in cls.__mro__:
             if attr in vars(klass):
-                if klass.__module__.split(".")[0] != package:
+                ctor = vars(klass)[attr]
+                # (an Enum's class holds enum's own __new__: not the package's either)
+                defined = getattr(ctor, "__module__", None) or klass.__module__
+                if klass.__module__.split(".")[0] != package or defined.split(".")[0] != package:
                     break
-                return klass, vars(klass)[attr]
+                return klass, ctor
     return None
 
 

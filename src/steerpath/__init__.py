@@ -5,10 +5,12 @@ Units are SI (m, rad, s); frames follow REP-103 (x forward, y left, angles
 counter-clockwise).
 """
 
-from .bounds import ActuatorBound, DriveSpeedBound, SteerRateBound, UnitRates
+from .commands import Gains, Mode, TrackingErrors, WheelCommands
+from .constraints import (ActuatorBound, BaseAccel, BaseSpeed, ConstraintSet, DriveAccel, DriveSpeed,
+                          DriveSpeedBound, SteerAccel, SteerRate, SteerRateBound, UnitRates, YawRate)
 from .errors import InvalidParameter
 from .faults import Faults
-from .follower import Gains, Mode, PathFollower, TrackingErrors, WheelCommands
+from .follower import PathFollower
 from .geometry import Pose2d, Twist2d, WheelState
 from .heading import ConstantHeading, LinearHeading, SmoothstepHeading, TangentHeading
 from .kinematics import ForwardKinematics, inverse_kinematics
@@ -20,7 +22,8 @@ from .sim import SimulationResult, simulate
 __version__ = "0.1.0"
 
 __all__ = [
-    "ActuatorBound", "Arc", "Bezier", "ConstantHeading", "DriveSpeedBound", "Faults", "ForwardKinematics",
+    "ActuatorBound", "Arc", "BaseAccel", "BaseSpeed", "Bezier", "ConstantHeading", "ConstraintSet", "DriveAccel",
+    "DriveSpeed", "DriveSpeedBound", "Faults", "ForwardKinematics", "SteerAccel", "SteerRate", "YawRate",
     "Gains", "InvalidParameter", "KinematicPlant", "Line", "LinearHeading", "Mode", "Path",
     "PathFollower", "PlantState", "Pose2d", "Robot", "SimulationResult", "SmoothstepHeading",
     "SteerRateBound", "TangentHeading", "TrackingErrors", "Twist2d", "UnitRates", "WheelCommands",

@@ -25,8 +25,10 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from .bounds import BaseSpeedBound, DriveSpeedBound
-from .follower import ControlTerms, Gains, PathFollower
+from .commands import Gains
+from .constraints import BaseSpeed, ConstraintSet, DriveSpeed
+from .feedback import ControlTerms
+from .follower import PathFollower
 from .geometry import Pose2d, Twist2d, WheelState
 from .heading import HeadingProfile
 from .kinematics import inverse_kinematics, nearest_wheel_direction
@@ -118,14 +120,28 @@ def swerve_backend(wheels, prefer_wpimath: bool = True):
 def constant_speed(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
                    ds: float = 1e-3) -> PathFollower:
     """The steerpath follower at the largest constant base speed that keeps every bound on
-    the zero-error path (the minimum of the lower-bound profile v*(s)).
+    the zero-error path (the minimum of the lower-bound profile v*(s)); everything else (the
+    steering set-points' caps, the manoeuvres) reads the robot's constraint set.
 
     ``robot``, ``path``, ``heading``, ``gains``: as :class:`~steerpath.follower.PathFollower`.
     ``ds``: the arc-length step [m] of the lower-bound profile the speed is taken from.
     """
     v = lower_bound(robot, path, heading, ds).min_speed
-    return PathFollower(robot, path, heading, gains, bounds=[BaseSpeedBound(v)], look_ahead=False,
-                        catch_up=False)
+    return ConstantSpeedFollower(robot, path, heading, gains, speed=v)
+
+
+class ConstantSpeedFollower(PathFollower):
+    """The steerpath follower commanding one base ``speed`` [m/s] throughout (the junction
+    landings apart), without look-ahead or catch-up; robot, path, heading, gains: as
+    :class:`~steerpath.follower.PathFollower`."""
+
+    def __init__(self, robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
+                 speed: float = 0.0):
+        super().__init__(robot, path, heading, gains, look_ahead=False, catch_up=False)
+        self.base_speed = float(speed)
+
+    def _admissible_speed(self, wheels, yaw: float) -> float:
+        return self.base_speed
 
 
 class DesaturateFollower(PathFollower):
@@ -134,16 +150,21 @@ class DesaturateFollower(PathFollower):
     robot, path, heading, gains: as :class:`~steerpath.follower.PathFollower` (the same
     feedback: errors, approach angle, heading law).
     nominal_speed: the chassis speed [m/s] asked for before desaturation (default the
-        robot's max_drive_speed).
+        robot's drive-speed limit).
+
+    The drive-speed limit it desaturates to, and the steering-rate limits of the slew-limited
+    variant, are those of the robot's constraint set (:attr:`Robot.constraints`).
     prefer_wpimath: use WPILib's ``SwerveDrive4Kinematics`` for a 4-wheel robot when
         robotpy-wpimath is installed (default); False always uses steerpath's kinematics.
     """
 
     def __init__(self, robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
                  nominal_speed: float | None = None, prefer_wpimath: bool = True):
-        self.nominal_speed = robot.max_drive_speed if nominal_speed is None else float(nominal_speed)
+        self.limits = ConstraintSet(robot.constraints, robot.n_wheels)
+        self.max_speed = self.limits.limit("drive")
+        self.nominal_speed = self.max_speed if nominal_speed is None else float(nominal_speed)
         super().__init__(robot, path, heading, gains,
-                         bounds=[BaseSpeedBound(self.nominal_speed), DriveSpeedBound(robot.max_drive_speed)],
+                         bounds=[BaseSpeed(self.nominal_speed), DriveSpeed(self.limits.limits("drive"))],
                          jump_factor=math.inf, look_ahead=False, catch_up=False, stop_at_junctions=False)
         self.backend = swerve_backend(robot.wheels, prefer_wpimath)
 
@@ -151,7 +172,7 @@ class DesaturateFollower(PathFollower):
         a = terms.velocity_direction - pose.theta
         u = self.nominal_speed
         twist = Twist2d(u * math.cos(a), u * math.sin(a), u * terms.yaw)
-        return self.backend.module_states(twist, self.robot.max_drive_speed, self._angles)
+        return self.backend.module_states(twist, self.max_speed, self.state.angles)
 
     def _setpoints(self, terms, pose, angles, signs, unit, v, dt):
         states = self._module_states(terms, pose)
@@ -169,9 +190,9 @@ class SlewLimitedFollower(DesaturateFollower):
 
     def _setpoints(self, terms, pose, angles, signs, unit, v, dt):
         states = self._module_states(terms, pose)
-        cap = self.robot.max_steer_rate
-        current = self._angles or [st.angle for st in states]
-        rates = tuple(max(-cap, min(cap, (st.angle - c) / dt)) for st, c in zip(states, current))
+        current = self.state.angles or [st.angle for st in states]
+        rates = tuple(max(-cap, min(cap, (st.angle - c) / dt))
+                      for st, c, cap in zip(states, current, self.limits.limits("steer")))
         return tuple(current), tuple(st.speed for st in states), rates
 
 

@@ -162,8 +162,10 @@ def closed_form_time(robot: Robot, path: Path, heading: HeadingProfile, ds: floa
     largest midpoint step [m]. Returns T [s].
     """
     from .bounds import UnitRates, admissible_speed, robot_bounds
-    from .follower import Gains, control_terms, wheel_rates
+    from .commands import Gains
+    from .feedback import control_terms
     from .geometry import Pose2d
+    from .wheels import wheel_rates
 
     bounds = robot_bounds(robot)
     gains = Gains()

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from .follower import WheelCommands
+from .commands import WheelCommands
 from .geometry import TWO_PI, Pose2d, _new
 from .kinematics import ForwardKinematics
 from .robot import Robot

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
+from .constraints import robot_constraints
 from .errors import InvalidParameter, check_bool, check_number, check_points, describe
 
 
@@ -20,6 +21,11 @@ class Robot:
     max_steer_rate: [rad/s] > 0, bound on each wheel's steering rate |phi_dot_i|.
     wheel_reversal: when True a wheel may drive backwards (angle + pi) instead of
         steering half a turn; False is the paper's v_i >= 0 behaviour.
+    max_drive_accel: [m/s^2] > 0, bound on each wheel's |d v_i / dt|; None: unbounded.
+    max_steer_accel: [rad/s^2] > 0, bound on each wheel's |d phi_dot_i / dt|; None: unbounded.
+
+    :attr:`constraints` holds these limits as constraint objects (:mod:`steerpath.constraints`),
+    the one form every consumer reads.
     """
 
     wheels: tuple[tuple[float, float], ...]
@@ -27,12 +33,28 @@ class Robot:
     max_drive_speed: float
     max_steer_rate: float
     wheel_reversal: bool = True
+    max_drive_accel: float | None = None
+    max_steer_accel: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "wheels", _wheels(self.wheels))
         for name in ("wheel_radius", "max_drive_speed", "max_steer_rate"):
             object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
         object.__setattr__(self, "wheel_reversal", check_bool(self.wheel_reversal, "wheel_reversal"))
+        for name in ("max_drive_accel", "max_steer_accel"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
+
+    @property
+    def constraints(self) -> tuple:
+        """The robot's limits as constraint objects: DriveSpeed(max_drive_speed),
+        SteerRate(max_steer_rate), and DriveAccel / SteerAccel when those are given."""
+        return robot_constraints(self)
+
+    @property
+    def has_acceleration_bounds(self) -> bool:
+        """True when the robot bounds a wheel's drive or steering acceleration."""
+        return self.max_drive_accel is not None or self.max_steer_accel is not None
 
     @property
     def n_wheels(self) -> int:

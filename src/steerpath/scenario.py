@@ -50,7 +50,7 @@ from typing import Any, Callable
 
 from .errors import POINT, InvalidParameter, check_number, check_numbers, check_point, describe
 from .faults import Faults
-from .follower import Gains
+from .commands import Gains
 from .geometry import Pose2d, wrap_angle
 from .heading import (ConstantHeading, HeadingProfile, LinearHeading, SmoothstepHeading,
                       TangentHeading)

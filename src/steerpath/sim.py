@@ -12,7 +12,8 @@ from typing import Callable
 import numpy as np
 
 from .faults import FaultInjector, Faults
-from .follower import Gains, Mode, PathFollower
+from .commands import Gains, Mode
+from .follower import PathFollower
 from .geometry import Pose2d, wrap_angle
 from .heading import HeadingProfile
 from .paths import Path

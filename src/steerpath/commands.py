@@ -1,0 +1,100 @@
+"""The controller's value types: gains, tracking errors, modes and wheel commands.
+
+They sit below everything that passes them around (the follower, the plant, the lower
+bound, the recorder and the plots), so none of those imports the controller to use them.
+Units are SI, frames REP-103 (x forward, y left, angles counter-clockwise).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from .errors import check_number
+from .geometry import Twist2d, WheelState
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Controller gains, all independent of the base speed.
+
+    along_track: k1 [1/m] > 0, along-track error decay per metre travelled.
+    approach_sine: k2 in (0, 1], sine of the largest approach angle to the path.
+    heading: k3 [1/m] > 0, heading error decay per metre travelled.
+    boundary_layer: epsilon [m] > 0, cross-track distance below which the approach
+        angle shrinks linearly (ye decays like exp(-k2/epsilon d) inside it).
+    """
+
+    along_track: float = 1.0
+    approach_sine: float = 0.5
+    heading: float = 1.0
+    boundary_layer: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name, symbol, rule in (("along_track", "k1", "> 0"), ("approach_sine", "k2", "in (0, 1]"),
+                                   ("heading", "k3", "> 0"), ("boundary_layer", "epsilon", "> 0")):
+            object.__setattr__(self, name, check_number(getattr(self, name), symbol, rule))
+
+
+class TrackingErrors(NamedTuple):
+    """Error signals in the path's Serret-Frenet frame at the virtual target.
+
+    along_track_error: xe [m], along the path tangent.
+    cross_track_error: ye [m], along the left normal (> 0: robot left of the path).
+    heading_error: theta_e = theta_d - theta [rad], wrapped to [-pi, pi).
+    velocity_direction_error: psi_e = psi_t - psi_v [rad].
+    """
+
+    along_track_error: float
+    cross_track_error: float
+    heading_error: float
+    velocity_direction_error: float
+
+
+class Mode(enum.StrEnum):
+    """What a command is doing; a string enum, so ``Mode.TRACK == "track"``."""
+
+    TRACK = "track"          #: following the path at the bounded speed
+    REORIENT = "reorient"    #: stopped, steering the wheels to a new configuration
+    SPOT_TURN = "spot_turn"  #: turning in place about Q at a heading jump
+    DONE = "done"            #: the virtual target has reached the path end; stopped
+    FAULT = "fault"          #: invalid input (non-finite pose or dt); stopped, wheels held
+
+
+class WheelCommands(NamedTuple):
+    """The command for one control period, in force from now to the next update.
+
+    angles: per wheel, steering angle [rad] (body frame, unwrapped).
+    speeds: per wheel, signed ground speed [m/s] (< 0: driving backwards).
+    steer_rates: per wheel, steering rate [rad/s] over the period.
+    base_speed: v [m/s] >= 0, speed of Q.  velocity_direction: psi_v [rad], world frame.
+    yaw_rate: omega_b [rad/s].
+    path_parameter: s [m], the virtual target at the start of the period.
+    errors: the tracking errors at the start of the period.
+    mode: the :class:`Mode`.
+    """
+
+    angles: tuple[float, ...]
+    speeds: tuple[float, ...]
+    steer_rates: tuple[float, ...]
+    base_speed: float
+    velocity_direction: float
+    yaw_rate: float
+    path_parameter: float
+    errors: TrackingErrors
+    mode: Mode
+
+    @property
+    def wheels(self) -> tuple[WheelState, ...]:
+        """Per wheel, the (angle, signed speed) set-point."""
+        return tuple(map(WheelState, self.angles, self.speeds))
+
+    def body_twist(self, theta: float) -> Twist2d:
+        """The commanded body twist when the body heading is ``theta`` [rad]."""
+        a = self.velocity_direction - theta
+        return Twist2d(self.base_speed * math.cos(a), self.base_speed * math.sin(a), self.yaw_rate)
+
+
+__all__ = ["Gains", "Mode", "TrackingErrors", "WheelCommands"]

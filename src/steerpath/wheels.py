@@ -1,0 +1,231 @@
+"""Per-wheel math, one implementation: each wheel's velocity direction, drive speed and
+steering rate per unit base speed, the steering angle nearest its set-point, a period's mean
+rates, and the period's wheel set-points.
+
+With v_hat = (cos alpha, sin alpha) the body-frame direction of Q's velocity, wheel i at l_i
+(body frame, m) moves along w_i = v_hat + kb J l_i per unit v, D_i = |w_i|^2 and
+N_i = w_i . g_i with g_i = (kv - kb) v_hat + kb' l_i; its drive speed is v sqrt(D_i) and its
+steering rate v N_i / D_i (docs/controller.md, "Wheels"). All functions here are plain
+scalar Python on sequences of floats: they run every control period.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import NamedTuple, Sequence
+
+from .feedback import ControlTerms
+from .geometry import _new
+from .kinematics import nearest_wheel_direction
+
+#: below this |w_i|^2 a wheel is treated as exactly singular (ICR on its axis): it keeps its
+#: angle and sets no steering limit
+SINGULAR_D = 1e-24
+
+Wheels = Sequence[tuple[float, float]]
+
+_QUARTER = 0.5 * math.pi
+#: the values of an input not given (no set-points, no other state, no catch-up)
+_ZEROS = itertools.repeat(0.0)
+
+
+class WheelRates(NamedTuple):
+    """Per wheel at one state: ``directions``, the body-frame velocity direction per unit v
+    (w_i = (wx, wy)), ``drive``, the drive speed per unit v (sqrt D_i) and ``steer``, the
+    steering rate per unit v (N_i / D_i [rad/m]; 0 at the ICR)."""
+
+    directions: Sequence[tuple[float, float]]
+    drive: Sequence[float]
+    steer: Sequence[float]
+
+
+class WheelPass(NamedTuple):
+    """One pass over the wheels (:func:`wheel_pass`): :class:`WheelRates` (``directions``,
+    ``drive``, ``steer``) with their largest magnitudes ``peak_drive``, ``peak_steer``; given
+    the set-points, each wheel's desired ``angles`` [rad] (the direction of w_i nearest its
+    set-point: modulo pi with reversal, else 2 pi; the set-point itself at the ICR), its drive
+    ``signs`` (-1 when reversed) and ``jumped``: some wheel must stop to steer. Given another
+    state, the period's mean rates per unit v ``mean_drive`` (signed along each wheel's drive
+    direction now) and ``mean_steer`` [rad/m], their largest magnitudes ``peak_mean_drive``,
+    ``peak_mean_steer``, and ``catch_up``, the largest v [m/s] at which every lagging
+    steering set-point catches up within the period (inf: none to catch up). Without another
+    state the means are the rates now."""
+
+    directions: list[tuple[float, float]]
+    drive: list[float]
+    steer: list[float]
+    angles: list[float]
+    signs: list[float]
+    jumped: bool
+    peak_drive: float
+    peak_steer: float
+    mean_drive: list[float]
+    mean_steer: list[float]
+    peak_mean_drive: float
+    peak_mean_steer: float
+    catch_up: float
+
+
+#: a state's rates and weights for a period's mean: (drive, steer) per unit v of another
+#: state, (drive, steer) of a third (or the other again), and the weights (wa, wb)
+Ahead = tuple[Sequence[float], Sequence[float], Sequence[float], Sequence[float], float, float]
+
+
+def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: float, kbp: float,
+               prev: Sequence[float] | None = None, reversal: bool = True, limit: float = math.inf,
+               slow: float = 0.0, ahead: Ahead | None = None, steps: Sequence[float] | None = None,
+               near: float = 0.0, dt: float = 1.0) -> WheelPass:
+    """The rates per unit v of every wheel at ``wheels`` (l_i [m], body frame), for the body
+    velocity direction (``ca``, ``sa``) = v_hat, ``kb`` [rad/m], g = (``gx``, ``gy``) =
+    (kv - kb) v_hat [rad/m] and ``kbp`` = kb' [rad/m^2].
+
+    With the set-points ``prev`` [rad] (None: no angles are chosen, the signs are +1), each
+    wheel's desired angle is the direction of w_i nearest its set-point (modulo pi with
+    wheel ``reversal``, else 2 pi); a wheel whose angle is more than ``limit`` [rad] from its
+    set-point has ``jumped`` (must stop to steer), unless it rolls slower than ``slow``
+    (|w_i| < slow, a wheel near the ICR whose direction pose noise swings) and needs less
+    than a quarter turn.
+
+    With ``ahead`` = (other drive, other steer, third drive, third steer, wa, wb), the
+    period's mean of each rate f is f + wa (f - f_other) + wb (f - f_third) (the mean of the
+    quadratic through the three states, :func:`steerpath.speed.mean_weights`); a mean drive
+    speed below 0 means the wheel passes the ICR within the period: kept (signed) with
+    ``reversal``, else clipped at 0. With ``steps`` (per wheel, the steering step
+    max_steer_rate_i * dt [rad]) and the period ``dt`` [s], every set-point lagging its
+    desired angle by up to ``near`` steps in the direction of its mean rate r_i (a step in the
+    steering demand) catches up at ``catch_up``, the largest v with |lag_i + v r_i dt| <=
+    step_i; larger lags (pose noise, a wheel near the ICR) are steered out without slowing
+    down."""
+    dirs, drive, steer, angles, signs, mean_drive, mean_steer = [], [], [], [], [], [], []
+    jumped = False
+    choose = prev is not None
+    peak_drive = peak_steer = peak_mean_drive = peak_mean_steer = 0.0
+    v_catch = math.inf
+    if ahead is None:
+        other_drive = other_steer = third_drive = third_steer = _ZEROS
+        wa = wb = 0.0
+    else:
+        other_drive, other_steer, third_drive, third_steer, wa, wb = ahead
+    sqrt, atan2, nearest = math.sqrt, math.atan2, nearest_wheel_direction
+    for (lx, ly), p, po, ro, pt, rt, step in zip(wheels, prev if choose else _ZEROS, other_drive,
+                                                 other_steer, third_drive, third_steer, steps or _ZEROS):
+        wx = ca - kb * ly
+        wy = sa + kb * lx
+        d = wx * wx + wy * wy
+        q = sqrt(d)
+        dirs.append((wx, wy))
+        drive.append(q)
+        if q > peak_drive:
+            peak_drive = q
+        sign = 1.0
+        lag = 0.0
+        if d > SINGULAR_D:
+            r = (wx * (gx + kbp * lx) + wy * (gy + kbp * ly)) / d
+            if r > peak_steer:
+                peak_steer = r
+            elif -r > peak_steer:
+                peak_steer = -r
+            if choose:
+                a, sign = nearest(atan2(wy, wx), p, reversal)
+                lag = a - p
+                if (lag > limit or -lag > limit) and (q >= slow or lag > _QUARTER or -lag > _QUARTER):
+                    jumped = True
+                angles.append(a)
+        else:
+            r = 0.0
+            if choose:
+                angles.append(p)
+        steer.append(r)
+        signs.append(sign)
+        if ahead is not None:
+            q += wa * (q - po) + wb * (q - pt)
+            r += wa * (r - ro) + wb * (r - rt)
+            if q < 0.0 and not reversal:  # (with reversal the wheel passes the ICR, reversing)
+                q = 0.0
+        mean_drive.append(q)
+        mean_steer.append(r)
+        if q > peak_mean_drive:
+            peak_mean_drive = q
+        elif -q > peak_mean_drive:
+            peak_mean_drive = -q
+        if r > peak_mean_steer:
+            peak_mean_steer = r
+        elif -r > peak_mean_steer:
+            peak_mean_steer = -r
+        if lag * r > 0.0 and step > 0.0:  # a set-point lagging in the direction of its rate
+            gap = lag if lag > 0.0 else -lag
+            if gap <= near * step:
+                c = (step - gap) / ((r if r > 0.0 else -r) * dt)
+                if c < v_catch:
+                    v_catch = c
+    return _new(WheelPass, (dirs, drive, steer, angles, signs, jumped, peak_drive, peak_steer, mean_drive,
+                            mean_steer, peak_mean_drive, peak_mean_steer, 0.0 if v_catch < 0.0 else v_catch))
+
+
+def wheel_rates(wheels: Wheels, terms: ControlTerms, theta: float) -> WheelRates:
+    """Wheel velocity directions and rates per unit base speed at the state whose control
+    terms are ``terms`` (:func:`~steerpath.feedback.control_terms`), body heading ``theta``
+    [rad] (world frame); ``wheels``: steering-axis positions l_i = (x, y) [m], body frame."""
+    alpha = terms.velocity_direction - theta
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    dk = terms.velocity_turn - terms.yaw
+    out = wheel_pass(wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change)
+    return WheelRates(out.directions, out.drive, out.steer)
+
+
+def first_angles(wheels: Wheels, terms: ControlTerms, theta: float) -> list[float]:
+    """Steering angles [rad] for a first command (no set-points yet): each wheel's direction
+    of w_i, or exactly at the ICR (a start in the singular configuration) the direction it
+    will leave in, dw_i/dd = J g_i, so the robot leaves deterministically (0 when that
+    vanishes too). ``wheels``, ``terms``, ``theta``: as :func:`wheel_rates`."""
+    rates = wheel_rates(wheels, terms, theta)
+    a = terms.velocity_direction - theta
+    dk = terms.velocity_turn - terms.yaw
+    out = []
+    for (lx, ly), (wx, wy) in zip(wheels, rates.directions):
+        if wx * wx + wy * wy > SINGULAR_D:
+            out.append(math.atan2(wy, wx))
+            continue
+        gx = dk * math.cos(a) + terms.yaw_change * lx
+        gy = dk * math.sin(a) + terms.yaw_change * ly
+        out.append(math.atan2(gx, -gy) if gx * gx + gy * gy > SINGULAR_D else 0.0)
+    return out
+
+
+def signed_drive(drive: Sequence[float], signs: Sequence[float], now: Sequence[float]) -> list[float]:
+    """The drive speeds per unit v of another state (``drive``, drive signs ``signs``) in the
+    sign convention of the state now (``now``): negated for a wheel whose drive sign differs,
+    i.e. whose w_i turned by about pi in between (it passed the ICR, with wheel reversal). The
+    signed drive speed along the wheel's axis is smooth there while |w_i| has a corner, so only
+    the signed one may be extrapolated."""
+    return [d if a == b else -d for d, a, b in zip(drive, signs, now)]
+
+
+def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Sequence[float],
+              prev: Sequence[float] | None, mean_steer: Sequence[float], v: float,
+              caps: Sequence[float], dt: float):
+    """The wheel set-points of a period: angles at its start, signed drive speeds [m/s] and
+    steering rates [rad/s], as tuples.
+
+    Each steering set-point continues from where the last period left it (``prev``) and moves
+    at v times its mean rate ``mean_steer`` towards its desired angle ``angles`` [rad] at the
+    end of the period, never faster than its cap (``caps``, max_steer_rate per wheel [rad/s]):
+    the commanded angle trajectory is continuous and within the bound even when the desired
+    angles jitter (pose noise) or lag. Without set-points (``prev`` None) the angles start
+    where they are desired. Drive speeds are v times the mean drive speeds ``mean_drive``
+    with the drive ``signs``; ``dt``: the period [s]."""
+    speeds = tuple([sg * v * d for sg, d in zip(signs, mean_drive)])
+    if prev is None:
+        rates = tuple([v * r for r in mean_steer])
+        return tuple(angles), speeds, rates
+    inv_dt = 1.0 / dt
+    rates = []
+    for a, p, r, cap in zip(angles, prev, mean_steer, caps):
+        w = (a - p) * inv_dt + v * r
+        rates.append(cap if w > cap else -cap if w < -cap else w)
+    return tuple(prev), speeds, tuple(rates)
+
+
+__all__ = ["SINGULAR_D", "WheelPass", "WheelRates", "first_angles", "setpoints", "signed_drive",
+           "wheel_pass", "wheel_rates"]
