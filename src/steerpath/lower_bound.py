@@ -1,18 +1,25 @@
-"""The exact minimum traversal time T* at zero tracking error, from geometry alone.
+"""The exact minimum traversal times at zero tracking error, from geometry alone.
 
-At zero error the whole robot configuration is a function of s (MATH.md section 11).
-Wheel i's contact point is r_i(s) = P(s) + R(theta_d(s)) l_i and its steering angle is
-phi_i(s) = atan2(dr_i/ds) - theta_d(s). For any motion s(t) the wheel's ground speed is
-|dr_i/ds| |s_dot| and its steering rate |dphi_i/ds| |s_dot|, so the bounds hold iff
-|s_dot| <= v*(s) = min_i min(Vmax / |dr_i/ds|, phidot_max / |dphi_i/ds|), and
-T* = integral ds / v*(s).
+At zero error the whole robot configuration is a function of s (docs/controller.md,
+"Minimum time"). Wheel i's contact point is r_i(s) = P(s) + R(theta_d(s)) l_i and its
+steering angle is phi_i(s) = atan2(dr_i/ds) - theta_d(s). For any motion s(t) the wheel's
+ground speed is |dr_i/ds| |s_dot| and its steering rate |dphi_i/ds| |s_dot|.
 
-The discrete form used here needs none of the controller's closed forms: on a grid of
-spacing ``ds`` each interval costs max_i max(|delta r_i| / Vmax, |delta phi_i| / phidot_max),
-with delta r_i the chord of the contact point and delta phi_i the change of the wheel
-direction between the grid nodes, taken modulo pi when wheels may reverse (modulo 2 pi
-otherwise, so that an exact cusp of a wheel path costs the half turn pi / phidot_max).
+T* (:func:`lower_bound`): the first-order constraints only. Their discrete form needs none
+of the controller's closed forms: on a grid of spacing ``ds`` each interval costs the
+largest increment of a limited quantity over its limit, |delta r_i| / Vmax_i (the chord of
+the contact point), |delta phi_i| / phidot_max_i (the change of the wheel direction between
+the grid nodes, modulo pi when wheels may reverse, modulo 2 pi otherwise, so that an exact
+cusp of a wheel path costs the half turn), delta s / v_max, |delta theta_d| / omega_max.
 Junctions add the stop-and-steer time, and spot turns, of the follower's state machine.
+
+T*_acc (:func:`lower_bound_accel`): every constraint, first and second order, rest to rest:
+the path is cut wherever a second-order constraint's quantity per unit v jumps (a corner, a
+jump of theta_d', of the curvature or of theta_d''; an acceleration bound then needs a stop
+there), and each piece is planned by :func:`steerpath.planner.plan` from the rates per unit
+v along it (drive speed |dr_i/ds| signed along the wheel's axis, steering rate dphi_i/ds,
+yaw rate theta_d'; their s-derivatives by central differences). The re-orientations and
+spot turns between pieces are rest-to-rest trapezoids at the rate and acceleration limits.
 """
 
 from __future__ import annotations
@@ -23,18 +30,27 @@ from dataclasses import dataclass
 import numpy as np
 
 from .analysis import contact_points
+from .constraints import Constraint, ConstraintSet, RateProfile, UnitRates
 from .errors import check_number
 from .heading import HeadingProfile
+from .manoeuvres import spot_turn_rate, spot_turn_setup
 from .paths import Path
+from .planner import plan
 from .robot import Robot
+
+#: most grid nodes evaluated at once (memory stays flat in the path length)
+CHUNK = 20_000
+#: most profile points a bound keeps for its figures (each the slowest of its bin)
+MAX_PROFILE = 100_000
 
 
 @dataclass(frozen=True)
 class LowerBound:
-    """T* and its speed profile.
+    """A minimum time and its speed profile.
 
     time: T* [s], junction stops included.  length: L [m].  ds: grid spacing [m].
-    s, speed: interval midpoints [m] and v*(s) there [m/s].
+    s, speed: interval midpoints [m] and v*(s) there [m/s] (for a long path, the slowest of
+    each of at most MAX_PROFILE bins).
     junction_time: stop, re-orientation and spot-turn time at junctions [s].
     """
 
@@ -57,100 +73,313 @@ class LowerBound:
                 "min_speed": self.min_speed, "junction_time": self.junction_time}
 
 
-def _segment_samples(path: Path, heading: HeadingProfile, index: int, ds: float):
-    """Grid s, heading theta_d and contact-point geometry on one segment."""
+def _constraints(robot: Robot, constraints) -> ConstraintSet:
+    return ConstraintSet(robot.constraints if constraints is None else constraints, robot.n_wheels)
+
+
+def _nodes(path: Path, index: int, ds: float) -> np.ndarray:
+    """The grid of segment ``index``: n >= 2 equal intervals of at most ``ds`` [m]."""
     seg = path.segments[index]
-    start = path.segment_start(index)
     n = max(2, int(math.ceil(seg.length / ds)))
-    s = start + np.linspace(0.0, seg.length, n + 1)
+    return path.segment_start(index) + np.linspace(0.0, seg.length, n + 1)
+
+
+def _samples(path: Path, heading: HeadingProfile, index: int, s: np.ndarray):
+    """Frames (m, 5) and heading samples (m, 3) at the path parameters ``s`` of segment ``index``."""
     nodes = s.tolist()  # Python floats: cheaper than numpy scalars in the scalar code below
     frame, evaluate = path.frame, heading.evaluate
     frames = [frame(v, index) for v in nodes]
     head = np.array([evaluate(v, f) for v, f in zip(nodes, frames)])
-    return s, np.array(frames), head
+    return np.array(frames), head
 
 
 def _wheel_geometry(robot: Robot, frames: np.ndarray, head: np.ndarray):
-    """Contact points (m, n, 2) and wheel directions dr_i/ds (m, n, 2) at the grid nodes."""
-    th, dth = head[:, 0:1], head[:, 1:2]
-    r = contact_points(robot, frames[:, 0], frames[:, 1], head[:, 0])   # P + R(theta_d) l_i
-    bx, by = r[..., 0] - frames[:, 0:1], r[..., 1] - frames[:, 1:2]     # R(theta_d) l_i
-    psi = frames[:, 2:3]
-    d = np.stack([np.cos(psi) - dth * by, np.sin(psi) + dth * bx], axis=-1)  # t_hat + theta_d' R J l_i
-    return r, d, th
+    """Contact points (m, n, 2), wheel directions dr_i/ds (m, n, 2) and their s-derivatives
+    (m, n, 2) at the grid nodes: dr_i/ds = t_hat + theta_d' R(theta_d) J l_i and
+    d2r_i/ds2 = Cc n_hat + theta_d'' R J l_i - theta_d'^2 R l_i."""
+    th, dth, ddth = head[:, 0], head[:, 1:2], head[:, 2:3]
+    r = contact_points(robot, frames[:, 0], frames[:, 1], th)       # P + R(theta_d) l_i
+    bx, by = r[..., 0] - frames[:, 0:1], r[..., 1] - frames[:, 1:2]  # R(theta_d) l_i
+    psi, cc = frames[:, 2:3], frames[:, 3:4]
+    c, sn = np.cos(psi), np.sin(psi)
+    d = np.stack([c - dth * by, sn + dth * bx], axis=-1)
+    dd = np.stack([-cc * sn - ddth * by - dth * dth * bx, cc * c + ddth * bx - dth * dth * by], axis=-1)
+    return r, d, dd, th
 
 
 def _node_angles(d: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """Body-frame wheel angles at the nodes; NaN where the wheel is exactly singular."""
     norm = np.hypot(d[..., 0], d[..., 1])
-    phi = np.arctan2(d[..., 1], d[..., 0]) - theta
+    phi = np.arctan2(d[..., 1], d[..., 0]) - theta[:, None]
     return np.where(norm > 1e-12, phi, np.nan)
 
 
-def _angle_steps(phi: np.ndarray, period: float) -> np.ndarray:
-    """|change| of each wheel angle over each interval (m - 1, n), modulo ``period``.
-    A singular node (NaN) is bridged: its neighbours' difference is put on the interval
-    after it."""
+def _angle_steps(phi: np.ndarray, period: float, carry: np.ndarray) -> np.ndarray:
+    """|change| of each wheel angle over each interval (m - 1, n), modulo ``period``. A
+    singular node (NaN) is bridged: its neighbours' difference is put on the interval after
+    it. ``carry`` (n,): each wheel's last regular angle before this chunk (NaN: none), updated
+    in place; the chunk's first node repeats the previous chunk's last."""
     m, n = phi.shape
     steps = np.zeros((m - 1, n))
     for i in range(n):
         col = phi[:, i]
-        ok = np.flatnonzero(~np.isnan(col))  # the regular nodes, in order
-        if len(ok) < 2:
+        ok = np.flatnonzero(~np.isnan(col[1:])) + 1  # the regular nodes after the first, in order
+        prev = col[0] if not np.isnan(col[0]) else carry[i]
+        if not len(ok):
             continue
-        diff = (col[ok[1:]] - col[ok[:-1]] + 0.5 * period) % period - 0.5 * period
-        steps[ok[1:] - 1, i] = np.abs(diff)
+        base = np.concatenate([[prev], col[ok[:-1]]])
+        diff = (col[ok] - base + 0.5 * period) % period - 0.5 * period
+        steps[ok - 1, i] = np.where(np.isnan(base), 0.0, np.abs(diff))
+        carry[i] = col[ok[-1]]
     return steps
 
 
-def _reorientation(a: np.ndarray, b: np.ndarray, period: float, rate: float) -> float:
-    ok = ~(np.isnan(a) | np.isnan(b))
-    if not ok.any():
-        return 0.0
-    diff = (b[ok] - a[ok] + 0.5 * period) % period - 0.5 * period
-    return float(np.max(np.abs(diff)) / rate)
+def _interval_times(cs: ConstraintSet, s: np.ndarray, r: np.ndarray, phi_steps: np.ndarray,
+                    th: np.ndarray) -> np.ndarray:
+    """Each interval's least time [s] under the first-order constraints of ``cs``."""
+    chord = np.hypot(*np.moveaxis(np.diff(r, axis=0), -1, 0))   # (m - 1, n)
+    step = np.diff(s)
+    turn = np.abs(np.diff(th))
+    increments = {"drive": chord, "steer": phi_steps, "base": step[:, None], "yaw": turn[:, None]}
+    cost = np.zeros(len(step))
+    for c in cs.first:
+        if isinstance(c, Constraint):
+            limits = np.array(c.per_element(cs.n_wheels))
+            cost = np.maximum(cost, np.max(increments[c.quantity] / limits, axis=1))
+        else:  # any other bound: asked at the rates of each interval
+            for k in range(len(step)):
+                rates = UnitRates((chord[k] / step[k]).tolist(), (phi_steps[k] / step[k]).tolist(),
+                                  float(turn[k] / step[k]))
+                cost[k] = max(cost[k], step[k] / c.max_base_speed(rates))
+    return cost
 
 
-def lower_bound(robot: Robot, path: Path, heading: HeadingProfile, ds: float = 1e-4) -> LowerBound:
-    """T* for ``robot`` on ``path`` with ``heading`` (grid spacing ``ds`` [m])."""
+def _coarse(s: np.ndarray, speed: np.ndarray, limit: int) -> tuple[np.ndarray, np.ndarray]:
+    """At most about ``limit`` profile points: the slowest point of each bin."""
+    if len(s) <= limit:
+        return s, speed
+    bins = int(math.ceil(len(s) / limit))
+    n = len(s) // bins * bins
+    idx = np.argmin(speed[:n].reshape(-1, bins), axis=1) + np.arange(0, n, bins)
+    tail = np.arange(n, len(s))
+    keep = np.concatenate([idx, tail[np.argmin(speed[tail]):][:1]]) if len(tail) else idx
+    return s[keep], speed[keep]
+
+
+def lower_bound(robot: Robot, path: Path, heading: HeadingProfile, ds: float = 1e-4,
+                constraints=None) -> LowerBound:
+    """T* for ``robot`` on ``path`` with ``heading`` (grid spacing ``ds`` [m]) under the
+    first-order ``constraints`` (default the robot's own, :attr:`Robot.constraints`)."""
     ds = check_number(ds, "ds", "> 0")
+    cs = _constraints(robot, constraints)
     period = math.pi if robot.wheel_reversal else 2.0 * math.pi
-    vmax, wmax = robot.max_drive_speed, robot.max_steer_rate
     total = 0.0
     junction_time = 0.0
     mids, speeds = [], []
     prev_end = None  # (angles, theta_d) at the end of the previous segment
     for index in range(len(path.segments)):
-        s, frames, head = _segment_samples(path, heading, index, ds)
-        r, d, th = _wheel_geometry(robot, frames, head)
-        phi = _node_angles(d, th)
-        dr = np.hypot(*np.moveaxis(np.diff(r, axis=0), -1, 0))
-        dphi = _angle_steps(phi, period)
-        cost = np.maximum(dr / vmax, dphi / wmax).max(axis=1)
-        total += float(cost.sum())
-        mids.append(0.5 * (s[1:] + s[:-1]))
-        speeds.append(np.diff(s) / cost)
-        start = (phi[0], float(head[0, 0]))
+        nodes = _nodes(path, index, ds)
+        carry = np.full(robot.n_wheels, np.nan)
+        start = None
+        for k0 in range(0, len(nodes) - 1, CHUNK):
+            s = nodes[k0:k0 + CHUNK + 1]
+            frames, head = _samples(path, heading, index, s)
+            r, d, _, th = _wheel_geometry(robot, frames, head)
+            phi = _node_angles(d, th)
+            cost = _interval_times(cs, s, r, _angle_steps(phi, period, carry), th)
+            total += float(cost.sum())
+            mid, speed = _coarse(0.5 * (s[1:] + s[:-1]), np.diff(s) / cost, MAX_PROFILE)
+            mids.append(mid)
+            speeds.append(speed)
+            if start is None:
+                start = (phi[0], float(th[0]))
+            end = (phi[-1], float(th[-1]))
         if prev_end is not None:
-            junction_time += _junction_time(robot, prev_end, start, period)
-        prev_end = (phi[-1], float(head[-1, 0]))
+            junction_time += _junction_time(robot, cs, prev_end, start, period, math.inf)
+        prev_end = end
     total += junction_time
-    return LowerBound(total, path.length, ds, np.concatenate(mids), np.concatenate(speeds), junction_time)
+    s_all, v_all = _coarse(np.concatenate(mids), np.concatenate(speeds), MAX_PROFILE)
+    return LowerBound(total, path.length, ds, s_all, v_all, junction_time)
 
 
-def _junction_time(robot: Robot, left, right, period: float) -> float:
-    """Stop-and-steer (and spot-turn) time between two segments' wheel configurations."""
+def rest_to_rest_time(distance: float, rate: float, accel: float) -> float:
+    """The least time [s] to move by ``distance`` from rest to rest at most ``rate`` and
+    ``accel`` (a trapezoid; a triangle when the rate is not reached; ``accel`` inf: a
+    rectangle)."""
+    distance = abs(distance)
+    if distance == 0.0:
+        return 0.0
+    if accel == math.inf:
+        return distance / rate
+    if distance >= rate * rate / accel:
+        return distance / rate + rate / accel
+    return 2.0 * math.sqrt(distance / accel)
+
+
+def _reorientation(a: np.ndarray, b: np.ndarray, period: float, rates, accels) -> float:
+    ok = ~(np.isnan(a) | np.isnan(b))
+    diff = np.abs((b - a + 0.5 * period) % period - 0.5 * period)
+    return max((rest_to_rest_time(float(x), w, acc) for x, w, acc, keep in zip(diff, rates, accels, ok) if keep),
+               default=0.0)
+
+
+def _junction_time(robot: Robot, cs: ConstraintSet, left, right, period: float, yaw_accel: float) -> float:
+    """Stop-and-steer (and spot-turn) time between two wheel configurations (angles, theta_d),
+    at the steering-rate and steering-acceleration limits of ``cs``; a spot turn at the
+    spot-turn rate and ``yaw_accel`` [rad/s^2]."""
     (phi_l, th_l), (phi_r, th_r) = left, right
-    wmax = robot.max_steer_rate
+    rates, accels = cs.limits("steer"), cs.limits("steer", 2)
     jump = th_r - th_l
     if abs(jump) <= 1e-9:
-        return _reorientation(phi_l, phi_r, period, wmax)
-    sign = 1.0 if jump > 0 else -1.0
-    setup = np.array([math.atan2(sign * lx, -sign * ly) for lx, ly in robot.wheels])
-    setup = np.where(np.hypot(*np.array(robot.wheels).T) > 0, setup, np.nan)
-    turn = abs(jump) / (robot.max_drive_speed / robot.max_wheel_distance)
-    return (_reorientation(phi_l, setup, period, wmax) + turn
-            + _reorientation(setup, phi_r, period, wmax))
+        return _reorientation(phi_l, phi_r, period, rates, accels)
+    setup = np.array(spot_turn_setup(robot.wheels, jump, [math.nan] * robot.n_wheels))
+    turn = rest_to_rest_time(jump, spot_turn_rate(robot.wheels, cs), yaw_accel)
+    return (_reorientation(phi_l, setup, period, rates, accels) + turn
+            + _reorientation(setup, phi_r, period, rates, accels))
+
+
+def spot_turn_accel(robot: Robot, cs: ConstraintSet) -> float:
+    """The largest yaw acceleration [rad/s^2] of a spot turn about Q: every wheel's
+    ground-speed change |omega_dot| |l_i| within its drive-acceleration limit in ``cs`` (and
+    the chassis yaw limit of order 2, if any)."""
+    accel = cs.limit("yaw", 2)
+    for (lx, ly), limit in zip(robot.wheels, cs.limits("drive", 2)):
+        r = math.hypot(lx, ly)
+        if r > 0.0:
+            accel = min(accel, limit / r)
+    return accel
+
+
+def zero_error_profile(robot: Robot, path: Path, heading: HeadingProfile, index: int,
+                       s: np.ndarray) -> tuple[RateProfile, np.ndarray]:
+    """The rates per unit v along the zero-error trajectory at the nodes ``s`` [m] of segment
+    ``index`` (d = s at zero error): drive speeds |dr_i/ds| (signed along each wheel's axis
+    with wheel reversal, so a wheel passing its ICR reverses smoothly), steering rates
+    dphi_i/ds = (dr_i/ds x d2r_i/ds2) / |dr_i/ds|^2 - theta_d', yaw rate theta_d', and their
+    s-derivatives by central differences; and the wheel angles (m, n) [rad] (NaN where
+    singular)."""
+    frames, head = _samples(path, heading, index, s)
+    _, d, dd, th = _wheel_geometry(robot, frames, head)
+    norm2 = d[..., 0] ** 2 + d[..., 1] ** 2
+    drive = np.sqrt(norm2)
+    if robot.wheel_reversal:  # the sign flips where the direction turns by more than a quarter
+        flip = np.sum(d[1:] * d[:-1], axis=-1) < 0.0
+        drive = drive * np.concatenate([np.ones((1, robot.n_wheels)), np.cumprod(np.where(flip, -1.0, 1.0), axis=0)])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        steer = (d[..., 0] * dd[..., 1] - d[..., 1] * dd[..., 0]) / norm2 - head[:, 1:2]
+    steer = _fill(steer)
+    yaw = head[:, 1]
+    grad = (lambda f: np.gradient(f, s, axis=0)) if len(s) > 2 else (lambda f: np.diff(f, axis=0).repeat(2, 0) / np.diff(s)[0])
+    profile = RateProfile(s - s[0], drive, steer, yaw, grad(drive), grad(steer), grad(yaw))
+    return profile, _node_angles(d, th)
+
+
+def _fill(values: np.ndarray) -> np.ndarray:
+    """Non-finite entries (a node exactly on a wheel's ICR) replaced by the column's
+    interpolation between its finite neighbours."""
+    bad = ~np.isfinite(values)
+    if not bad.any():
+        return values
+    out = values.copy()
+    idx = np.arange(len(values))
+    for i in np.flatnonzero(bad.any(axis=0)):
+        good = ~bad[:, i]
+        out[:, i] = np.interp(idx, idx[good], values[good, i]) if good.any() else 0.0
+    return out
+
+
+def _cuts(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet, index: int) -> list[float]:
+    """The s [m] inside segment ``index`` where the profile must stop: heading breakpoints and
+    kinks at which a second-order quantity jumps."""
+    start, end = path.segment_start(index), path.segment_start(index) + path.segments[index].length
+    inside = sorted(s for s in (*getattr(heading, "breakpoints", ()), *getattr(heading, "kinks", ()))
+                    if start < s < end)
+    return [s for s in inside if _jumps(robot, path, heading, cs, index, index, s)]
+
+
+def _jumps(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet, left: int, right: int,
+           s: float) -> bool:
+    """Whether a second-order constraint's quantity per unit v (or the wheel configuration)
+    differs across s [m] between segment ``left``'s left limit and segment ``right``'s right
+    one."""
+    eps = 1e-9 * max(1.0, abs(s))
+    a, _ = zero_error_profile(robot, path, heading, left, np.array([s - 2 * eps, s - eps, s]))
+    b, _ = zero_error_profile(robot, path, heading, right, np.array([s, s + eps, s + 2 * eps]))
+    for c in cs.second:
+        if c.limit < math.inf:
+            va, _ = a.values(c.quantity)
+            vb, _ = b.values(c.quantity)
+            if np.max(np.abs(np.abs(va[-1]) - np.abs(vb[0]))) > 1e-9 * max(1.0, np.max(np.abs(va[-1]))):
+                return True
+    return False
+
+
+def lower_bound_accel(robot: Robot, path: Path, heading: HeadingProfile, ds: float = 1e-3,
+                      constraints=None) -> LowerBound:
+    """T*_acc for ``robot`` on ``path`` with ``heading`` (grid spacing ``ds`` [m]) under every
+    constraint (default the robot's own): rest to rest, with a stop wherever a second-order
+    quantity or the wheel configuration jumps, and the junction manoeuvres as rest-to-rest
+    trapezoids."""
+    ds = check_number(ds, "ds", "> 0")
+    cs = _constraints(robot, constraints)
+    period = math.pi if robot.wheel_reversal else 2.0 * math.pi
+    yaw_accel = spot_turn_accel(robot, cs)
+    total = junction_time = 0.0
+    mids, speeds = [], []
+    for (profile, s), after in _pieces(robot, path, heading, cs, ds, period):
+        if after is not None:
+            junction_time += _junction_time(robot, cs, *after, period, yaw_accel)
+        sp = plan(cs.canonical(profile), profile.d)
+        total += sp.time
+        mids.append(0.5 * (s[1:] + s[:-1]))
+        speeds.append(0.5 * (sp.speed[1:] + sp.speed[:-1]))
+    total += junction_time
+    s_all, v_all = _coarse(np.concatenate(mids), np.concatenate(speeds), MAX_PROFILE)
+    return LowerBound(total, path.length, ds, s_all, v_all, junction_time)
+
+
+def _pieces(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet, ds: float, period: float):
+    """The stretches of the path between stops, each with the manoeuvre after it: pairs of
+    ((rate profile, s nodes), (configuration before, configuration after) or None). A stop
+    falls where the configuration (wheel angles, theta_d) or a second-order quantity jumps;
+    smooth segment junctions are crossed inside one stretch."""
+    spans = []  # (segment, a, b, stop before it)
+    for index in range(len(path.segments)):
+        start = path.segment_start(index)
+        bounds = [start, *_cuts(robot, path, heading, cs, index), start + path.segments[index].length]
+        for k, (a, b) in enumerate(zip(bounds, bounds[1:])):
+            stop = k > 0 or (index > 0 and _jumps(robot, path, heading, cs, index - 1, index, a))
+            spans.append((index, a, b, stop))
+    parts, before = [], None
+    for index, a, b, stop in spans:
+        s = np.linspace(a, b, max(2, int(math.ceil((b - a) / ds))) + 1)
+        profile, phi = zero_error_profile(robot, path, heading, index, s)
+        left = (phi[0], float(heading.evaluate(a, path.frame(a, index)).theta))
+        right = (phi[-1], float(heading.evaluate(b, path.frame(b, index)).theta))
+        if before is not None and (stop or _config_jumps(before, left, period)):
+            yield _joined(parts), (before, left) if _config_jumps(before, left, period) else None
+            parts = []
+        parts.append((profile, s))
+        before = right
+    yield _joined(parts), None
+
+
+def _joined(parts: list) -> tuple[RateProfile, np.ndarray]:
+    """One rate profile (and its s nodes) of consecutive spans, the shared node taken once."""
+    if len(parts) == 1:
+        return parts[0]
+    fields = []
+    for j in range(1, 7):
+        fields.append(np.concatenate([p[j][1:] if k else p[j] for k, (p, _) in enumerate(parts)]))
+    s = np.concatenate([s[1:] if k else s for k, (_, s) in enumerate(parts)])
+    return RateProfile(s - s[0], *fields), s
+
+
+def _config_jumps(left, right, period: float) -> bool:
+    (phi_l, th_l), (phi_r, th_r) = left, right
+    ok = ~(np.isnan(phi_l) | np.isnan(phi_r))
+    diff = np.abs((phi_r - phi_l + 0.5 * period) % period - 0.5 * period)
+    return abs(th_r - th_l) > 1e-9 or bool(np.any(diff[ok] > 1e-9))
 
 
 def closed_form_time(robot: Robot, path: Path, heading: HeadingProfile, ds: float = 1e-4) -> float:
@@ -186,4 +415,5 @@ def closed_form_time(robot: Robot, path: Path, heading: HeadingProfile, ds: floa
     return total
 
 
-__all__ = ["LowerBound", "closed_form_time", "lower_bound"]
+__all__ = ["LowerBound", "closed_form_time", "lower_bound", "lower_bound_accel", "rest_to_rest_time",
+           "spot_turn_accel", "zero_error_profile"]

@@ -11,6 +11,7 @@ import math
 from typing import NamedTuple
 
 from .commands import WheelCommands
+from .constraints import ConstraintSet
 from .geometry import TWO_PI, Pose2d, _new
 from .kinematics import ForwardKinematics
 from .robot import Robot
@@ -34,11 +35,12 @@ class PlantState(NamedTuple):
 
 class KinematicPlant:
     """Integrates one control period under a zero-order hold of ``WheelCommands`` for
-    ``robot`` (its wheel layout and actuator bounds).
+    ``robot`` (its wheel layout), whose actuators obey ``constraints`` (default the robot's
+    own, :attr:`Robot.constraints`; each wheel's drive-speed and steering-rate limits).
 
     Each steering actuator servos to the commanded angle at the end of the period
-    (angle + rate * dt), at most ``max_steer_rate``; each drive holds the commanded
-    speed, saturated at ``max_drive_speed``. The body twist is the least-squares fit
+    (angle + rate * dt), at most its steering-rate limit; each drive holds the commanded
+    speed, saturated at its drive-speed limit. The body twist is the least-squares fit
     to the wheel velocities (:class:`~steerpath.kinematics.ForwardKinematics`),
     integrated exactly over ``substeps`` sub-intervals (each a constant twist, the wheel
     angles taken at its midpoint).
@@ -48,10 +50,14 @@ class KinematicPlant:
     way to its command (the steering still at most max_steer_rate), linearly in time.
     """
 
-    def __init__(self, robot: Robot, substeps: int = 1, lag: float = 0.0):
+    def __init__(self, robot: Robot, substeps: int = 1, lag: float = 0.0, constraints=None):
         self.robot = robot
         self.substeps = int(substeps)
         self.lag = float(lag)
+        self.constraints = ConstraintSet(robot.constraints if constraints is None else constraints,
+                                         robot.n_wheels)
+        self._steer_caps = self.constraints.limits("steer")
+        self._drive_caps = self.constraints.limits("drive")
         self._fk = ForwardKinematics(robot.wheels)
         # the pseudo-inverse as plain floats, per wheel: the (ux, uy) coefficients of vx, vy, omega
         r0, r1, r2 = self._fk.rows
@@ -60,9 +66,6 @@ class KinematicPlant:
 
     def step(self, state: PlantState, command: WheelCommands, dt: float) -> PlantState:
         """The state after ``dt`` seconds of ``command``."""
-        robot = self.robot
-        cap = robot.max_steer_rate * dt
-        vmax = robot.max_drive_speed
         lag = self.lag
         follow = 1.0 - math.exp(-dt / lag) if lag > 0.0 else 1.0
         held = state.wheel_speeds if follow < 1.0 else None
@@ -72,8 +75,10 @@ class KinematicPlant:
         rates, speeds, angles1 = [], [], []
         ends = speeds if held is None else []
         i = 0
-        for actual, angle, speed, rate in zip(angles0, command.angles, command.speeds, command.steer_rates):
+        for actual, angle, speed, rate, w, vmax in zip(angles0, command.angles, command.speeds,
+                                                       command.steer_rates, self._steer_caps, self._drive_caps):
             # steering: the wrapped error to the end-of-period set-point, at most cap
+            cap = w * dt
             d = follow * ((angle + rate * dt - actual + _PI) % TWO_PI - _PI)
             if not d < cap:
                 d = cap
