@@ -239,7 +239,7 @@ def _junction_time(robot: Robot, cs: ConstraintSet, left, right, period: float, 
 
 
 def spot_turn_accel(robot: Robot, cs: ConstraintSet) -> float:
-    """The largest yaw acceleration [rad/s^2] of a spot turn about Q: every wheel's
+    """The largest yaw acceleration [rad/s^2] of a spot turn about Q of ``robot``: every wheel's
     ground-speed change |omega_dot| |l_i| within its drive-acceleration limit in ``cs`` (and
     the chassis yaw limit of order 2, if any)."""
     accel = cs.limit("yaw", 2)
@@ -252,8 +252,8 @@ def spot_turn_accel(robot: Robot, cs: ConstraintSet) -> float:
 
 def zero_error_profile(robot: Robot, path: Path, heading: HeadingProfile, index: int,
                        s: np.ndarray) -> tuple[RateProfile, np.ndarray]:
-    """The rates per unit v along the zero-error trajectory at the nodes ``s`` [m] of segment
-    ``index`` (d = s at zero error): drive speeds |dr_i/ds| (signed along each wheel's axis
+    """The rates per unit v of ``robot`` along the zero-error trajectory of ``path`` and
+    ``heading`` at the nodes ``s`` [m] of segment ``index`` (d = s at zero error): drive speeds |dr_i/ds| (signed along each wheel's axis
     with wheel reversal, so a wheel passing its ICR reverses smoothly), steering rates
     dphi_i/ds = (dr_i/ds x d2r_i/ds2) / |dr_i/ds|^2 - theta_d', yaw rate theta_d', and their
     s-derivatives by central differences; and the wheel angles (m, n) [rad] (NaN where
@@ -317,7 +317,7 @@ def _jumps(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet,
 def lower_bound_accel(robot: Robot, path: Path, heading: HeadingProfile, ds: float = 1e-3,
                       constraints=None) -> LowerBound:
     """T*_acc for ``robot`` on ``path`` with ``heading`` (grid spacing ``ds`` [m]) under every
-    constraint (default the robot's own): rest to rest, with a stop wherever a second-order
+    one of ``constraints`` (default the robot's own, :attr:`Robot.constraints`): rest to rest, with a stop wherever a second-order
     quantity or the wheel configuration jumps, and the junction manoeuvres as rest-to-rest
     trapezoids."""
     ds = check_number(ds, "ds", "> 0")
