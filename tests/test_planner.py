@@ -21,7 +21,8 @@ from steerpath import Robot
 from steerpath.constraints import (BaseAccel, BaseSpeed, Canonical, ConstraintSet, DriveAccel, DriveSpeed,
                                    SteerAccel, SteerRate)
 from steerpath.lower_bound import (_junction_time, _pieces, lower_bound, lower_bound_accel,
-                                   rest_to_rest_time, spot_turn_accel, zero_error_profile)
+                                   rest_to_rest_time, zero_error_profile)
+from steerpath.manoeuvres import spot_turn_accel
 from steerpath.planner import plan
 from steerpath.scenario import load_scenario
 
@@ -165,7 +166,7 @@ def test_t_acc_matches_toppra_within_a_thousandth(name, scale):
     for (_, s), after in _pieces(robot, sc.path, sc.heading, cs, ds, period):
         ref += toppra_time(robot, cs, sc.path, sc.heading, s, sc.path.segment_index(0.5 * (s[0] + s[-1])))
         if after is not None:
-            ref += _junction_time(robot, cs, *after, period, spot_turn_accel(robot, cs))
+            ref += _junction_time(robot, cs, *after, period, spot_turn_accel(robot.wheels, cs))
     assert ours == pytest.approx(ref, rel=1e-3)
 
 

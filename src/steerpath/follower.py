@@ -34,7 +34,10 @@ from .feedback import ControlTerms, control_terms
 from .geometry import Pose2d, Twist2d, _new
 from .heading import HeadingProfile, HeadingSample
 from .kinematics import nearest_wheel_direction
-from .manoeuvres import Reorient, SpotTurn, plan_stops, spot_turn_rate, spot_turn_setup
+from .horizon import HorizonConfig, HorizonPlan, step_interval
+from .lower_bound import configuration_jumps, rate_jump
+from .manoeuvres import Reorient, SpotTurn, plan_stops, spot_turn_accel, spot_turn_rate, spot_turn_setup
+from .prediction import Predictor
 from .paths import Path, PathFrame
 from .robot import Robot
 from .speed import LookAhead, SpeedConfig
@@ -57,6 +60,8 @@ class FollowerState:
     at_junction: the target stands on a stop, to be entered next period; align: just past a
     junction, every rolling wheel is steered to the new configuration first.
     finished: the target reached the path end.
+    last_speeds, last_rates: the wheels' commanded speeds [m/s] and steering rates [rad/s] of
+    the last period (None: at rest), which acceleration bounds are kept against.
     """
 
     s: float = 0.0
@@ -69,6 +74,8 @@ class FollowerState:
     at_junction: bool = False
     align: bool = False
     finished: bool = False
+    last_speeds: tuple[float, ...] | None = None
+    last_rates: tuple[float, ...] | None = None
 
 
 class PathFollower:
@@ -96,6 +103,8 @@ class PathFollower:
     stop_at_junctions: land on corners and jumps of theta_d' to re-orient and spot-turn
         there (the junction state machine); False drives through them (for baselines).
     speed_config: the look-ahead's thresholds (:class:`~steerpath.speed.SpeedConfig`).
+    horizon_config: the settings of the speed plan that keeps acceleration bounds, when the
+        constraints have any (:class:`~steerpath.horizon.HorizonConfig`).
 
     Call :meth:`update` once per control period with the measured pose.
     """
@@ -104,7 +113,7 @@ class PathFollower:
                  gains: Gains | None = None, bounds: Sequence[object] | None = None,
                  jump_factor: float = 1.5, angle_tolerance: float = 0.5, look_ahead: bool = True,
                  catch_up: bool = True, stop_at_junctions: bool = True, slow_wheel: float = SLOW_WHEEL,
-                 speed_config: SpeedConfig | None = None):
+                 speed_config: SpeedConfig | None = None, horizon_config: HorizonConfig | None = None):
         self.robot = robot
         self.path = path
         self.heading = heading
@@ -125,7 +134,28 @@ class PathFollower:
                                robot.max_wheel_distance, self._probe, speed_config)
         self._stops = plan_stops(path, heading, self.stop_at_junctions)
         self._segment_end = [path.segment_start(k + 1) for k in range(len(path.segments) - 1)] + [math.inf]
+        self._drive_accels = self.constraints.limits("drive", 2)
+        self._steer_accels = self.constraints.limits("steer", 2)
+        self._spot_accel = spot_turn_accel(self._wheels, self.constraints)
+        self.horizon = self._horizon(horizon_config) if self.constraints.has_acceleration else None
         self.state = FollowerState()
+
+    def _horizon(self, config: HorizonConfig | None) -> HorizonPlan:
+        """The speed plan for acceleration bounds, with each stop's kind from the zero-error
+        geometry: whether the robot halts there (its wheel configuration jumps; the path end),
+        and the jump of the rates per unit v over their limits where it passes."""
+        halts, jumps = [], []
+        for s, right in self._stops:
+            if right is None:
+                halts.append(True)
+                jumps.append(0.0)
+                continue
+            left = right - 1 if right > 0 and s == self.path.segment_start(right) else right
+            halts.append(configuration_jumps(self.robot, self.path, self.heading, left, right, s))
+            jumps.append(rate_jump(self.robot, self.path, self.heading, self.constraints, left, right, s))
+        predictor = Predictor(self.path, self.heading, self.gains, self._wheels, self.robot.wheel_reversal,
+                              self._stops, halts)
+        return HorizonPlan(self.constraints, predictor, jumps, self.robot.max_wheel_distance, config)
 
     @property
     def bounds(self) -> tuple[object, ...]:
@@ -158,7 +188,7 @@ class PathFollower:
         st.stop_index = next(i for i, (t, _) in enumerate(self._stops) if t > s or t == self.path.length)
         st.angles = None if wheel_angles is None else [float(a) for a in wheel_angles]
         st.finished = s >= self.path.length
-        self.speed.reset()
+        self._forget()
 
     # -- the control step -------------------------------------------------
     def target(self, pose: Pose2d, segment: int | None = None) -> tuple[PathFrame, HeadingSample, ControlTerms]:
@@ -211,17 +241,25 @@ class PathFollower:
         steps = self._steps(dt) if catch_up and st.angles is not None else None
         wheels = wheel_pass(*geometry, guess, steps, self.speed.config.catch_up, dt)
         if wheels.jumped:
-            st.manoeuvres = [Reorient(wheels.angles, self._steer_caps)]
+            st.manoeuvres = [self._reorient(wheels.angles)]
             return self._manoeuvre(pose, dt)
         drive, steer = wheels.drive, wheels.steer
         v = self._admissible_speed(wheels, kb)
         stop, stop_segment = self._stops[st.stop_index]
         v_land = (stop - s) / (ks * dt) if ks > 0.0 else math.inf  # lands exactly on the stop
+        v_bound = v
+        if self.horizon is not None and v > 0.0:  # the plan and the step from the last command
+            v = min(v, self.horizon.cap((pose, s, st.floor, st.segment, st.stop_index, prev), errors, v,
+                                        drive, steer, dt),
+                    self._step_range(wheels.signs, drive, steer, wheels.angles, prev, dt)[1])
         if v > 0.0 and (look_ahead or catch_up):
             unit, v = self.speed.period(pose, terms, geometry, wheels, guess is not None, steps, v, dt,
                                         v_land, look_ahead)
         else:
             unit = _new(UnitRates, (drive, steer, kb))
+        if self.horizon is not None:
+            lo, hi = self._step_range(wheels.signs, unit.drive, unit.steer, wheels.angles, prev, dt)
+            v = min(max(min(v, hi), lo), v_bound, v_land)
         s_new = s + ks * v * dt
         landed = ks > 0.0 and (v >= v_land or s_new >= stop)
         if landed:
@@ -232,7 +270,10 @@ class PathFollower:
         command = _new(WheelCommands, (angles, speeds, steer_rates, v, psi_v, v * kb, s, errors, Mode.TRACK))
         st.s = s_new
         st.angles = [a + r * dt for a, r in zip(angles, steer_rates)]  # where the set-points end
+        st.last_speeds, st.last_rates = speeds, steer_rates
         self.speed.record(drive, steer, v * dt, dt, wheels.signs)
+        if self.horizon is not None:
+            self.horizon.advance(v * dt, dt)
         if landed:
             st.floor = stop
             st.stop_index += 1
@@ -258,6 +299,25 @@ class PathFollower:
             self._steps_dt, self._steps_cache = dt, tuple(cap * dt for cap in self._steer_caps)
         return self._steps_cache
 
+    def _step_range(self, signs, drive, steer, angles, prev, dt: float) -> tuple[float, float]:
+        """The v [m/s] at which every wheel's commanded speed (signs x v x ``drive``) and
+        steering rate ((angle - set-point) / dt + v ``steer``) stay within one period's change
+        of the last command under the acceleration bounds: (lowest, highest); the drive
+        bounds alone where both cannot hold."""
+        st = self.state
+        n = len(drive)
+        last_speeds = st.last_speeds or (0.0,) * n
+        last_rates = st.last_rates or (0.0,) * n
+        lo, hi = step_interval([g * q for g, q in zip(signs, drive)], (0.0,) * n, last_speeds,
+                               self._drive_accels, dt)
+        if lo > hi:  # no v keeps every drive: as close as the bounds allow, the set-points clamp
+            return 0.0, math.inf
+        offsets = (0.0,) * n if st.angles is None else [(a - p) / dt for a, p in zip(angles, prev)]
+        slo, shi = step_interval(steer, offsets, last_rates, self._steer_accels, dt)
+        if slo <= shi and max(lo, slo) <= min(hi, shi):
+            return max(lo, slo), min(hi, shi)
+        return lo, hi
+
     def _angle_rule(self, terms: ControlTerms, theta: float, dt: float) -> tuple[list[float], float, float]:
         """The set-points the desired angles are taken nearest to, the angle beyond which a
         wheel must stop to steer [rad], and the slow-wheel exemption (see the class
@@ -279,7 +339,13 @@ class PathFollower:
         mean rate towards its desired angle ``angles``, within its steering-rate limit).
         Baselines (:mod:`steerpath.baselines`) override this to command the way other
         methods do."""
-        return setpoints(signs, unit.drive, angles, self.state.angles, unit.steer, v, self._steer_caps, dt)
+        st = self.state
+        window = None
+        if self.horizon is not None:
+            n = len(angles)
+            window = (st.last_speeds or (0.0,) * n, self._drive_accels, st.last_rates or (0.0,) * n,
+                      self._steer_accels)
+        return setpoints(signs, unit.drive, angles, st.angles, unit.steer, v, self._steer_caps, dt, window)
 
     def _probe(self, pose: Pose2d, terms: ControlTerms, v: float, dt: float) -> WheelRates:
         """The wheel rates per unit v at the state one period at speed v ahead."""
@@ -302,7 +368,7 @@ class PathFollower:
         st = self.state
         st.at_junction = False
         st.align = True
-        self.speed.reset()
+        self._forget()
         left = self.path.frame(st.s, st.segment)
         st.segment = st.next_segment
         right = self.path.frame(st.s, st.segment)
@@ -310,8 +376,18 @@ class PathFollower:
         if abs(jump) > 1e-9:
             current = st.angles or [0.0] * self.robot.n_wheels
             setup = self._nearest(spot_turn_setup(self._wheels, jump, current))
-            st.manoeuvres = [Reorient(setup, self._steer_caps),
-                             SpotTurn(self._wheels, jump, math.copysign(self._spot_rate, jump))]
+            st.manoeuvres = [self._reorient(setup),
+                             SpotTurn(self._wheels, jump, math.copysign(self._spot_rate, jump), self._spot_accel)]
+
+    def _reorient(self, targets: Sequence[float]) -> Reorient:
+        """Steer to ``targets`` [rad] at the steering limits, ramped from the last rates."""
+        return Reorient(targets, self._steer_caps, self._steer_accels, self.state.last_rates)
+
+    def _forget(self) -> None:
+        """Drop what the speed policies keep of the periods before (at a stop)."""
+        self.speed.reset()
+        if self.horizon is not None:
+            self.horizon.reset()
 
     def _nearest(self, targets: Sequence[float]) -> list[float]:
         prev = self.state.angles or [0.0] * len(targets)
@@ -319,7 +395,7 @@ class PathFollower:
 
     def _manoeuvre(self, pose: Pose2d, dt: float) -> WheelCommands:
         st = self.state
-        self.speed.reset()
+        self._forget()
         current = st.angles or [0.0] * self.robot.n_wheels
         _, _, terms = self.target(pose)
         manoeuvre = st.manoeuvres[0]
@@ -327,7 +403,8 @@ class PathFollower:
         if done:
             st.manoeuvres.pop(0)
         mode = Mode.SPOT_TURN if manoeuvre.kind == "spot_turn" else Mode.REORIENT
-        return WheelCommands(tuple(current), tuple(speeds), tuple(rates), 0.0, terms.velocity_direction,
+        st.last_speeds, st.last_rates = tuple(speeds), tuple(rates)
+        return WheelCommands(tuple(current), st.last_speeds, st.last_rates, 0.0, terms.velocity_direction,
                              omega, st.s, terms.errors, mode)
 
     def _hold(self, pose: Pose2d, mode: Mode) -> WheelCommands:
@@ -339,6 +416,7 @@ class PathFollower:
         else:
             nan = math.nan
             errors, direction = TrackingErrors(nan, nan, nan, nan), 0.0
+        self.state.last_speeds = self.state.last_rates = None
         return WheelCommands(tuple(angles), (0.0,) * n, (0.0,) * n, 0.0,
                              direction, 0.0, self.state.s, errors, mode)
 

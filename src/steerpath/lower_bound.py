@@ -33,7 +33,7 @@ from .analysis import contact_points
 from .constraints import Constraint, ConstraintSet, RateProfile, UnitRates
 from .errors import check_number
 from .heading import HeadingProfile
-from .manoeuvres import spot_turn_rate, spot_turn_setup
+from .manoeuvres import spot_turn_accel, spot_turn_rate, spot_turn_setup
 from .paths import Path
 from .planner import plan
 from .robot import Robot
@@ -238,18 +238,6 @@ def _junction_time(robot: Robot, cs: ConstraintSet, left, right, period: float, 
             + _reorientation(setup, phi_r, period, rates, accels))
 
 
-def spot_turn_accel(robot: Robot, cs: ConstraintSet) -> float:
-    """The largest yaw acceleration [rad/s^2] of a spot turn about Q of ``robot``: every wheel's
-    ground-speed change |omega_dot| |l_i| within its drive-acceleration limit in ``cs`` (and
-    the chassis yaw limit of order 2, if any)."""
-    accel = cs.limit("yaw", 2)
-    for (lx, ly), limit in zip(robot.wheels, cs.limits("drive", 2)):
-        r = math.hypot(lx, ly)
-        if r > 0.0:
-            accel = min(accel, limit / r)
-    return accel
-
-
 def zero_error_profile(robot: Robot, path: Path, heading: HeadingProfile, index: int,
                        s: np.ndarray) -> tuple[RateProfile, np.ndarray]:
     """The rates per unit v of ``robot`` along the zero-error trajectory of ``path`` and
@@ -299,19 +287,32 @@ def _cuts(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet, 
 
 def _jumps(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet, left: int, right: int,
            s: float) -> bool:
-    """Whether a second-order constraint's quantity per unit v (or the wheel configuration)
-    differs across s [m] between segment ``left``'s left limit and segment ``right``'s right
-    one."""
+    """Whether a second-order constraint's quantity per unit v differs across s [m] between
+    segment ``left``'s left limit and segment ``right``'s right one."""
+    return rate_jump(robot, path, heading, cs, left, right, s) > 1e-9
+
+
+def rate_jump(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet, left: int, right: int,
+              s: float) -> float:
+    """The largest jump across s [m] (segment ``left``'s left limit to segment ``right``'s
+    right one, at zero error of ``robot`` on ``path`` with ``heading``) of a second-order
+    constraint's quantity per unit v (constraints ``cs``), over its limit [s/m]: max_j |c_j+ - c_j-| / g_j (drive speeds by magnitude). Passing s at speed v
+    changes the quantity by v |c_j+ - c_j-| at once, so one control period ``dt`` [s] keeps
+    the limit when v <= dt / rate_jump. 0 where nothing jumps."""
     eps = 1e-9 * max(1.0, abs(s))
+    after = math.nextafter(s, math.inf)  # (a heading breakpoint answers its left side at s)
     a, _ = zero_error_profile(robot, path, heading, left, np.array([s - 2 * eps, s - eps, s]))
-    b, _ = zero_error_profile(robot, path, heading, right, np.array([s, s + eps, s + 2 * eps]))
+    b, _ = zero_error_profile(robot, path, heading, right, np.array([after, s + eps, s + 2 * eps]))
+    worst = 0.0
     for c in cs.second:
-        if c.limit < math.inf:
-            va, _ = a.values(c.quantity)
-            vb, _ = b.values(c.quantity)
-            if np.max(np.abs(np.abs(va[-1]) - np.abs(vb[0]))) > 1e-9 * max(1.0, np.max(np.abs(va[-1]))):
-                return True
-    return False
+        va, vb = a.values(c.quantity)[0][-1], b.values(c.quantity)[0][0]
+        if c.quantity == "drive":
+            va, vb = np.abs(va), np.abs(vb)
+        limits = np.array(c.per_element(cs.n_wheels))
+        scale = max(1.0, float(np.max(np.abs(va))))
+        jump = np.where(np.abs(vb - va) > 1e-9 * scale, np.abs(vb - va), 0.0) / limits
+        worst = max(worst, float(np.max(jump)))
+    return worst
 
 
 def lower_bound_accel(robot: Robot, path: Path, heading: HeadingProfile, ds: float = 1e-3,
@@ -323,7 +324,7 @@ def lower_bound_accel(robot: Robot, path: Path, heading: HeadingProfile, ds: flo
     ds = check_number(ds, "ds", "> 0")
     cs = _constraints(robot, constraints)
     period = math.pi if robot.wheel_reversal else 2.0 * math.pi
-    yaw_accel = spot_turn_accel(robot, cs)
+    yaw_accel = spot_turn_accel(robot.wheels, cs)
     total = junction_time = 0.0
     mids, speeds = [], []
     for (profile, s), after in _pieces(robot, path, heading, cs, ds, period):
@@ -349,12 +350,14 @@ def _pieces(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet
         bounds = [start, *_cuts(robot, path, heading, cs, index), start + path.segments[index].length]
         for k, (a, b) in enumerate(zip(bounds, bounds[1:])):
             stop = k > 0 or (index > 0 and _jumps(robot, path, heading, cs, index - 1, index, a))
-            spans.append((index, a, b, stop))
+            spans.append((index, a, b, stop, k > 0))
     parts, before = [], None
-    for index, a, b, stop in spans:
+    for index, a, b, stop, cut in spans:
         s = np.linspace(a, b, max(2, int(math.ceil((b - a) / ds))) + 1)
+        if cut:  # a heading breakpoint answers its left side at s: start just past it
+            s[0] = math.nextafter(a, math.inf)
         profile, phi = zero_error_profile(robot, path, heading, index, s)
-        left = (phi[0], float(heading.evaluate(a, path.frame(a, index)).theta))
+        left = (phi[0], float(heading.evaluate(s[0], path.frame(s[0], index)).theta))
         right = (phi[-1], float(heading.evaluate(b, path.frame(b, index)).theta))
         if before is not None and (stop or _config_jumps(before, left, period)):
             yield _joined(parts), (before, left) if _config_jumps(before, left, period) else None
@@ -373,6 +376,19 @@ def _joined(parts: list) -> tuple[RateProfile, np.ndarray]:
         fields.append(np.concatenate([p[j][1:] if k else p[j] for k, (p, _) in enumerate(parts)]))
     s = np.concatenate([s[1:] if k else s for k, (_, s) in enumerate(parts)])
     return RateProfile(s - s[0], *fields), s
+
+
+def configuration_jumps(robot: Robot, path: Path, heading: HeadingProfile, left: int, right: int,
+                        s: float) -> bool:
+    """Whether the wheel configuration (wheel angles, theta_d) of ``robot`` at zero error on
+    ``path`` with ``heading`` differs across s [m] between segment ``left``'s left limit and segment ``right``'s right one (a corner,
+    a jump of theta_d or theta_d'): the robot must stop there to steer."""
+    period = math.pi if robot.wheel_reversal else 2.0 * math.pi
+    sides = []
+    for index, at in ((left, s), (right, math.nextafter(s, math.inf))):
+        _, phi = zero_error_profile(robot, path, heading, index, np.array([at, at + 1e-9]))
+        sides.append((phi[0], float(heading.evaluate(at, path.frame(at, index)).theta)))
+    return _config_jumps(*sides, period)
 
 
 def _config_jumps(left, right, period: float) -> bool:
@@ -415,5 +431,5 @@ def closed_form_time(robot: Robot, path: Path, heading: HeadingProfile, ds: floa
     return total
 
 
-__all__ = ["LowerBound", "closed_form_time", "lower_bound", "lower_bound_accel", "rest_to_rest_time",
-           "spot_turn_accel", "zero_error_profile"]
+__all__ = ["LowerBound", "closed_form_time", "configuration_jumps", "lower_bound", "lower_bound_accel",
+           "rate_jump", "rest_to_rest_time", "zero_error_profile"]

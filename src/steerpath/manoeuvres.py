@@ -59,47 +59,97 @@ def spot_turn_rate(wheels: Sequence[tuple[float, float]], constraints: Constrain
     return rate
 
 
+def ramp_rate(remaining: float, previous: float, limit: float, accel: float, dt: float) -> float:
+    """The rate [unit/s] for the coming period ``dt`` [s] of a motion that must still cover
+    ``remaining`` >= 0 [unit] and stop there, time-optimally in discrete time: the largest w
+    with w <= ``limit``, w <= ``previous`` + accel dt and w^2 <= (accel dt)^2 + 2 accel
+    (remaining - w dt), i.e. from where the period ends it can still brake at ``accel`` to a
+    last period of at most accel dt; w = remaining / dt when that lands (then w <= accel dt,
+    and the step to rest keeps the bound too). Never below previous - accel dt. ``accel``
+    inf: min(limit, remaining / dt)."""
+    land = remaining / dt
+    if accel == math.inf:
+        return land if land < limit else limit
+    step = accel * dt
+    w = min(limit, previous + step, math.sqrt(2.0 * step * step + 2.0 * accel * remaining) - step, land)
+    return max(w, previous - step)
+
+
+def spot_turn_accel(wheels: Sequence[tuple[float, float]], constraints: ConstraintSet) -> float:
+    """The largest yaw acceleration [rad/s^2] of a spot turn about Q for wheels at ``wheels``
+    (l_i [m], body frame): every wheel's ground-speed change |omega_dot| |l_i| within its
+    drive-acceleration limit in ``constraints`` (and a second-order yaw limit, if any); inf
+    without such limits."""
+    accel = constraints.limit("yaw", 2)
+    for (lx, ly), limit in zip(wheels, constraints.limits("drive", 2)):
+        r = math.hypot(lx, ly)
+        if r > 0.0:
+            accel = min(accel, limit / r)
+    return accel
+
+
 class Reorient:
     """Stopped, steer every wheel to ``targets`` [rad], each at up to its steering-rate limit
-    ``caps`` [rad/s] (from the constraint set)."""
+    ``caps`` [rad/s] and, with ``accels`` [rad/s^2] (default none), ramped at its
+    steering-acceleration limit from its rate ``rates`` [rad/s] at the start (from the
+    constraint set): rest to rest, each wheel on its own."""
 
     kind = "reorient"
 
-    def __init__(self, targets: Sequence[float], caps: Sequence[float]):
+    def __init__(self, targets: Sequence[float], caps: Sequence[float], accels: Sequence[float] | None = None,
+                 rates: Sequence[float] | None = None):
         self.targets = list(targets)
         self.caps = tuple(caps)
+        self.accels = tuple(accels) if accels is not None else (math.inf,) * len(self.caps)
+        self.rates = list(rates) if rates is not None else [0.0] * len(self.caps)
 
     def step(self, angles: Sequence[float], dt: float):
         """(speeds, rates, yaw rate, ends, done) of the coming period of ``dt`` [s] from the
         set-points ``angles``: the last period lands every wheel on its target exactly."""
-        rates = [max(-cap, min(cap, (t - c) / dt)) for t, c, cap in zip(self.targets, angles, self.caps)]
-        done = all(abs(t - c) <= cap * dt for t, c, cap in zip(self.targets, angles, self.caps))
+        rates, done = [], True
+        for t, c, cap, acc, prev in zip(self.targets, angles, self.caps, self.accels, self.rates):
+            sign = 1.0 if t >= c else -1.0
+            w = ramp_rate(sign * (t - c), sign * prev, cap, acc, dt)
+            done = done and w >= sign * (t - c) / dt  # (ramp_rate's landing rate exactly)
+            rates.append(sign * w)
+        self.rates = rates
         ends = list(self.targets) if done else [c + r * dt for c, r in zip(angles, rates)]
         return (0.0,) * len(angles), rates, 0.0, ends, done
 
 
 class SpotTurn:
-    """Turn in place about Q by ``remaining`` [rad] at the yaw rate ``rate`` [rad/s] (signed
-    like the turn), the wheels held at the spot-turn set-up (:func:`spot_turn_setup`)."""
+    """Turn in place about Q by ``remaining`` [rad] at up to the yaw rate ``rate`` [rad/s]
+    (signed like the turn) and, with ``accel`` [rad/s^2] (default none), ramped from and to
+    rest at that yaw acceleration, the wheels held at the spot-turn set-up
+    (:func:`spot_turn_setup`)."""
 
     kind = "spot_turn"
 
-    def __init__(self, wheels: Sequence[tuple[float, float]], remaining: float, rate: float):
+    def __init__(self, wheels: Sequence[tuple[float, float]], remaining: float, rate: float,
+                 accel: float = math.inf):
         self.wheels = wheels
         self.remaining = remaining
         self.rate = rate
+        self.accel = accel
+        self.omega = 0.0
 
     def step(self, angles: Sequence[float], dt: float):
         """(speeds, rates, yaw rate, ends, done) of the coming period of ``dt`` [s] from the
         set-points ``angles``; the last one ends the turn exactly, and the wheels keep their
         angles."""
-        omega = self.rate
-        step = omega * dt
-        done = abs(step) >= abs(self.remaining)
+        sign = 1.0 if self.remaining >= 0.0 else -1.0
+        if self.accel == math.inf:  # at the rate at once (the turn's last period lands it)
+            omega = self.rate
+            done = abs(omega * dt) >= abs(self.remaining)
+        else:
+            w = ramp_rate(abs(self.remaining), sign * self.omega, abs(self.rate), self.accel, dt)
+            omega = sign * w
+            done = w >= abs(self.remaining) / dt
         if done:
             omega = self.remaining / dt
         else:
-            self.remaining -= step
+            self.remaining -= omega * dt
+        self.omega = omega
         speeds = []
         for (lx, ly), a in zip(self.wheels, angles):
             ux, uy = -omega * ly, omega * lx
@@ -107,4 +157,5 @@ class SpotTurn:
         return speeds, (0.0,) * len(angles), omega, list(angles), done
 
 
-__all__ = ["Reorient", "SpotTurn", "plan_stops", "spot_turn_rate", "spot_turn_setup"]
+__all__ = ["Reorient", "SpotTurn", "plan_stops", "ramp_rate", "spot_turn_accel", "spot_turn_rate",
+           "spot_turn_setup"]

@@ -204,7 +204,7 @@ def signed_drive(drive: Sequence[float], signs: Sequence[float], now: Sequence[f
 
 def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Sequence[float],
               prev: Sequence[float] | None, mean_steer: Sequence[float], v: float,
-              caps: Sequence[float], dt: float):
+              caps: Sequence[float], dt: float, window=None):
     """The wheel set-points of a period: angles at its start, signed drive speeds [m/s] and
     steering rates [rad/s], as tuples.
 
@@ -214,17 +214,31 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
     the commanded angle trajectory is continuous and within the bound even when the desired
     angles jitter (pose noise) or lag. Without set-points (``prev`` None) the angles start
     where they are desired. Drive speeds are v times the mean drive speeds ``mean_drive``
-    with the drive ``signs``; ``dt``: the period [s]."""
+    with the drive ``signs``; ``dt``: the period [s].
+
+    ``window`` (acceleration bounds): (last speeds [m/s], drive accelerations [m/s^2], last
+    steering rates [rad/s], steering accelerations [rad/s^2]), per wheel: every speed and
+    steering rate is then kept within one period's change of the last one (the speed choice
+    keeps the speeds there already, so this clamps only where no v could)."""
     speeds = tuple([sg * v * d for sg, d in zip(signs, mean_drive)])
+    if window is not None:
+        last_speeds, drive_accels, last_rates, steer_accels = window
+        speeds = tuple([_within(sp, last, acc * dt) for sp, last, acc in zip(speeds, last_speeds, drive_accels)])
     if prev is None:
-        rates = tuple([v * r for r in mean_steer])
-        return tuple(angles), speeds, rates
-    inv_dt = 1.0 / dt
-    rates = []
-    for a, p, r, cap in zip(angles, prev, mean_steer, caps):
-        w = (a - p) * inv_dt + v * r
-        rates.append(cap if w > cap else -cap if w < -cap else w)
-    return tuple(prev), speeds, tuple(rates)
+        start, rates = angles, [v * r for r in mean_steer]
+    else:
+        start, rates, inv_dt = prev, [], 1.0 / dt
+        for a, p, r, cap in zip(angles, prev, mean_steer, caps):
+            w = (a - p) * inv_dt + v * r
+            rates.append(cap if w > cap else -cap if w < -cap else w)
+    if window is not None:
+        rates = [_within(w, last, acc * dt) for w, last, acc in zip(rates, last_rates, steer_accels)]
+    return tuple(start), speeds, tuple(rates)
+
+
+def _within(value: float, last: float, room: float) -> float:
+    """``value`` clamped to [last - room, last + room]."""
+    return last + room if value > last + room else last - room if value < last - room else value
 
 
 __all__ = ["SINGULAR_D", "WheelPass", "WheelRates", "first_angles", "setpoints", "signed_drive",

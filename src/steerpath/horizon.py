@@ -1,0 +1,212 @@
+"""The speed policy for acceleration bounds: a receding-horizon plan and a one-period limiter.
+
+With second-order constraints (drive and steering accelerations) the speed must be chosen
+ahead: :class:`HorizonPlan` predicts the closed loop at unit speed over a horizon
+(:class:`~steerpath.prediction.Predictor`), puts every constraint into canonical form along it
+(planned at ``1 - margin`` of every second-order limit, so feedback has room) and computes
+the controllable sets of TOPP-RA (:func:`steerpath.planner.controllable_ends`): at each node
+the largest v^2 from which the robot can still keep every bound and meet the horizon's end
+(at rest on a stop where it must halt; at most ``accel dt`` so the step to rest keeps the
+bound; at rest at the horizon's end otherwise). Each period the speed is the largest v whose
+period ends inside them, v^2 <= hi(d + v dt) (:meth:`HorizonPlan.cap`), and
+:func:`step_interval` keeps every wheel's commanded speed and steering rate within one period's
+change of the last command. It replans every ``replan_period`` seconds, when the robot has
+used up the horizon's margin, after every stop, and when the errors jump away from the
+prediction (a pose jump, a relocalisation).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .constraints import Canonical, ConstraintSet
+from .errors import check_number
+from .planner import controllable_ends, plan
+from .prediction import Predictor
+
+
+@dataclass(frozen=True)
+class HorizonConfig:
+    """The settings of the acceleration-bounded speed plan.
+
+    margin: the plan keeps (1 - margin) of every second-order limit (the commands keep the
+        full limit).
+    replan_period: [s] the longest time between two plans.
+    braking_distances: the horizon is the distance of one replan period at the speed bound
+        plus this many braking distances from it.
+    error_jump: [m, rad] replan when xe, ye or theta_e differ from the prediction by more.
+    nodes: the most planning nodes over a horizon (their spacing is at least one period at
+        the speed bound).
+    """
+
+    margin: float = 0.02
+    replan_period: float = 1.0
+    braking_distances: float = 4.0
+    error_jump: float = 0.005
+    nodes: int = 240
+
+    def __post_init__(self) -> None:
+        for name in ("replan_period", "braking_distances", "error_jump"):
+            object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
+        margin = check_number(self.margin, "margin", ">= 0")
+        if margin >= 0.5:
+            from .errors import InvalidParameter
+
+            raise InvalidParameter("margin", "a number in [0, 0.5)", margin)
+        if not (isinstance(self.nodes, int) and self.nodes >= 8):
+            from .errors import InvalidParameter
+
+            raise InvalidParameter("nodes", "an integer >= 8", self.nodes)
+
+
+def step_interval(coefficients: Sequence[float], offsets: Sequence[float], previous: Sequence[float],
+                  limits: Sequence[float], dt: float) -> tuple[float, float]:
+    """The v [m/s] for which every quantity c_i v + o_i (``coefficients``, ``offsets``) stays
+    within limit_i dt of its value ``previous`` in the last period (``limits`` per element,
+    per second; ``dt`` [s]): (lowest, highest) v >= 0, lowest > highest when none does."""
+    lo, hi = 0.0, math.inf
+    for c, o, p, lim in zip(coefficients, offsets, previous, limits):
+        if lim == math.inf:
+            continue
+        room = lim * dt
+        a, b = p - o - room, p - o + room  # c v in [a, b]
+        if c > 0.0:
+            lo, hi = max(lo, a / c), min(hi, b / c)
+        elif c < 0.0:
+            lo, hi = max(lo, b / c), min(hi, a / c)
+        elif not a <= 0.0 <= b:
+            return math.inf, 0.0
+    return lo, hi
+
+
+class HorizonPlan:
+    """The receding-horizon plan of one follower: its constraint set ``constraints`` (the
+    second-order ones planned at 1 - margin), its ``predictor``, the rate jump per unit v
+    over the limit [s/m] at every stop ``jumps`` (the speed there is at most dt / jump), the
+    robot's ``size`` max |l_i| [m] and the settings ``config``."""
+
+    def __init__(self, constraints: ConstraintSet, predictor: Predictor, jumps: Sequence[float],
+                 size: float, config: HorizonConfig | None = None):
+        self.config = config or HorizonConfig()
+        self.constraints = constraints
+        self.predictor = predictor
+        self.jumps = list(jumps)
+        self.size = size
+        self.plans = 0  # plans made (a count for tests and studies)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the plan (after a stop, a manoeuvre or a restart)."""
+        self.grid: list[float] = []
+        self.ends: list[float] = []
+        self.errors: np.ndarray | None = None
+        self.distance = 0.0   # [m] travelled since the plan's start
+        self.age = 0.0        # [s] since the plan was made
+        self.usable = 0.0     # [m] of the plan that can be followed before a new one is due
+        self.profile = None   # the planned speed profile (forward pass), for figures
+
+    def advance(self, distance: float, dt: float) -> None:
+        """Account for a period of ``dt`` [s] in which Q travelled ``distance`` [m]."""
+        self.distance += distance
+        self.age += dt
+
+    def _due(self, errors) -> bool:
+        cfg = self.config
+        if not self.grid or self.age >= cfg.replan_period or self.distance >= self.usable:
+            return True
+        k = min(bisect.bisect_right(self.grid, self.distance), len(self.grid) - 1)
+        predicted = self.errors[k]
+        return any(abs(a - b) > cfg.error_jump for a, b in zip(errors[:3], predicted))
+
+    def cap(self, state, errors, v_bound: float, drive: Sequence[float], steer: Sequence[float],
+            dt: float) -> float:
+        """The largest v [m/s] whose period of ``dt`` [s] ends inside the controllable sets,
+        v^2 <= hi(d + v dt), replanning first when due. ``state``: (pose, s, floor, segment,
+        stop index, set-point angles) of the follower; ``errors``: its tracking errors now;
+        ``v_bound``: the first-order constraints' speed now [m/s]; ``drive``, ``steer``: the
+        rates per unit v now (for the horizon's length)."""
+        if self._due(errors):
+            self._replan(state, v_bound, drive, steer, dt)
+        v = self._largest(self.distance, dt)
+        return v if v < v_bound else v_bound
+
+    def _largest(self, d: float, dt: float) -> float:
+        """The largest v with v^2 <= hi(d + v dt), hi the controllable sets' ends linear
+        between the nodes (constant past the last): on the interval [d_k, d_k+1] that holds
+        the period's end, v^2 = h_k + m (d + v dt - d_k) (m its slope) is a quadratic."""
+        grid, ends = self.grid, self.ends
+        k = max(bisect.bisect_right(grid, d) - 1, 0)
+        while k < len(grid) - 1:
+            m = (ends[k + 1] - ends[k]) / (grid[k + 1] - grid[k])
+            c = ends[k] + m * (d - grid[k])  # hi at d, extended along the interval
+            b = m * dt
+            v = 0.5 * (b + math.sqrt(max(b * b + 4.0 * c, 0.0)))
+            if d + v * dt <= grid[k + 1]:
+                return v
+            k += 1
+        return math.sqrt(ends[-1])
+
+    def _replan(self, state, v_bound: float, drive: Sequence[float], steer: Sequence[float], dt: float) -> None:
+        pose, s, floor, segment, stop_index, angles = state
+        cfg = self.config
+        v_ref = v_bound if 0.0 < v_bound < math.inf else self.size / max(dt, 1e-9)
+        accel = self._reference_accel(drive, steer)
+        braking = v_ref * v_ref / (2.0 * accel) if accel > 0.0 else 0.0
+        length = v_ref * cfg.replan_period + cfg.braking_distances * braking + 2.0 * v_ref * dt
+        length = max(length, 1e-3 * self.size)
+        step = max(length / cfg.nodes, v_ref * dt, 1e-9)
+        pred = self.predictor.run(pose, s, floor, segment, stop_index, angles, length, step)
+        canonical = self._planned(self.constraints.canonical(pred.profile))
+        d = pred.profile.d
+        x_max = canonical.x_max.copy()
+        for k, index in pred.stops:  # a jump of the rates: at most dt / jump through it
+            jump = self.jumps[index]
+            if jump > 0.0:
+                x_max[k] = min(x_max[k], ((1.0 - cfg.margin) * dt / jump) ** 2)
+        x_end = 0.0
+        if pred.end is not None:  # a stop: the last period may end at accel dt
+            rest = self._reference_accel(pred.profile.drive[-1], pred.profile.steer[-1]) * dt
+            x_end = rest * rest
+        canonical = canonical._replace(x_max=x_max)
+        ends = controllable_ends(canonical, d, x_end)
+        self.grid, self.ends = d.tolist(), ends.tolist()
+        self.errors = pred.errors
+        self.distance = self.age = 0.0
+        # the plan is followed until the distance of one replan period at the speed bound is
+        # used up, unless it reaches a stop (then to the end)
+        self.usable = d[-1] if pred.end is not None else max(d[-1] - cfg.braking_distances * braking, 0.5 * d[-1])
+        self.profile = (d, canonical)
+        self.plans += 1
+
+    def _planned(self, c: Canonical) -> Canonical:
+        """The canonical form with every second-order limit reduced by the margin."""
+        return c._replace(g=(1.0 - self.config.margin) * c.g)
+
+    def _reference_accel(self, drive: Sequence[float], steer: Sequence[float]) -> float:
+        """An estimate of the base acceleration [m/s^2] the second-order limits allow at a
+        state (min over wheels of limit / |rate per unit v|, with the margin); inf without."""
+        cs = self.constraints
+        out = math.inf
+        for limits, values in ((cs.limits("drive", 2), drive), (cs.limits("steer", 2), steer)):
+            for lim, c in zip(limits, values):
+                if lim < math.inf and c != 0.0:
+                    out = min(out, lim / abs(c))
+        base = cs.limit("base", 2)
+        out = min(out, base)
+        return (1.0 - self.config.margin) * out
+
+    def planned_profile(self):
+        """The forward pass of the current plan (:class:`~steerpath.planner.SpeedProfile`),
+        or None before the first plan."""
+        if self.profile is None:
+            return None
+        d, canonical = self.profile
+        return plan(canonical, d, math.inf, self.ends[-1])
+
+
+__all__ = ["HorizonConfig", "HorizonPlan", "step_interval"]

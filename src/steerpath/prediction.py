@@ -1,0 +1,140 @@
+"""The closed loop predicted along the distance travelled, independent of the speed.
+
+Every state rate of the closed loop is the base speed v times a term of the feedback law
+(docs/controller.md, "Control laws"): per metre d that Q travels, the pose moves by
+(cos psi_v, sin psi_v, kb) and the target by ks. So the closed-loop path as a function of d
+does not depend on v, and integrating it at unit speed (:class:`Predictor`) gives the rates
+per unit v of every wheel ahead (drive speed signed along the wheel's axis, steering rate),
+from which the speed planner takes the canonical form of every constraint. The integration
+is Heun's (second order, a step of ``step`` metres), landing exactly on the next stop.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+from .commands import Gains
+from .constraints import RateProfile
+from .feedback import control_terms
+from .geometry import Pose2d
+from .heading import HeadingProfile
+from .paths import Path
+from .wheels import wheel_pass
+
+
+class Prediction(NamedTuple):
+    """The closed loop ahead at unit speed, on nodes of the distance d [m] (from the state
+    it started in): ``profile`` the rates per unit v there (:class:`RateProfile`, slopes by
+    differences within each stretch between stops), ``errors`` (K, 3) the predicted xe, ye
+    [m] and theta_e [rad], ``stops`` the node indices where the target stands on a stop it
+    passes (a jump of the rates: the speed is capped there), ``end`` the stop index the
+    prediction ended on (None: it ended at its horizon)."""
+
+    profile: RateProfile
+    errors: np.ndarray
+    stops: list[tuple[int, int]]
+    end: int | None
+
+
+class Predictor:
+    """Integrates the closed loop at unit speed for one follower: its ``path``, ``heading``,
+    ``gains``, wheel positions ``wheels`` (l_i [m], body frame), wheel ``reversal``, and its
+    ``stops`` ((s [m], next segment) in order, the path end last, as
+    :func:`steerpath.manoeuvres.plan_stops`) with ``halts``: for each stop, whether the robot
+    must come to rest there (its wheel configuration jumps; the path end)."""
+
+    def __init__(self, path: Path, heading: HeadingProfile, gains: Gains, wheels: Sequence[tuple[float, float]],
+                 reversal: bool, stops: Sequence[tuple[float, int | None]], halts: Sequence[bool]):
+        self.path, self.heading, self.gains = path, heading, gains
+        self.wheels, self.reversal = tuple(wheels), reversal
+        self.stops, self.halts = list(stops), list(halts)
+
+    def _rates(self, pose: Pose2d, s: float, segment: int, floor: float):
+        """(dx, dy, dtheta, ds) per metre, and the control terms, at a state."""
+        frame = self.path.frame(s, segment)
+        at = math.nextafter(s, math.inf) if s == floor else s
+        terms = control_terms(pose, frame, self.heading.evaluate(at, frame), self.gains)
+        psi = terms.velocity_direction
+        return (math.cos(psi), math.sin(psi), terms.yaw, max(terms.progress, 0.0)), terms
+
+    def run(self, pose: Pose2d, s: float, floor: float, segment: int, stop_index: int,
+            angles: Sequence[float], length: float, step: float) -> Prediction:
+        """Predict from ``pose`` (world frame) with the target at ``s`` [m] (not below
+        ``floor``) on ``segment``, the next stop ``stop_index``, the wheels' set-points
+        ``angles`` [rad], over ``length`` [m] of travel in steps of ``step`` [m]; it ends
+        early on a stop where the robot halts."""
+        x, y, th = pose
+        prev = list(angles)
+        d = 0.0
+        nodes, drive, steer, yaw, errors, stops = [], [], [], [], [], []
+        end = None
+        while True:
+            rates, terms = self._rates(Pose2d(x, y, th), s, segment, floor)
+            alpha = terms.velocity_direction - th
+            ca, sa = math.cos(alpha), math.sin(alpha)
+            dk = terms.velocity_turn - terms.yaw
+            wp = wheel_pass(self.wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change, prev,
+                            self.reversal)
+            prev = wp.angles
+            nodes.append(d)
+            drive.append([g * q for g, q in zip(wp.signs, wp.drive)])
+            steer.append(wp.steer)
+            yaw.append(terms.yaw)
+            e = terms.errors
+            errors.append((e.along_track_error, e.cross_track_error, e.heading_error))
+            if d >= length:
+                break
+            stop_s, next_segment = self.stops[stop_index]
+            h = min(step, length - d)
+            ks = rates[3]
+            if ks > 0.0 and s + ks * h >= stop_s:  # land on the stop exactly
+                h = max((stop_s - s) / ks, 1e-12)
+            x, y, th, s2 = _heun(self, (x, y, th, s), rates, h, segment, floor)
+            d += h
+            if ks > 0.0 and s2 >= stop_s - 1e-12 * max(1.0, stop_s):
+                s = floor = stop_s
+                if self.halts[stop_index] or next_segment is None:
+                    end = stop_index
+                    length = d  # the node on the stop is the last
+                    continue
+                stops.append((len(nodes), stop_index))
+                segment = next_segment
+                stop_index += 1
+            else:
+                s = max(s2, floor)
+                if s >= self.path.segment_start(segment) + self.path.segments[segment].length:
+                    segment = self.path.segment_index(s)
+        d_arr = np.array(nodes)
+        drive_arr, steer_arr, yaw_arr = np.array(drive), np.array(steer), np.array(yaw)
+        cuts = [k for k, _ in stops]
+        profile = RateProfile(d_arr, drive_arr, steer_arr, yaw_arr, _slopes(d_arr, drive_arr, cuts),
+                              _slopes(d_arr, steer_arr, cuts), _slopes(d_arr, yaw_arr, cuts))
+        return Prediction(profile, np.array(errors), stops, end)
+
+
+def _heun(p: Predictor, state, rates, h: float, segment: int, floor: float):
+    """One step of Heun's method over h [m] of travel."""
+    x, y, th, s = state
+    x1, y1, th1, s1 = x + h * rates[0], y + h * rates[1], th + h * rates[2], max(s + h * rates[3], floor)
+    r2, _ = p._rates(Pose2d(x1, y1, th1), s1, segment, floor)
+    return (x + 0.5 * h * (rates[0] + r2[0]), y + 0.5 * h * (rates[1] + r2[1]),
+            th + 0.5 * h * (rates[2] + r2[2]), s + 0.5 * h * (rates[3] + r2[3]))
+
+
+def _slopes(d: np.ndarray, values: np.ndarray, cuts: list[int]) -> np.ndarray:
+    """d values / dd by differences within each stretch between the node indices ``cuts``
+    (where the rates jump: a stretch starts at its cut node)."""
+    out = np.zeros_like(values, dtype=float)
+    bounds = [0, *cuts, len(d)]
+    for a, b in zip(bounds, bounds[1:]):
+        if b - a >= 3:
+            out[a:b] = np.gradient(values[a:b], d[a:b], axis=0)
+        elif b - a == 2:
+            out[a:b] = (values[a + 1] - values[a]) / (d[a + 1] - d[a])
+    return out
+
+
+__all__ = ["Prediction", "Predictor"]
