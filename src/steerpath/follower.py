@@ -61,7 +61,9 @@ class FollowerState:
     junction, every rolling wheel is steered to the new configuration first.
     finished: the target reached the path end.
     last_speeds, last_rates: the wheels' commanded speeds [m/s] and steering rates [rad/s] of
-    the last period (None: at rest), which acceleration bounds are kept against.
+    the last period (None: at rest), which acceleration bounds are kept against;
+    last_feedforward: the part v phi_dot_i / v of those steering rates (a lag's correction
+    apart).
     """
 
     s: float = 0.0
@@ -76,6 +78,21 @@ class FollowerState:
     finished: bool = False
     last_speeds: tuple[float, ...] | None = None
     last_rates: tuple[float, ...] | None = None
+    last_feedforward: list[float] | None = None
+
+
+def _aligned(v: float, lo: float, remaining: float, dt: float, periods: int) -> float:
+    """The speed [m/s] of the approach to a stop the robot passes (acceleration bounds): the
+    target lands on every stop exactly, so the last period before it is short; from
+    ``periods`` periods out the remaining distance ``remaining`` [m] is split into equal
+    periods of at most ``v`` [m/s] (the speed change is then at most v / periods), never
+    below ``lo`` [m/s], the slowest the last command allows (then it is left to later
+    periods)."""
+    if v <= 0.0 or remaining > periods * v * dt:
+        return v
+    periods = math.ceil(remaining / (v * dt))
+    equal = remaining / (periods * dt)
+    return equal if equal >= lo else v
 
 
 class PathFollower:
@@ -251,15 +268,17 @@ class PathFollower:
         if self.horizon is not None and v > 0.0:  # the plan and the step from the last command
             v = min(v, self.horizon.cap((pose, s, st.floor, st.segment, st.stop_index, prev), errors, v,
                                         drive, steer, dt),
-                    self._step_range(wheels.signs, drive, steer, wheels.angles, prev, dt)[1])
+                    self._step_range(wheels.signs, drive, steer, dt)[1])
         if v > 0.0 and (look_ahead or catch_up):
             unit, v = self.speed.period(pose, terms, geometry, wheels, guess is not None, steps, v, dt,
                                         v_land, look_ahead)
         else:
             unit = _new(UnitRates, (drive, steer, kb))
         if self.horizon is not None:
-            lo, hi = self._step_range(wheels.signs, unit.drive, unit.steer, wheels.angles, prev, dt)
+            lo, hi = self._step_range(wheels.signs, unit.drive, unit.steer, dt)
             v = min(max(min(v, hi), lo), v_bound, v_land)
+            if ks > 0.0 and not self.horizon.halts(st.stop_index):
+                v = _aligned(v, lo, (stop - s) / ks, dt, self.horizon.config.align_periods)
         s_new = s + ks * v * dt
         landed = ks > 0.0 and (v >= v_land or s_new >= stop)
         if landed:
@@ -271,6 +290,8 @@ class PathFollower:
         st.s = s_new
         st.angles = [a + r * dt for a, r in zip(angles, steer_rates)]  # where the set-points end
         st.last_speeds, st.last_rates = speeds, steer_rates
+        if self.horizon is not None:
+            st.last_feedforward = [v * r for r in unit.steer]
         self.speed.record(drive, steer, v * dt, dt, wheels.signs)
         if self.horizon is not None:
             self.horizon.advance(v * dt, dt)
@@ -299,21 +320,21 @@ class PathFollower:
             self._steps_dt, self._steps_cache = dt, tuple(cap * dt for cap in self._steer_caps)
         return self._steps_cache
 
-    def _step_range(self, signs, drive, steer, angles, prev, dt: float) -> tuple[float, float]:
+    def _step_range(self, signs, drive, steer, dt: float) -> tuple[float, float]:
         """The v [m/s] at which every wheel's commanded speed (signs x v x ``drive``) and
-        steering rate ((angle - set-point) / dt + v ``steer``) stay within one period's change
-        of the last command under the acceleration bounds: (lowest, highest); the drive
-        bounds alone where both cannot hold."""
+        steering rate (its feed-forward v ``steer``; a lag's correction is ramped apart, see
+        :func:`~steerpath.wheels.setpoints`) stay within one period's change of the last
+        command under the acceleration bounds: (lowest, highest); the drive bounds alone
+        where both cannot hold."""
         st = self.state
         n = len(drive)
         last_speeds = st.last_speeds or (0.0,) * n
-        last_rates = st.last_rates or (0.0,) * n
+        last_rates = st.last_feedforward or (0.0,) * n
         lo, hi = step_interval([g * q for g, q in zip(signs, drive)], (0.0,) * n, last_speeds,
                                self._drive_accels, dt)
         if lo > hi:  # no v keeps every drive: as close as the bounds allow, the set-points clamp
             return 0.0, math.inf
-        offsets = (0.0,) * n if st.angles is None else [(a - p) / dt for a, p in zip(angles, prev)]
-        slo, shi = step_interval(steer, offsets, last_rates, self._steer_accels, dt)
+        slo, shi = step_interval(steer, (0.0,) * n, last_rates, self._steer_accels, dt)
         if slo <= shi and max(lo, slo) <= min(hi, shi):
             return max(lo, slo), min(hi, shi)
         return lo, hi
@@ -404,6 +425,7 @@ class PathFollower:
             st.manoeuvres.pop(0)
         mode = Mode.SPOT_TURN if manoeuvre.kind == "spot_turn" else Mode.REORIENT
         st.last_speeds, st.last_rates = tuple(speeds), tuple(rates)
+        st.last_feedforward = list(rates)
         return WheelCommands(tuple(current), st.last_speeds, st.last_rates, 0.0, terms.velocity_direction,
                              omega, st.s, terms.errors, mode)
 
@@ -416,7 +438,7 @@ class PathFollower:
         else:
             nan = math.nan
             errors, direction = TrackingErrors(nan, nan, nan, nan), 0.0
-        self.state.last_speeds = self.state.last_rates = None
+        self.state.last_speeds = self.state.last_rates = self.state.last_feedforward = None
         return WheelCommands(tuple(angles), (0.0,) * n, (0.0,) * n, 0.0,
                              direction, 0.0, self.state.s, errors, mode)
 

@@ -42,6 +42,9 @@ class HorizonConfig:
     error_jump: [m, rad] replan when xe, ye or theta_e differ from the prediction by more.
     nodes: the most planning nodes over a horizon (their spacing is at least one period at
         the speed bound).
+    align_periods: a stop the robot passes (where the rates jump) is approached at its
+        capped speed from this many periods out, so that the target lands on it in equal
+        periods (the follower splits the remaining distance, see ``follower._aligned``).
     """
 
     margin: float = 0.02
@@ -49,6 +52,7 @@ class HorizonConfig:
     braking_distances: float = 4.0
     error_jump: float = 0.005
     nodes: int = 240
+    align_periods: int = 8
 
     def __post_init__(self) -> None:
         for name in ("replan_period", "braking_distances", "error_jump"):
@@ -110,6 +114,10 @@ class HorizonPlan:
         self.usable = 0.0     # [m] of the plan that can be followed before a new one is due
         self.profile = None   # the planned speed profile (forward pass), for figures
 
+    def halts(self, stop_index: int) -> bool:
+        """Whether the robot comes to rest on the stop ``stop_index``."""
+        return self.predictor.halts[stop_index]
+
     def advance(self, distance: float, dt: float) -> None:
         """Account for a period of ``dt`` [s] in which Q travelled ``distance`` [m]."""
         self.distance += distance
@@ -136,17 +144,21 @@ class HorizonPlan:
         return v if v < v_bound else v_bound
 
     def _largest(self, d: float, dt: float) -> float:
-        """The largest v with v^2 <= hi(d + v dt), hi the controllable sets' ends linear
-        between the nodes (constant past the last): on the interval [d_k, d_k+1] that holds
-        the period's end, v^2 = h_k + m (d + v dt - d_k) (m its slope) is a quadratic."""
+        """The largest v with v^2 <= hi(d + v dt / 2), hi the controllable sets' ends linear
+        between the nodes (constant past the last). Evaluated half a period ahead, this is
+        exact in discrete time where a constant deceleration a bounds hi = 2 a (D - d): a
+        period at v and then steps of a dt down to rest cover v^2 / (2 a) + v dt / 2, and the
+        last step lands on D at most a dt fast. On the interval [d_k, d_k+1] that holds the
+        point, v^2 = h_k + m (d + v dt / 2 - d_k) (m its slope) is a quadratic."""
         grid, ends = self.grid, self.ends
         k = max(bisect.bisect_right(grid, d) - 1, 0)
+        half = 0.5 * dt
         while k < len(grid) - 1:
             m = (ends[k + 1] - ends[k]) / (grid[k + 1] - grid[k])
             c = ends[k] + m * (d - grid[k])  # hi at d, extended along the interval
-            b = m * dt
+            b = m * half
             v = 0.5 * (b + math.sqrt(max(b * b + 4.0 * c, 0.0)))
-            if d + v * dt <= grid[k + 1]:
+            if d + v * half <= grid[k + 1]:
                 return v
             k += 1
         return math.sqrt(ends[-1])
@@ -163,17 +175,12 @@ class HorizonPlan:
         pred = self.predictor.run(pose, s, floor, segment, stop_index, angles, length, step)
         canonical = self._planned(self.constraints.canonical(pred.profile))
         d = pred.profile.d
-        x_max = canonical.x_max.copy()
-        for k, index in pred.stops:  # a jump of the rates: at most dt / jump through it
-            jump = self.jumps[index]
+        for k, index in reversed(pred.stops):  # a jump of the rates: at most dt / jump through
+            jump = self.jumps[index]  # it, from align_periods periods before it
             if jump > 0.0:
-                x_max[k] = min(x_max[k], ((1.0 - cfg.margin) * dt / jump) ** 2)
-        x_end = 0.0
-        if pred.end is not None:  # a stop: the last period may end at accel dt
-            rest = self._reference_accel(pred.profile.drive[-1], pred.profile.steer[-1]) * dt
-            x_end = rest * rest
-        canonical = canonical._replace(x_max=x_max)
-        ends = controllable_ends(canonical, d, x_end)
+                cap = (1.0 - cfg.margin) * dt / jump
+                d, canonical = _capped_before(d, canonical, k, cfg.align_periods * cap * dt, cap * cap)
+        ends = controllable_ends(canonical, d, 0.0)  # at rest on a stop or the horizon's end
         self.grid, self.ends = d.tolist(), ends.tolist()
         self.errors = pred.errors
         self.distance = self.age = 0.0
@@ -207,6 +214,25 @@ class HorizonPlan:
             return None
         d, canonical = self.profile
         return plan(canonical, d, math.inf, self.ends[-1])
+
+
+def _capped_before(d: np.ndarray, c: Canonical, k: int, stretch: float, x_cap: float):
+    """The grid ``d`` and canonical form ``c`` with x <= ``x_cap`` over the ``stretch`` [m]
+    before node ``k`` and on it: a node is put at d_k - stretch (its rows interpolated
+    linearly) unless one lies there already."""
+    start = d[k] - stretch
+    j = int(np.searchsorted(d, start, side="right"))  # the first node after the stretch's start
+    x_max = c.x_max.copy()
+    if 0 < j <= k and d[j - 1] < start:
+        t = (start - d[j - 1]) / (d[j] - d[j - 1])
+        row = lambda a: (1.0 - t) * a[j - 1] + t * a[j]  # noqa: E731
+        d = np.insert(d, j, start)
+        x_max = np.insert(x_max, j, row(x_max))
+        c = c._replace(a=np.insert(c.a, j, row(c.a), axis=0), b=np.insert(c.b, j, row(c.b), axis=0))
+        k += 1
+    lo = max(j, 0) if j <= k else k
+    x_max[lo:k + 1] = np.minimum(x_max[lo:k + 1], x_cap)
+    return d, c._replace(x_max=x_max)
 
 
 __all__ = ["HorizonConfig", "HorizonPlan", "step_interval"]

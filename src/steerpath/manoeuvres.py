@@ -22,6 +22,7 @@ from typing import Sequence
 from .constraints import ConstraintSet
 from .heading import HeadingProfile
 from .paths import Path
+from .planner import ramp_rate
 
 
 def plan_stops(path: Path, heading: HeadingProfile, at_junctions: bool = True) -> list[tuple[float, int | None]]:
@@ -57,22 +58,6 @@ def spot_turn_rate(wheels: Sequence[tuple[float, float]], constraints: Constrain
         if r > 0.0:
             rate = min(rate, vmax / r)
     return rate
-
-
-def ramp_rate(remaining: float, previous: float, limit: float, accel: float, dt: float) -> float:
-    """The rate [unit/s] for the coming period ``dt`` [s] of a motion that must still cover
-    ``remaining`` >= 0 [unit] and stop there, time-optimally in discrete time: the largest w
-    with w <= ``limit``, w <= ``previous`` + accel dt and w^2 <= (accel dt)^2 + 2 accel
-    (remaining - w dt), i.e. from where the period ends it can still brake at ``accel`` to a
-    last period of at most accel dt; w = remaining / dt when that lands (then w <= accel dt,
-    and the step to rest keeps the bound too). Never below previous - accel dt. ``accel``
-    inf: min(limit, remaining / dt)."""
-    land = remaining / dt
-    if accel == math.inf:
-        return land if land < limit else limit
-    step = accel * dt
-    w = min(limit, previous + step, math.sqrt(2.0 * step * step + 2.0 * accel * remaining) - step, land)
-    return max(w, previous - step)
 
 
 def spot_turn_accel(wheels: Sequence[tuple[float, float]], constraints: ConstraintSet) -> float:
@@ -157,5 +142,4 @@ class SpotTurn:
         return speeds, (0.0,) * len(angles), omega, list(angles), done
 
 
-__all__ = ["Reorient", "SpotTurn", "plan_stops", "ramp_rate", "spot_turn_accel", "spot_turn_rate",
-           "spot_turn_setup"]
+__all__ = ["Reorient", "SpotTurn", "plan_stops", "spot_turn_accel", "spot_turn_rate", "spot_turn_setup"]

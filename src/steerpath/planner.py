@@ -164,4 +164,20 @@ def plan(canonical: Canonical, d: np.ndarray, x_start: float = 0.0, x_end: float
     return SpeedProfile(d, x, u, ends)
 
 
-__all__ = ["SpeedProfile", "controllable_ends", "interval_time", "plan"]
+def ramp_rate(remaining: float, previous: float, limit: float, accel: float, dt: float) -> float:
+    """The rate [unit/s] for the coming period ``dt`` [s] of a motion that must still cover
+    ``remaining`` >= 0 [unit] and stop there, time-optimally in discrete time: the largest w
+    with w <= ``limit``, w <= ``previous`` + accel dt and w^2 <= (accel dt)^2 + 2 accel
+    (remaining - w dt), i.e. from where the period ends it can still brake at ``accel`` to a
+    last period of at most accel dt; w = remaining / dt when that lands (then w <= accel dt,
+    and the step to rest keeps the bound too). Never below previous - accel dt. ``accel``
+    inf: min(limit, remaining / dt)."""
+    land = remaining / dt
+    if accel == math.inf:
+        return land if land < limit else limit
+    step = accel * dt
+    w = min(limit, previous + step, math.sqrt(2.0 * step * step + 2.0 * accel * remaining) - step, land)
+    return max(w, previous - step)
+
+
+__all__ = ["SpeedProfile", "controllable_ends", "interval_time", "plan", "ramp_rate"]

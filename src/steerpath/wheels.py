@@ -18,6 +18,7 @@ from typing import NamedTuple, Sequence
 from .feedback import ControlTerms
 from .geometry import _new
 from .kinematics import nearest_wheel_direction
+from .planner import ramp_rate
 
 #: below this |w_i|^2 a wheel is treated as exactly singular (ICR on its axis): it keeps its
 #: angle and sets no steering limit
@@ -219,17 +220,28 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
     ``window`` (acceleration bounds): (last speeds [m/s], drive accelerations [m/s^2], last
     steering rates [rad/s], steering accelerations [rad/s^2]), per wheel: every speed and
     steering rate is then kept within one period's change of the last one (the speed choice
-    keeps the speeds there already, so this clamps only where no v could)."""
+    keeps the speeds there already, so this clamps only where no v could). A set-point's lag
+    behind its desired angle is then closed by a correction added to v times its mean rate,
+    itself ramped at the steering acceleration (:func:`~steerpath.planner.ramp_rate`, from the
+    last period's correction), not in one period: a one-period catch-up would ask for more
+    than the bound allows, and its clamping would let the lag grow."""
     speeds = tuple([sg * v * d for sg, d in zip(signs, mean_drive)])
     if window is not None:
         last_speeds, drive_accels, last_rates, steer_accels = window
         speeds = tuple([_within(sp, last, acc * dt) for sp, last, acc in zip(speeds, last_speeds, drive_accels)])
     if prev is None:
         start, rates = angles, [v * r for r in mean_steer]
-    else:
+    elif window is None:
         start, rates, inv_dt = prev, [], 1.0 / dt
         for a, p, r, cap in zip(angles, prev, mean_steer, caps):
             w = (a - p) * inv_dt + v * r
+            rates.append(cap if w > cap else -cap if w < -cap else w)
+    else:
+        start, rates = prev, []
+        for a, p, r, cap, last, acc in zip(angles, prev, mean_steer, caps, last_rates, steer_accels):
+            ff = v * r
+            sign = 1.0 if a >= p else -1.0
+            w = ff + sign * ramp_rate(sign * (a - p), sign * (last - ff), cap, acc, dt)
             rates.append(cap if w > cap else -cap if w < -cap else w)
     if window is not None:
         rates = [_within(w, last, acc * dt) for w, last, acc in zip(rates, last_rates, steer_accels)]
