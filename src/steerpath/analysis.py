@@ -65,6 +65,38 @@ def peak_ratios(robot, rows: np.ndarray) -> dict:
             "steer": float(steer / robot.max_steer_rate)}
 
 
+def command_steps(t, values, before: np.ndarray | None = None, t_before: float | None = None) -> np.ndarray:
+    """|change| per second of logged commands ``values`` (rows, n) held from each row's time
+    ``t`` [s] to the next: |values_k - values_k-1| / (t_k - t_k-1) for every row k (rows, n).
+    The first row is compared with ``before`` (default: at rest, zeros) at ``t_before``
+    (default: one period before, t_0 - (t_1 - t_0)); with a single row and no ``t_before``
+    it is 0."""
+    t = np.asarray(t, dtype=float)
+    values = np.asarray(values, dtype=float)
+    if not len(t):
+        return np.zeros_like(values)
+    if t_before is None:
+        t_before = t[0] - (t[1] - t[0]) if len(t) > 1 else None
+    start = np.zeros(values.shape[1]) if before is None else np.asarray(before, dtype=float)
+    both = np.vstack([start[None, :], values])
+    times = np.r_[t_before if t_before is not None else t[0], t]
+    gap = np.diff(times)[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.abs(np.diff(both, axis=0)) / gap
+    return np.where(gap > 0.0, out, 0.0)
+
+
+def command_accelerations(result) -> tuple[np.ndarray, np.ndarray]:
+    """Each wheel's commanded drive acceleration [m/s^2] and steering acceleration [rad/s^2]
+    at every row of ``result`` (a :class:`~steerpath.sim.SimulationResult`): the change of
+    its speed and steering-rate commands from the previous row (the first from rest), per
+    second (:func:`command_steps`), shape (rows, n) each."""
+    t = result.column("t")
+    first = t[0] - result.dt if len(t) else None
+    return (command_steps(t, result.wheel_columns("speed"), t_before=first),
+            command_steps(t, result.wheel_columns("steer_rate"), t_before=first))
+
+
 def measured_bound_ratios(result) -> dict:
     """Largest pose-measured drive-speed and steering-rate ratios to the bounds [-] over the
     logged poses of ``result`` (a :class:`~steerpath.sim.SimulationResult`), as

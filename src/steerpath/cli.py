@@ -349,11 +349,20 @@ def _bound(scenario, ds: float, as_json: bool) -> int:
     from .lower_bound import lower_bound
 
     lb = lower_bound(scenario.robot, scenario.path, scenario.heading, ds)
+    extra = {}
+    if scenario.robot.has_acceleration_bounds:
+        from .lower_bound import lower_bound_accel
+
+        # the planner's grid: no finer than 1e-4 m (its cost grows with the node count)
+        extra["lower_bound_time_accel"] = lower_bound_accel(scenario.robot, scenario.path, scenario.heading,
+                                                            max(ds, 1e-4)).time
     if as_json:
-        print(json.dumps({"name": scenario.name, **lb.to_dict()}))
+        print(json.dumps({"name": scenario.name, **lb.to_dict(), **extra}))
     else:
+        accel = (f"; with acceleration bounds T*_acc = {extra['lower_bound_time_accel']:.6f} s"
+                 if extra else "")
         print(f"{scenario.name}: T* = {lb.time:.6f} s over {lb.length:.6f} m (min v* = "
-              f"{lb.min_speed:.6g} m/s, junction stops {lb.junction_time:.3f} s, ds = {ds:g} m)")
+              f"{lb.min_speed:.6g} m/s, junction stops {lb.junction_time:.3f} s, ds = {ds:g} m){accel}")
     return EXIT_OK
 
 

@@ -359,6 +359,12 @@ def _uniform_kind(cls: type) -> str | None:
     return None
 
 
+def within_step(value: float, last: float, room: float) -> float:
+    """``value`` clamped to [last - room, last + room]: a quantity whose rate of change is
+    bounded moves at most ``room`` (limit x period) from its ``last`` value in a period."""
+    return last + room if value > last + room else last - room if value < last - room else value
+
+
 def admissible_speed(bounds: Sequence[object], rates: UnitRates) -> float:
     """min over ``bounds`` of their candidate speeds [m/s] at ``rates`` (a :class:`UnitRates`)."""
     return min(b.max_base_speed(rates) for b in bounds)
@@ -367,4 +373,4 @@ def admissible_speed(bounds: Sequence[object], rates: UnitRates) -> float:
 __all__ = ["ActuatorBound", "BaseAccel", "BaseSpeed", "BaseSpeedBound", "Canonical", "Constraint",
            "ConstraintSet", "DriveAccel", "DriveSpeed", "DriveSpeedBound", "RateProfile", "SteerAccel",
            "SteerRate", "SteerRateBound", "UnitRates", "YawRate", "admissible_speed", "robot_constraints",
-           "uniform_limits"]
+           "uniform_limits", "within_step"]

@@ -11,7 +11,7 @@ import math
 from typing import NamedTuple
 
 from .commands import WheelCommands
-from .constraints import ConstraintSet
+from .constraints import ConstraintSet, within_step
 from .geometry import TWO_PI, Pose2d, _new
 from .kinematics import ForwardKinematics
 from .robot import Robot
@@ -24,13 +24,17 @@ class PlantState(NamedTuple):
 
     pose: pose of Q in the world frame.
     wheel_angles: each wheel's actual steering angle [rad] (body frame, unwrapped).
-    wheel_speeds: for a plant with actuator lag, each wheel's actual signed ground speed
-        [m/s]; None (default) when unknown or unused.
+    wheel_speeds: for a plant with actuator lag or acceleration limits, each wheel's actual
+        signed ground speed [m/s] at the end of the last period; None (default) when unknown
+        or unused.
+    wheel_rates: for a plant with steering-acceleration limits, each wheel's actual
+        steering rate [rad/s] over the last period; None (default): at rest.
     """
 
     pose: Pose2d
     wheel_angles: tuple[float, ...]
     wheel_speeds: tuple[float, ...] | None = None
+    wheel_rates: tuple[float, ...] | None = None
 
 
 class KinematicPlant:
@@ -48,6 +52,10 @@ class KinematicPlant:
     ``lag`` [s] > 0 makes every actuator a first-order lag with that time constant: over a
     period each drive speed and steering angle moves the fraction 1 - exp(-dt / lag) of the
     way to its command (the steering still at most max_steer_rate), linearly in time.
+
+    With drive- or steering-acceleration limits in ``constraints``, each drive's speed and
+    each steering rate moves at most limit * dt from the last period's (a command that asks
+    for more is not executed; the speed changes at the start of the period).
     """
 
     def __init__(self, robot: Robot, substeps: int = 1, lag: float = 0.0, constraints=None):
@@ -58,6 +66,8 @@ class KinematicPlant:
                                          robot.n_wheels)
         self._steer_caps = self.constraints.limits("steer")
         self._drive_caps = self.constraints.limits("drive")
+        self._accels = tuple(zip(self.constraints.limits("drive", 2), self.constraints.limits("steer", 2)))
+        self._has_accel = self.constraints.has_acceleration
         self._fk = ForwardKinematics(robot.wheels)
         # the pseudo-inverse as plain floats, per wheel: the (ux, uy) coefficients of vx, vy, omega
         r0, r1, r2 = self._fk.rows
@@ -68,8 +78,13 @@ class KinematicPlant:
         """The state after ``dt`` seconds of ``command``."""
         lag = self.lag
         follow = 1.0 - math.exp(-dt / lag) if lag > 0.0 else 1.0
-        held = state.wheel_speeds if follow < 1.0 else None
+        accel = self._has_accel
+        held = state.wheel_speeds if follow < 1.0 or accel else None
         angles0 = state.wheel_angles
+        n = len(angles0)
+        if accel:
+            held = held or (0.0,) * n
+            last_rates = state.wheel_rates or (0.0,) * n
         n_sub = self.substeps
         cos, sin = math.cos, math.sin
         rates, speeds, angles1 = [], [], []
@@ -85,19 +100,28 @@ class KinematicPlant:
             if not d > -cap:
                 d = -cap
             r = d / dt
-            rates.append(r)
-            angles1.append(actual + r * dt)
             # drive: saturated at vmax
             if not speed < vmax:
                 speed = vmax
             if not speed > -vmax:
                 speed = -vmax
-            if held is not None:
+            if accel:  # at most one period's change of the actual rate and speed
+                drive_room, steer_room = self._accels[i]
+                r = within_step(r, last_rates[i], steer_room * dt)
+                if follow == 1.0:
+                    speed = within_step(speed, held[i], drive_room * dt)
+            rates.append(r)
+            angles1.append(actual + r * dt)
+            if held is not None and (follow < 1.0 or not accel):
                 start = held[i]
                 end = start + follow * (speed - start)
+                if accel:
+                    end = within_step(end, start, self._accels[i][0] * dt)
                 ends.append(end)
                 speed = 0.5 * (start + end)  # mean over the period
-                i += 1
+            elif accel:
+                ends.append(speed)
+            i += 1
             speeds.append(speed)
         h = dt / n_sub if n_sub > 0 else dt
         x, y, theta = state.pose
@@ -128,4 +152,6 @@ class KinematicPlant:
             st = sin(theta)
             x, y, theta = x + ct * px - st * py, y + st * px + ct * py, theta + dtheta
         pose = _new(Pose2d, (x, y, theta)) if n_sub > 0 else state.pose
-        return _new(PlantState, (pose, tuple(angles1), tuple(ends)))
+        return _new(PlantState, (pose, tuple(angles1), tuple(ends), tuple(rates) if accel else None))
+
+

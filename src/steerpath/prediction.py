@@ -95,11 +95,12 @@ class Predictor:
             x, y, th, s2 = _heun(self, (x, y, th, s), rates, h, segment, floor)
             d += h
             if ks > 0.0 and s2 >= stop_s - 1e-12 * max(1.0, stop_s):
-                s = floor = stop_s
+                s = stop_s
                 if self.halts[stop_index] or next_segment is None:
                     end = stop_index
-                    length = d  # the node on the stop is the last
+                    length = d  # the node on the stop is the last (its left side: arriving)
                     continue
+                floor = stop_s
                 stops.append((len(nodes), stop_index))
                 segment = next_segment
                 stop_index += 1

@@ -64,7 +64,10 @@ _MISSING = object()
 _MISSING_TEXT = "no value (required key missing)"
 
 _TOP_KEYS = ("name", "robot", "path", "heading", "start", "controller", "sim", "faults")
-_ROBOT_KEYS = ("wheels", "wheel_radius", "max_drive_speed", "max_steer_rate", "wheel_reversal")
+_ROBOT_KEYS = ("wheels", "wheel_radius", "max_drive_speed", "max_steer_rate", "wheel_reversal",
+               "max_drive_accel", "max_steer_accel")
+#: optional robot keys, in the spec only when given
+_ROBOT_OPTIONAL = ("max_drive_accel", "max_steer_accel")
 _SEGMENT_KEYS = {
     "line": ("type", "from", "to"),
     "arc": ("type", "from", "direction", "radius", "angle"),
@@ -241,10 +244,14 @@ def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
     args = {"wheels": ctx.require(t, "wheels", "robot.wheels", "an array of [x, y] pairs")}
     for key in ("wheel_radius", "max_drive_speed", "max_steer_rate"):
         args[key] = ctx.require(t, key, f"robot.{key}", "a finite number > 0")
+    for key in _ROBOT_OPTIONAL:
+        if key in t:
+            args[key] = t[key]
     robot = ctx.build("robot", lambda: Robot(wheel_reversal=t.get("wheel_reversal", True), **args))
     spec = {"wheels": [list(w) for w in robot.wheels], "wheel_radius": robot.wheel_radius,
             "max_drive_speed": robot.max_drive_speed, "max_steer_rate": robot.max_steer_rate,
             "wheel_reversal": robot.wheel_reversal}
+    spec.update({key: getattr(robot, key) for key in _ROBOT_OPTIONAL if key in t})
     return robot, spec
 
 

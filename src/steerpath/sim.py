@@ -47,14 +47,16 @@ class Recorder:
     block at :meth:`close` (e.g. :meth:`steerpath.record.StreamingLog.write_block`). In
     memory it keeps every row, or, with ``max_rows``, about that many (halving the
     resolution whenever the store fills: every ``stride``-th row is kept), so a long run's
-    memory stays flat while its log on disk is complete.
+    memory stays flat while its log on disk is complete. The statistics include the largest
+    change per second of every wheel's speed and steering-rate commands from row to row, the
+    first row's from rest one period ``dt`` [s] before it (default: the first row's period).
     """
 
     CHUNK = 2048
 
     def __init__(self, robot: Robot, sink: Callable[[list[float]], None] | None = None,
                  max_rows: int | None = None,
-                 block_sink: Callable[[np.ndarray], None] | None = None):
+                 block_sink: Callable[[np.ndarray], None] | None = None, dt: float | None = None):
         self.robot = robot
         self.sink = sink
         self.block_sink = block_sink
@@ -63,8 +65,10 @@ class Recorder:
         self.count = 0
         self.stride = 1
         self.last: list[float] | None = None
+        self.dt = dt
         self.stats = {"max_speed": 0.0, "max_steer_rate": 0.0, "measured_drive": 0.0,
-                      "measured_steer": 0.0, "reorientation_time": 0.0, "spot_turn_time": 0.0}
+                      "measured_steer": 0.0, "reorientation_time": 0.0, "spot_turn_time": 0.0,
+                      "drive_accel": 0.0, "steer_accel": 0.0}
         self._width = len(BASE_COLUMNS) + 3 * robot.n_wheels
         self._pack = struct.Struct(f"{self._width}d").pack  # a row as raw float64s
         self._pending: list[bytes] = []       # rows not yet flushed, packed
@@ -121,13 +125,21 @@ class Recorder:
         if self.block_sink is not None:
             self.block_sink(block)
 
-        from .analysis import peak_ratios
+        from .analysis import command_steps, peak_ratios
 
         n = self.robot.n_wheels
         base = len(BASE_COLUMNS)
         st = self.stats
         st["max_speed"] = max(st["max_speed"], float(np.max(np.abs(block[:, base + n:base + 2 * n]))))
         st["max_steer_rate"] = max(st["max_steer_rate"], float(np.max(np.abs(block[:, base + 2 * n:]))))
+        if len(self._tail):  # the command steps from the last row before this block
+            before, t_before = self._tail[-1], float(self._tail[-1, 0])
+        else:
+            before = np.zeros(block.shape[1])
+            t_before = block[0, 0] - self.dt if self.dt is not None else None
+        for key, cols in (("drive_accel", slice(base + n, base + 2 * n)), ("steer_accel", slice(base + 2 * n, None))):
+            steps = command_steps(block[:, 0], block[:, cols], before[cols], t_before)
+            st[key] = max(st[key], float(np.max(steps)) if steps.size else 0.0)
         both = np.concatenate([self._tail, block]) if len(self._tail) else block
         peaks = peak_ratios(self.robot, both)
         st["measured_drive"] = max(st["measured_drive"], peaks["drive"])
@@ -211,6 +223,14 @@ class SimulationResult:
 
         return lower_bound(self.robot, self.path, self.heading, LOWER_BOUND_DS)
 
+    @functools.cached_property
+    def lower_bound_accel(self):
+        """The zero-error, rest-to-rest minimum time T*_acc under every constraint of the
+        robot (:func:`steerpath.lower_bound.lower_bound_accel`, grid spacing LOWER_BOUND_DS)."""
+        from .lower_bound import lower_bound_accel
+
+        return lower_bound_accel(self.robot, self.path, self.heading, LOWER_BOUND_DS)
+
     @property
     def traversal_time(self) -> float:
         """Time [s] of the last row: when the run stopped (at the path end if reached_end)."""
@@ -222,7 +242,8 @@ class SimulationResult:
         return self.rows - 1
 
     def summary(self) -> dict:
-        """The summary.json content (INTERFACE.md), plus pose-measured bound ratios."""
+        """The summary.json content (docs/cli.md), plus pose-measured bound ratios; with
+        acceleration bounds also the commands' largest acceleration ratios and T*_acc."""
         r, st = self.robot, self.stats
         x, y, theta = self.data[-1, 1:4]
         end = self.path.frame(self.path.length)
@@ -249,6 +270,12 @@ class SimulationResult:
             "spot_turn_time": st["spot_turn_time"],
             "wall_time": self.wall_time,
         }
+        if r.has_acceleration_bounds:
+            if r.max_drive_accel is not None:
+                out["max_drive_accel_ratio"] = st["drive_accel"] / r.max_drive_accel
+            if r.max_steer_accel is not None:
+                out["max_steer_accel_ratio"] = st["steer_accel"] / r.max_steer_accel
+            out["lower_bound_time_accel"] = self.lower_bound_accel.time
         out.update(self.extra)
         return out
 
@@ -296,7 +323,7 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
     if start is None:
         f0 = path.frame(0.0)
         start = Pose2d(f0.x, f0.y, heading.evaluate(0.0, f0).theta)
-    rec = recorder if recorder is not None else Recorder(robot)
+    rec = recorder if recorder is not None else Recorder(robot, dt=dt)
     add, update, step = rec.add, follower.update, plant.step
     done = Mode.DONE
     complete = True

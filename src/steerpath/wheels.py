@@ -15,6 +15,7 @@ import itertools
 import math
 from typing import NamedTuple, Sequence
 
+from .constraints import within_step
 from .feedback import ControlTerms
 from .geometry import _new
 from .kinematics import nearest_wheel_direction
@@ -228,7 +229,7 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
     speeds = tuple([sg * v * d for sg, d in zip(signs, mean_drive)])
     if window is not None:
         last_speeds, drive_accels, last_rates, steer_accels = window
-        speeds = tuple([_within(sp, last, acc * dt) for sp, last, acc in zip(speeds, last_speeds, drive_accels)])
+        speeds = tuple([within_step(sp, last, acc * dt) for sp, last, acc in zip(speeds, last_speeds, drive_accels)])
     if prev is None:
         start, rates = angles, [v * r for r in mean_steer]
     elif window is None:
@@ -244,13 +245,8 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
             w = ff + sign * ramp_rate(sign * (a - p), sign * (last - ff), cap, acc, dt)
             rates.append(cap if w > cap else -cap if w < -cap else w)
     if window is not None:
-        rates = [_within(w, last, acc * dt) for w, last, acc in zip(rates, last_rates, steer_accels)]
+        rates = [within_step(w, last, acc * dt) for w, last, acc in zip(rates, last_rates, steer_accels)]
     return tuple(start), speeds, tuple(rates)
-
-
-def _within(value: float, last: float, room: float) -> float:
-    """``value`` clamped to [last - room, last + room]."""
-    return last + room if value > last + room else last - room if value < last - room else value
 
 
 __all__ = ["SINGULAR_D", "WheelPass", "WheelRates", "first_angles", "setpoints", "signed_drive",

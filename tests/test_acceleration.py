@@ -1,0 +1,233 @@
+"""Acceleration bounds in the closed loop, and one constraint set read by every consumer.
+
+The figures checked: every command's change per period from the log (the first from rest,
+the last to rest) against max_drive_accel * dt and max_steer_accel * dt; traversal times
+against T*_acc (steerpath.lower_bound.lower_bound_accel, itself checked against toppra in
+tests/test_planner.py); and, for the one-set rule, each consumer's behaviour under custom
+constraints measured from its own outputs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from steerpath import (ConstantHeading, DriveSpeedBound, Faults, KinematicPlant, Line, Mode, PathFollower,
+                       PlantState, Pose2d, Robot, SteerRateBound, TangentHeading, simulate)
+from steerpath import Path as SPath
+from steerpath.analysis import command_accelerations, measured_bound_ratios
+from steerpath.baselines import DesaturateFollower, SlewLimitedFollower
+from steerpath.constraints import DriveAccel, DriveSpeed, SteerAccel, SteerRate, YawRate
+from steerpath.lower_bound import lower_bound, lower_bound_accel
+from steerpath.planner import ramp_rate
+from steerpath.scenario import load_scenario, parse_scenario
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+IMORO = ((0.3275, 0.1675), (-0.3275, 0.1675), (-0.3275, -0.1675), (0.3275, -0.1675))
+
+
+def with_accel(robot: Robot, scale: float = 1.0) -> Robot:
+    return dataclasses.replace(robot, max_drive_accel=0.05 * scale, max_steer_accel=0.5 * scale)
+
+
+def accel_ratios(res) -> tuple[float, float]:
+    drive, steer = command_accelerations(res)
+    return float(drive.max() / res.robot.max_drive_accel), float(steer.max() / res.robot.max_steer_accel)
+
+
+# -- one constraint set -------------------------------------------------------------------
+
+
+def test_custom_steering_bound_is_kept_at_corners_and_in_spot_turns():
+    """The issue's case: bounds of 0.05 m/s and 0.2 rad/s on a robot whose max_steer_rate is
+    0.4: the re-orientations at the corner steer at 0.2 rad/s (they used to at 0.4), and with a
+    tangent heading the spot turn's wheel speeds stay within 0.05 m/s."""
+    sc = load_scenario(EXAMPLES / "corner.toml")
+    for heading in (sc.heading, TangentHeading(sc.path)):
+        follower = PathFollower(sc.robot, sc.path, heading, sc.gains,
+                                bounds=[DriveSpeedBound(0.05), SteerRateBound(0.2)])
+        res = simulate(sc.robot, sc.path, heading, sc.gains, controller=follower, t_max=600)
+        assert res.reached_end
+        rates = np.abs(res.wheel_columns("steer_rate"))
+        reorient = np.array([m == Mode.REORIENT for m in res.modes])
+        assert reorient.any()
+        assert rates[reorient].max() == pytest.approx(0.2, rel=1e-12)  # at the custom bound, not 0.4
+        assert rates.max() <= 0.2 * (1 + 1e-12)
+        assert np.abs(res.wheel_columns("speed")).max() <= 0.05 * (1 + 1e-12)
+
+
+def test_per_wheel_limits_follow_for_free():
+    """Different motors per wheel: drive limits (0.02, 0.05, 0.05, 0.03) m/s. The commanded
+    speed of each wheel stays within its own limit, one of them at it; the plant, given the
+    same set, saturates each wheel at its own limit; T* under the set is the T* of a robot
+    whose every wheel has the slowest limit only on straight crab motion (all wheels move
+    alike), where it must equal length / 0.02."""
+    limits = [0.02, 0.05, 0.05, 0.03]
+    robot = Robot(IMORO, 0.1, 0.05, 0.4)
+    path, heading = SPath([Line((0.0, 0.0), (0.4, 0.0))]), ConstantHeading(0.7)
+    bounds = [DriveSpeed(limits), SteerRate(0.4)]
+    follower = PathFollower(robot, path, heading, bounds=bounds)
+    res = simulate(robot, path, heading, controller=follower)
+    speeds = np.abs(res.wheel_columns("speed"))
+    assert np.all(speeds <= np.array(limits) * (1 + 1e-12))
+    assert speeds.max(axis=0)[0] == pytest.approx(0.02, rel=1e-9)
+    assert lower_bound(robot, path, heading, 1e-3, constraints=bounds).time == pytest.approx(0.4 / 0.02, rel=1e-9)
+    plant = KinematicPlant(robot, constraints=bounds)
+    cmd = follower.update(Pose2d(0.0, 0.0, 0.7), 0.01)._replace(speeds=(1.0, 1.0, 1.0, 1.0))
+    out = plant.step(PlantState(Pose2d(0.0, 0.0, 0.7), cmd.angles, (0.0,) * 4), cmd, 0.01)
+    assert out.wheel_speeds == tuple(limits)
+
+
+def test_yaw_rate_constraint_caps_the_spot_turn_and_the_tracking():
+    """A chassis yaw-rate limit (0.05 rad/s) is one more object: the spot turn at a tangent
+    corner turns at it, and no tracking command turns faster."""
+    sc = load_scenario(EXAMPLES / "tangent_corner.toml")
+    bounds = [*sc.robot.constraints, YawRate(0.05)]
+    follower = PathFollower(sc.robot, sc.path, sc.heading, sc.gains, bounds=bounds)
+    res = simulate(sc.robot, sc.path, sc.heading, sc.gains, controller=follower, t_max=900)
+    omega = np.abs(res.column("omega"))
+    turning = np.array([m == Mode.SPOT_TURN for m in res.modes])
+    assert res.reached_end and turning.any()
+    assert omega.max() <= 0.05 * (1 + 1e-12)
+    assert np.median(omega[turning]) == pytest.approx(0.05, rel=1e-12)
+
+
+def test_baselines_read_the_robots_constraint_set():
+    """The desaturation baselines desaturate to the robot set's drive limit and the slew limit
+    moves each set-point at its steering limit: with a per-wheel set on the robot... the robot
+    is the source: a robot whose max_steer_rate is 0.1 slews at 0.1."""
+    sc = load_scenario(EXAMPLES / "corner.toml")
+    slow = dataclasses.replace(sc.robot, max_steer_rate=0.1)
+    res = simulate(slow, sc.path, sc.heading, sc.gains, controller=SlewLimitedFollower(slow, sc.path, sc.heading),
+                   t_max=200)
+    assert np.abs(res.wheel_columns("steer_rate")).max() == pytest.approx(0.1, rel=1e-12)
+    res = simulate(slow, sc.path, sc.heading, sc.gains, controller=DesaturateFollower(slow, sc.path, sc.heading),
+                   t_max=200)
+    assert np.abs(res.wheel_columns("speed")).max() == pytest.approx(slow.max_drive_speed, rel=1e-12)
+
+
+# -- the discrete ramp ----------------------------------------------------------------------
+
+
+def test_ramp_rate_lands_exactly_within_its_bounds():
+    """Rest to rest over random distances: every period's change of the rate is within
+    accel dt, the rate within its limit, the motion ends exactly on the distance and at rest,
+    in at most three periods more than the continuous trapezoid (2.69 the most seen in 2,000
+    random cases: about a period is lost at each end, starting from and landing at rest)."""
+    rng = np.random.default_rng(4)
+    for _ in range(300):
+        dist, limit, acc, dt = rng.uniform(1e-4, 3.0), rng.uniform(0.05, 2.0), rng.uniform(0.05, 5.0), 0.01
+        pos, w, steps = 0.0, 0.0, 0
+        while True:
+            nxt = ramp_rate(dist - pos, w, limit, acc, dt)
+            assert abs(nxt - w) <= acc * dt * (1 + 1e-9) and 0.0 <= nxt <= limit * (1 + 1e-12)
+            w = nxt
+            pos += w * dt
+            steps += 1
+            if w >= (dist - pos + w * dt) / dt * (1 - 1e-12):  # landed this period
+                break
+            assert steps < 100_000
+        assert pos == pytest.approx(dist, abs=1e-12)
+        assert w <= acc * dt * (1 + 1e-9)  # the step to rest keeps the bound too
+        trapezoid = dist / limit + limit / acc if dist >= limit ** 2 / acc else 2 * math.sqrt(dist / acc)
+        assert steps * dt <= trapezoid + 3 * dt + 1e-9
+
+
+# -- the closed loop ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["bezier_spin", "corner", "six_wheel", "singular_pass", "straight_spin",
+                                  "tangent_corner"])
+@pytest.mark.parametrize("scale", [1.0, 0.1])
+def test_closed_loop_keeps_the_acceleration_bounds_and_nears_t_acc(name, scale):
+    """Started on the path: commanded accelerations within the bounds (start and stop
+    included), velocity bounds as without, T within 1 % of T*_acc at the iMoro-like limits
+    (0.05 m/s^2, 0.5 rad/s^2) and within 2 % at 0.1x, not below it by more than a period, and
+    the pose-measured rates within 1 % of the bounds."""
+    sc = load_scenario(EXAMPLES / f"{name}.toml")
+    robot = with_accel(sc.robot, scale)
+    res = simulate(robot, sc.path, sc.heading, sc.gains, None, sc.dt, 3 * sc.t_max)
+    assert res.reached_end
+    drive, steer = accel_ratios(res)
+    assert drive <= 1.0 + 1e-9 and steer <= 1.0 + 1e-9
+    s = res.summary()
+    assert s["max_drive_accel_ratio"] == pytest.approx(drive) and s["max_steer_accel_ratio"] == pytest.approx(steer)
+    assert s["max_drive_ratio"] <= 1 + 1e-9 and s["max_steer_ratio"] <= 1 + 1e-9
+    t_acc = lower_bound_accel(robot, sc.path, sc.heading, 1e-3).time
+    assert s["lower_bound_time_accel"] == pytest.approx(t_acc)
+    assert t_acc - 2 * sc.dt <= res.traversal_time <= (1.01 if scale == 1.0 else 1.02) * t_acc
+    measured = measured_bound_ratios(res)
+    assert measured["drive"] <= 1.01 and measured["steer"] <= 1.01
+
+
+def test_closed_loop_from_an_offset_start_keeps_every_bound():
+    """The iMoro demo (18 cm and 0.2 rad off at the start) with acceleration bounds: commands
+    within every bound, the end reached, and the time within 1 % of the same run without
+    acceleration bounds plus what T*_acc adds to T*."""
+    sc = load_scenario(EXAMPLES / "imoro_demo.toml")
+    robot = with_accel(sc.robot)
+    res = simulate(robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, sc.t_max)
+    plain = simulate(sc.robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, sc.t_max)
+    assert res.reached_end and max(accel_ratios(res)) <= 1 + 1e-9
+    extra = lower_bound_accel(robot, sc.path, sc.heading, 1e-3).time - lower_bound(sc.robot, sc.path, sc.heading, 1e-3).time
+    assert res.traversal_time <= 1.01 * (plain.traversal_time + extra)
+
+
+def test_a_1cm_pose_jump_in_a_steering_dip_is_replanned_within_the_bounds():
+    """bezier_spin at 30 s, where the steering rates dip: a 1 cm jump of the measured pose
+    (relocalisation). The plan is made again (the errors left the prediction), and every
+    command stays within 1 % of the acceleration bounds at nominal limits."""
+    sc = load_scenario(EXAMPLES / "bezier_spin.toml")
+    for scale, limit in ((1.0, 1.01), (0.1, 1.01)):
+        robot = with_accel(sc.robot, scale)
+        follower = PathFollower(robot, sc.path, sc.heading, sc.gains)
+        res = simulate(robot, sc.path, sc.heading, sc.gains, controller=follower, t_max=400,
+                       faults=Faults(pose_jumps=((30.0, 0.0, 0.01, 0.0),)))
+        assert res.reached_end
+        assert max(accel_ratios(res)) <= limit
+        assert follower.horizon.plans > res.traversal_time  # > 1 per second: the jump replanned
+
+
+def test_absent_acceleration_keys_leave_the_run_as_before():
+    """Without max_drive_accel / max_steer_accel the follower has no plan, the summary no
+    acceleration keys, and the scenario as run no new keys; with them, all are there."""
+    text = (EXAMPLES / "straight_crab.toml").read_text()
+    plain = parse_scenario(text)
+    assert "max_drive_accel" not in plain.to_toml()
+    assert PathFollower(plain.robot, plain.path, plain.heading).horizon is None
+    s = simulate(plain.robot, plain.path, plain.heading, dt=plain.dt, t_max=60).summary()
+    assert not {"max_drive_accel_ratio", "max_steer_accel_ratio", "lower_bound_time_accel"} & set(s)
+    accel = parse_scenario(text.replace("[robot]", "[robot]\nmax_drive_accel = 0.05"))
+    assert "max_drive_accel = 0.05" in accel.to_toml() and accel.robot.max_steer_accel is None
+    s = simulate(accel.robot, accel.path, accel.heading, dt=accel.dt, t_max=60).summary()
+    assert {"max_drive_accel_ratio", "lower_bound_time_accel"} <= set(s) and "max_steer_accel_ratio" not in s
+
+
+@pytest.mark.parametrize("key, value", [("max_drive_accel", 0.0), ("max_steer_accel", -1.0),
+                                        ("max_drive_accel", "1"), ("max_steer_accel", float("inf"))])
+def test_bad_acceleration_keys_are_refused_by_name(key, value):
+    from steerpath.scenario import ScenarioError, scenario_from_dict
+    import tomllib
+
+    data = tomllib.loads((EXAMPLES / "straight_crab.toml").read_text())
+    data["robot"][key] = value
+    with pytest.raises(ScenarioError, match=f"robot.{key}: expected a finite number > 0"):
+        scenario_from_dict(data)
+
+
+def test_plant_executes_no_more_than_the_acceleration_bounds():
+    """The kinematic plant of a robot with acceleration bounds moves each drive speed and
+    steering rate by at most limit * dt a period, whatever it is commanded."""
+    robot = with_accel(Robot(IMORO, 0.1, 0.5, 2.0))
+    plant = KinematicPlant(robot)
+    follower = PathFollower(robot, SPath([Line((0, 0), (1, 0))]), ConstantHeading(0.0))
+    cmd = follower.update(Pose2d(0, 0, 0), 0.01)
+    state = PlantState(Pose2d(0, 0, 0), cmd.angles, (0.0,) * 4)
+    jump = cmd._replace(speeds=(0.4,) * 4, steer_rates=(1.5,) * 4)
+    out = plant.step(state, jump, 0.01)
+    assert out.wheel_speeds == pytest.approx((0.05 * 0.01,) * 4)
+    assert out.wheel_rates == pytest.approx((0.5 * 0.01,) * 4)
