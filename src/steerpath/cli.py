@@ -302,7 +302,7 @@ def _helper_main(conn, parent_end, ctx, scenario) -> None:
         result.lower_bound = bound[1]
         from .record import start_process
 
-        theirs = [n for n in plots.FIGURE_NAMES if n not in _HELPER_FIGURES]
+        theirs = [n for n in plots.figure_names(result) if n not in _HELPER_FIGURES]
         child, inbox = start_process(ctx, _render_main, conn, result, theirs, out,
                                      name="steerpath-figures", daemon=True)
         try:
@@ -315,7 +315,7 @@ def _helper_main(conn, parent_end, ctx, scenario) -> None:
             child.join()
         if kind == "error" or child.exitcode != 0:
             raise RuntimeError(f"{', '.join(theirs)} (process exit status {child.exitcode}):\n{value}")
-        answer = ("figures", [str(Path(out) / n) for n in plots.FIGURE_NAMES])
+        answer = ("figures", [str(Path(out) / n) for n in plots.figure_names(result)])
     except Exception:
         answer = ("error", traceback.format_exc())
     with contextlib.suppress(OSError):

@@ -27,8 +27,10 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
     from .sim import SimulationResult
 
-#: the PNG files written by :func:`write_figures`, in order
+#: the PNG files written by :func:`write_figures`, in order; a robot with acceleration
+#: bounds adds ACCEL_FIGURE
 FIGURE_NAMES = ("footprint.png", "steer_rates.png", "drive_speeds.png", "speed.png")
+ACCEL_FIGURE = "accelerations.png"
 
 #: figure size [in] and resolution [dpi] of new figures
 FIGSIZE = (8.0, 5.0)
@@ -449,7 +451,9 @@ def plot_speed(result: "SimulationResult", ax: "Axes | None" = None,
 
 def plot_speed_profile(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
     """The commanded base speed over the virtual target's s [m], against the zero-error
-    speed bound v*(s) of :mod:`steerpath.lower_bound` (the fastest admissible profile).
+    speed bound v*(s) of :mod:`steerpath.lower_bound` (the fastest admissible profile) and,
+    for a robot with acceleration bounds, the zero-error rest-to-rest optimum under all of
+    them (T*_acc).
 
     ``result``: the finished :class:`~steerpath.sim.SimulationResult`; ``ax``: the matplotlib axes to draw on (default: a new figure).
     """
@@ -458,6 +462,11 @@ def plot_speed_profile(result: "SimulationResult", ax: "Axes | None" = None) -> 
     idx = decimate_indices(lb.speed)
     ax.plot(lb.s[idx], lb.speed[idx], color="C3", lw=1.2, ls="--",
             label=f"bound v*(s), T* = {lb.time:.2f} s")
+    if result.robot.has_acceleration_bounds:  # the acceleration-bounded optimum beside it
+        la = result.lower_bound_accel
+        idx = decimate_indices(la.speed)
+        ax.plot(la.s[idx], la.speed[idx], color="C2", lw=1.2, ls="-.",
+                label=f"optimum with accelerations, T*_acc = {la.time:.2f} s")
     s, v = result.column("s"), result.column("v")
     idx = decimate_indices(v)
     ax.plot(s[idx], v[idx], color="C0", lw=1.0,
@@ -472,6 +481,39 @@ def plot_speed_profile(result: "SimulationResult", ax: "Axes | None" = None) -> 
     return ax
 
 
+def plot_accelerations(result: "SimulationResult", axes: "Sequence[Axes] | None" = None) -> list["Axes"]:
+    """Each wheel's commanded drive acceleration [m/s^2] (top) and steering acceleration
+    [rad/s^2] (bottom) vs time, the change of its command from the row before per second
+    (:func:`steerpath.analysis.command_accelerations`), with the robot's bounds.
+
+    ``result``: the finished :class:`~steerpath.sim.SimulationResult`; ``axes``: two
+    matplotlib axes to draw on (default: a new figure). A long run kept every ``stride``-th
+    row in memory: the steps are then those between kept rows (the summary's ratios come
+    from every row).
+    """
+    from .analysis import command_accelerations
+
+    axes = list(axes) if axes is not None else new_figure(2)[1]
+    robot = result.robot
+    t = result.column("t")
+    drive, steer = command_accelerations(result)
+    for ax, values, bound, label, unit in ((axes[0], drive, robot.max_drive_accel, "drive", "m/s²"),
+                                           (axes[1], steer, robot.max_steer_accel, "steering", "rad/s²")):
+        shade_stops(result, ax)
+        for i in range(values.shape[1]):
+            idx = decimate_indices(values[:, i])
+            ax.plot(t[idx], values[idx, i], color=f"C{i % 10}", lw=1.0, label=f"wheel {i + 1}")
+        if bound is not None:
+            ax.axhline(bound, color="0.3", ls="--", lw=1.0, label=f"bound {bound:g} {unit}")
+        ax.set_ylabel(f"|{label} accel.| [{unit}]")
+        ax.grid(True, alpha=0.3)
+        _legend(ax)
+    axes[0].set_title(f"{result.name}: commanded accelerations"
+                      + (f" (every {result.stride}th row)" if result.stride > 1 else ""))
+    axes[1].set_xlabel("t [s]")
+    return axes
+
+
 # --------------------------------------------------------------------------- files
 
 #: per file: its panels top to bottom, whether they share the x axis, and a title over them
@@ -479,15 +521,27 @@ def plot_speed_profile(result: "SimulationResult", ax: "Axes | None" = None) -> 
 _BUILDERS = {"footprint.png": ((plot_footprint,), True, None),
              "steer_rates.png": ((plot_steer_angles, plot_steer_rates), True, "{}: steering angles and rates"),
              "drive_speeds.png": ((plot_drive_speeds,), True, None),
-             "speed.png": ((plot_speed, plot_speed_profile), False, None)}
+             "speed.png": ((plot_speed, plot_speed_profile), False, None),
+             ACCEL_FIGURE: ((plot_accelerations,), True, None)}
+#: panels a builder draws on (plot_accelerations draws two)
+_PANELS = {plot_accelerations: 2}
+
+
+def figure_names(result: "SimulationResult") -> list[str]:
+    """The figures :func:`write_figures` draws for ``result`` by default: FIGURE_NAMES, and
+    ACCEL_FIGURE when the robot has acceleration bounds."""
+    return list(FIGURE_NAMES) + ([ACCEL_FIGURE] if result.robot.has_acceleration_bounds else [])
 
 
 def _figure(result: "SimulationResult", name: str) -> "Figure":
     """The figure ``name`` (a key of _BUILDERS) of ``result``."""
     panels, sharex, title = _BUILDERS[name]
-    fig, axes = new_figure(len(panels), sharex=sharex, layout=None)
-    for plot, ax in zip(panels, axes):
-        plot(result, ax)
+    counts = [_PANELS.get(plot, 1) for plot in panels]
+    fig, axes = new_figure(sum(counts), sharex=sharex, layout=None)
+    k = 0
+    for plot, count in zip(panels, counts):
+        plot(result, axes[k] if count == 1 else axes[k:k + count])
+        k += count
     if title is not None:  # one title above the panels, the shared x label below them
         axes[0].set_xlabel("")
         axes[0].set_title(title.format(result.name))
@@ -497,20 +551,21 @@ def _figure(result: "SimulationResult", name: str) -> "Figure":
     return fig
 
 
-def _names(names: Sequence[str] | None) -> list[str]:
+def _names(names: Sequence[str] | None, result: "SimulationResult") -> list[str]:
+    every = figure_names(result)
     if names is None:
-        return list(FIGURE_NAMES)
-    unknown = [n for n in names if n not in _BUILDERS]
+        return every
+    unknown = [n for n in names if n not in every]
     if unknown:
-        raise ValueError(f"names: expected some of {', '.join(FIGURE_NAMES)}, found {unknown[0]!r}")
-    return [n for n in FIGURE_NAMES if n in names]
+        raise ValueError(f"names: expected some of {', '.join(every)}, found {unknown[0]!r}")
+    return [n for n in every if n in names]
 
 
 def make_figures(result: "SimulationResult", names: Sequence[str] | None = None) -> dict[str, "Figure"]:
     """The four standard figures of ``result`` (a :class:`~steerpath.sim.SimulationResult`),
     keyed by their file names (:data:`FIGURE_NAMES`), or only those in ``names``.
     ``steer_rates.png`` has two panels: steering angles above, steering rates below."""
-    return {name: _figure(result, name) for name in _names(names)}
+    return {name: _figure(result, name) for name in _names(names, result)}
 
 
 def save_png(fig: "Figure", target) -> pathlib.Path:
@@ -527,13 +582,14 @@ def save_png(fig: "Figure", target) -> pathlib.Path:
 def write_figures(result: "SimulationResult", out_dir, names: Sequence[str] | None = None
                   ) -> list[pathlib.Path]:
     """Write footprint.png, steer_rates.png, drive_speeds.png and speed.png of ``result`` (a
-    :class:`~steerpath.sim.SimulationResult`) into ``out_dir`` (created if needed), or only
-    those in ``names``; returns their paths in that order. Each figure is drawn, saved and
+    :class:`~steerpath.sim.SimulationResult`; accelerations.png too when its robot has
+    acceleration bounds) into ``out_dir`` (created if needed), or only those in ``names``;
+    returns their paths in that order. Each figure is drawn, saved and
     released in turn."""
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name in _names(names):
+    for name in _names(names, result):
         paths.append(save_png(_figure(result, name), out / name))
     return paths
 
