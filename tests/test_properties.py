@@ -34,6 +34,7 @@ The cases are plain dicts of numbers, so a falsifying example can be pasted into
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import Counter
 
@@ -630,3 +631,47 @@ def test_smooth_stop_cases(name):
     res, _ = simulate_case(SMOOTH_STOPS[name], check_steps=False)
     assert Mode.REORIENT not in res.modes
     assert np.max(np.abs(res.column("ye"))) < 0.005
+
+
+# -- acceleration bounds ----------------------------------------------------------------------
+
+
+@st.composite
+def accelerated(draw, case=cases()) -> dict:
+    """A case whose robot also bounds its drive and steering accelerations: between 0.5 and
+    20 times what its speed bounds reach in a second (so a ramp takes 0.05 to 2 s)."""
+    c = draw(case)
+    r = c["robot"]
+    r["max_drive_accel"] = r["max_drive_speed"] * draw(st.floats(0.5, 20.0))
+    r["max_steer_accel"] = r["max_steer_rate"] * draw(st.floats(0.5, 20.0))
+    return c
+
+
+def build_accelerated(case: dict):
+    robot, path, heading, start = build(case)
+    r = case["robot"]
+    return dataclasses.replace(robot, max_drive_accel=r["max_drive_accel"],
+                               max_steer_accel=r["max_steer_accel"]), path, heading, start
+
+
+@settings(max_examples=150, **NO_SHRINK)
+@given(case=accelerated())
+def test_random_acceleration_limits(case):
+    """Random robots, paths, headings and starts with acceleration bounds: every command
+    within every bound (accelerations from the log, start and stop included), a finite log,
+    the end reached within t_max = 3 T*_acc + 30 s, and the pose-measured rates within 1 %
+    of the bounds. (Not T >= T*_acc: on a sharp bend T*_acc on this grid is pessimistic by
+    far more than a period, 7.13 / 6.38 / 6.05 s at 2 / 0.5 / 0.1 mm in one case, toppra
+    alike; tests/test_acceleration.py compares T with T*_acc where it has converged.)"""
+    from steerpath.analysis import command_accelerations
+    from steerpath.lower_bound import lower_bound_accel
+
+    robot, path, heading, start = build_accelerated(case)
+    t_acc = lower_bound_accel(robot, path, heading, LB_DS).time
+    assume(t_acc / case["dt"] <= MAX_LB_STEPS)
+    res = simulate(robot, path, heading, start=start, dt=case["dt"], t_max=3.0 * t_acc + 30.0)
+    check_run(res, lower_bound(robot, path, heading, LB_DS).time)
+    drive, steer = command_accelerations(res)
+    assert drive.max() <= robot.max_drive_accel * (1 + COMMAND_TOL)
+    assert steer.max() <= robot.max_steer_accel * (1 + COMMAND_TOL)
+    check_measured(res)

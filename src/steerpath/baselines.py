@@ -18,6 +18,10 @@ set-points differs.
 - :class:`SlewLimitedFollower`: greedy steering slew limit (PathPlanner's setpoint
   generator): as the desaturate baseline, but each wheel's angle set-point moves by at most
   max_steer_rate * dt per period, and the commanded speeds are kept.
+- :class:`TrapezoidFollower`: what trajectory generators do today (WPILib's
+  TrajectoryGenerator with a TrajectoryConfig of a maximum velocity and acceleration): the
+  chassis speed along the path is a rest-to-rest trapezoid in s at the robot's drive-speed
+  and drive-acceleration limits, converted to module states and desaturated as above.
 """
 
 from __future__ import annotations
@@ -196,8 +200,46 @@ class SlewLimitedFollower(DesaturateFollower):
         return tuple(current), tuple(st.speed for st in states), rates
 
 
+class TrapezoidFollower(DesaturateFollower):
+    """A trapezoidal chassis-speed profile with WPILib-style desaturation (see the module
+    docstring): the chassis speed of the period starting t seconds into the run, with the
+    target at s, is min(v_max, a (t + dt), sqrt(2 a (L - s))) (accelerating in time as a
+    sampled trajectory does, braking to rest at the path end), with ``max_speed`` [m/s]
+    (default the robot's drive-speed limit) and ``max_accel`` [m/s^2] (default its
+    drive-acceleration limit, or unbounded); the wheels' speeds are then desaturated to the
+    drive limit, their steering left to the module servos.
+    robot, path, heading, gains, prefer_wpimath: as :class:`DesaturateFollower`."""
+
+    def __init__(self, robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
+                 max_speed: float | None = None, max_accel: float | None = None, prefer_wpimath: bool = True):
+        super().__init__(robot, path, heading, gains, max_speed, prefer_wpimath)
+        self.max_accel = (robot.max_drive_accel or math.inf) if max_accel is None else float(max_accel)
+        self.clock = 0.0  # [s] since the first update
+        self._speed = 0.0
+
+    def update(self, pose, dt: float):
+        """As :meth:`PathFollower.update` (measured ``pose``, period ``dt`` [s]), with the
+        trapezoid's speed for the period."""
+        if isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0:
+            remaining = max(self.path.length - self.state.s, 0.0)
+            self._speed = min(self.nominal_speed, self.max_accel * (self.clock + dt),
+                              math.sqrt(2.0 * self.max_accel * remaining))
+            self.clock += dt
+        return super().update(pose, dt)
+
+    def _admissible_speed(self, wheels, yaw: float) -> float:
+        return min(super()._admissible_speed(wheels, yaw), self._speed)
+
+    def _module_states(self, terms: ControlTerms, pose: Pose2d):
+        a = terms.velocity_direction - pose.theta
+        u = self._speed
+        twist = Twist2d(u * math.cos(a), u * math.sin(a), u * terms.yaw)
+        return self.backend.module_states(twist, self.max_speed, self.state.angles)
+
+
 BASELINES = {
     "constant_speed": constant_speed,
     "desaturate": DesaturateFollower,
     "slew_limit": SlewLimitedFollower,
+    "trapezoid": TrapezoidFollower,
 }

@@ -269,6 +269,8 @@ class PathFollower:
             v = min(v, self.horizon.cap((pose, s, st.floor, st.segment, st.stop_index, prev), errors, v,
                                         drive, steer, dt),
                     self._step_range(wheels.signs, drive, steer, dt)[1])
+            if ks > 0.0 and self.horizon.halts(st.stop_index):  # and braking to the stop itself
+                v = min(v, self._braking_speed((stop - s) / ks, _new(UnitRates, (drive, steer, kb)), dt))
         if v > 0.0 and (look_ahead or catch_up):
             unit, v = self.speed.period(pose, terms, geometry, wheels, guess is not None, steps, v, dt,
                                         v_land, look_ahead)
@@ -276,9 +278,17 @@ class PathFollower:
             unit = _new(UnitRates, (drive, steer, kb))
         if self.horizon is not None:
             lo, hi = self._step_range(wheels.signs, unit.drive, unit.steer, dt)
-            v = min(max(min(v, hi), lo), v_bound, v_land)
+            # the velocity bounds (at the start and over the period) before the slowest step
+            # the last command allows, that before the plan
+            v_means = self.constraints.speed_from_peaks(unit.drive, unit.steer, max(map(abs, unit.drive)),
+                                                        max(map(abs, unit.steer)), kb)
+            v = min(max(min(v, hi), lo), v_bound, v_land, v_means if v_means > 0.0 else v_bound)
             if ks > 0.0 and not self.horizon.halts(st.stop_index):
                 v = _aligned(v, lo, (stop - s) / ks, dt, self.horizon.config.align_periods)
+            elif v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
+                rest = self._rest_speed(unit, dt)  # else it lands a period later
+                if v_land > rest and lo <= rest:
+                    v = rest
         s_new = s + ks * v * dt
         landed = ks > 0.0 and (v >= v_land or s_new >= stop)
         if landed:
@@ -339,17 +349,48 @@ class PathFollower:
             return max(lo, slo), min(hi, shi)
         return lo, hi
 
+    def _braking_speed(self, remaining: float, unit: UnitRates, dt: float) -> float:
+        """The largest v [m/s] from which braking by the steps the rates per unit v ``unit``
+        allow (delta = a dt, with the plan's margin) lands exactly on a stop ``remaining``
+        [m] ahead, in discrete time: the periods at v, v - delta, ..., down to a last one of
+        at most delta cover dt (K + 1) (v - delta K / 2), K = ceil(v / delta) - 1, which must
+        not pass ``remaining``. The target's own distance to a stop where the robot halts,
+        beside the plan, which predicts it (its condition v^2 <= 2 a (d - v dt / 2) is this one
+        at multiples of delta and up to a dt^2 / 8 optimistic between them)."""
+        delta = (1.0 - self.horizon.config.margin) * self._rest_speed(unit, dt)
+        if delta == math.inf:
+            return math.inf
+        per = max(remaining, 0.0) / (dt * delta)  # in units of delta dt
+        k = max(math.ceil(0.5 * (math.sqrt(1.0 + 8.0 * per) - 3.0)), 0)  # (k+1)(k+2)/2 >= per
+        return delta * (per / (k + 1) + 0.5 * k)
+
+    def _rest_speed(self, unit: UnitRates, dt: float) -> float:
+        """The largest v [m/s] from which every wheel's speed and steering rate at the rates
+        per unit v ``unit`` can stop within one period ``dt`` [s] of its accelerations."""
+        rest = math.inf
+        for values, limits in ((unit.drive, self._drive_accels), (unit.steer, self._steer_accels)):
+            for c, lim in zip(values, limits):
+                if c != 0.0 and lim * dt < rest * abs(c):
+                    rest = lim * dt / abs(c)
+        return rest
+
     def _angle_rule(self, terms: ControlTerms, theta: float, dt: float) -> tuple[list[float], float, float]:
         """The set-points the desired angles are taken nearest to, the angle beyond which a
         wheel must stop to steer [rad], and the slow-wheel exemption (see the class
         docstring): no limit at the first command (every wheel points the way it is to go),
-        jump_factor steering steps for every rolling wheel just past a junction."""
+        jump_factor steering steps for every rolling wheel just past a junction (with
+        acceleration bounds, where the robot halted there, no more than a wheel turns from rest
+        in a period, accel dt^2 / 2, so that every re-orientation there is ramped as T*_acc
+        counts it)."""
         st = self.state
         if st.angles is None:
             return first_angles(self._wheels, terms, theta), math.inf, self.slow_wheel
         step = self._jump_step * dt
         if st.align:  # a slow wheel too: its angle jumps by the geometry, not by noise
             st.align = False
+            if self.horizon is not None and self.horizon.halts(st.stop_index - 1):
+                # at rest on the stop: a wheel turns by accel dt^2 / 2 in a period from rest
+                step = min(step, 0.5 * min(self._steer_accels) * dt * dt)
             return st.angles, step, 0.0
         return st.angles, (step if step > self.angle_tolerance else self.angle_tolerance), self.slow_wheel
 

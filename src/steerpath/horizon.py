@@ -26,7 +26,7 @@ import numpy as np
 
 from .constraints import Canonical, ConstraintSet
 from .errors import check_number
-from .planner import controllable_ends, plan
+from .planner import controllable_ends, interpolated, plan
 from .prediction import Predictor
 
 
@@ -172,7 +172,9 @@ class HorizonPlan:
         length = v_ref * cfg.replan_period + cfg.braking_distances * braking + 2.0 * v_ref * dt
         length = max(length, 1e-3 * self.size)
         step = max(length / cfg.nodes, v_ref * dt, 1e-9)
-        pred = self.predictor.run(pose, s, floor, segment, stop_index, angles, length, step)
+        cs = self.constraints
+        pred = self.predictor.run(pose, s, floor, segment, stop_index, angles, length, step,
+                                  lambda q, r: cs.speed_from_peaks(q, r, max(q), max(map(abs, r))))
         canonical = self._planned(self.constraints.canonical(pred.profile))
         d = pred.profile.d
         for k, index in reversed(pred.stops):  # a jump of the rates: at most dt / jump through
@@ -180,6 +182,7 @@ class HorizonPlan:
             if jump > 0.0:
                 cap = (1.0 - cfg.margin) * dt / jump
                 d, canonical = _capped_before(d, canonical, k, cfg.align_periods * cap * dt, cap * cap)
+        canonical = interpolated(canonical, d)
         ends = controllable_ends(canonical, d, 0.0)  # at rest on a stop or the horizon's end
         self.grid, self.ends = d.tolist(), ends.tolist()
         self.errors = pred.errors

@@ -280,8 +280,9 @@ def _cuts(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet, 
     """The s [m] inside segment ``index`` where the profile must stop: heading breakpoints and
     kinks at which a second-order quantity jumps."""
     start, end = path.segment_start(index), path.segment_start(index) + path.segments[index].length
-    inside = sorted(s for s in (*getattr(heading, "breakpoints", ()), *getattr(heading, "kinks", ()))
-                    if start < s < end)
+    inside = sorted({s for s in (*getattr(heading, "breakpoints", ()), *getattr(heading, "kinks", ()))
+                     if start + 1e-12 < s < end - 1e-12})
+    inside = [s for k, s in enumerate(inside) if k == 0 or s - inside[k - 1] > 1e-12]  # (a breakpoint is a kink too)
     return [s for s in inside if _jumps(robot, path, heading, cs, index, index, s)]
 
 

@@ -112,6 +112,21 @@ def _stage_caps(a: np.ndarray, b: np.ndarray, g: np.ndarray, steps: np.ndarray) 
     return caps
 
 
+def interpolated(canonical: Canonical, d: np.ndarray) -> Canonical:
+    """``canonical`` on the grid ``d`` [m] in TOPP-RA's first-order interpolation scheme:
+    every node also keeps the next node's rows, at the interval's u and the next node's x = x_k + 2 D u, i.e. |(a_k+1 + 2 D
+    b_k+1) u + b_k+1 x_k| <= g (the last node keeps its own twice). Where the rates change
+    fast within an interval (the end of a path that turns), a profile held only at the
+    nodes' own rows (collocation) would meet the next node too fast."""
+    a, b = canonical.a, canonical.b
+    if a.shape[1] == 0:
+        return canonical
+    steps = np.append(np.diff(np.asarray(d, dtype=float)), 0.0)[:, None]
+    a_next, b_next = np.vstack([a[1:], a[-1:]]), np.vstack([b[1:], b[-1:]])
+    return Canonical(canonical.x_max, np.hstack([a, a_next + 2.0 * steps * b_next]),
+                     np.hstack([b, b_next]), np.concatenate([canonical.g, canonical.g]))
+
+
 def controllable_ends(canonical: Canonical, d: np.ndarray, x_end: float = 0.0) -> np.ndarray:
     """The upper ends hi_k [m^2/s^2] of the controllable sets [0, hi_k] on the grid ``d`` [m]
     under ``canonical``, for the end condition x_K <= ``x_end`` (the backward pass)."""
@@ -180,4 +195,4 @@ def ramp_rate(remaining: float, previous: float, limit: float, accel: float, dt:
     return max(w, previous - step)
 
 
-__all__ = ["SpeedProfile", "controllable_ends", "interval_time", "plan", "ramp_rate"]
+__all__ = ["SpeedProfile", "controllable_ends", "interpolated", "interval_time", "plan", "ramp_rate"]

@@ -25,6 +25,11 @@ from .paths import Path
 from .wheels import wheel_pass
 
 
+#: the prediction's step halves after one over which the speed bound changed by more than this
+#: fraction (see Predictor.run)
+REFINE = 0.1
+
+
 class Prediction(NamedTuple):
     """The closed loop ahead at unit speed, on nodes of the distance d [m] (from the state
     it started in): ``profile`` the rates per unit v there (:class:`RateProfile`, slopes by
@@ -61,14 +66,19 @@ class Predictor:
         return (math.cos(psi), math.sin(psi), terms.yaw, max(terms.progress, 0.0)), terms
 
     def run(self, pose: Pose2d, s: float, floor: float, segment: int, stop_index: int,
-            angles: Sequence[float], length: float, step: float) -> Prediction:
+            angles: Sequence[float], length: float, step: float, speed=None) -> Prediction:
         """Predict from ``pose`` (world frame) with the target at ``s`` [m] (not below
         ``floor``) on ``segment``, the next stop ``stop_index``, the wheels' set-points
-        ``angles`` [rad], over ``length`` [m] of travel in steps of ``step`` [m]; it ends
-        early on a stop where the robot halts."""
+        ``angles`` [rad], over ``length`` [m] of travel in steps of at most ``step`` [m]; it
+        ends early on a stop where the robot halts. With ``speed(drive, steer)`` (the speed
+        bound [m/s] at a node's rates per unit v) the step halves, down to step / 64, after one
+        over which that bound changed by more than REFINE (a wheel nearing its ICR: its
+        steering rate per unit v spikes between nodes), and grows back by half after one
+        that did not."""
         x, y, th = pose
         prev = list(angles)
         d = 0.0
+        h_next, v_last = step, None
         nodes, drive, steer, yaw, errors, stops = [], [], [], [], [], []
         end = None
         while True:
@@ -87,8 +97,15 @@ class Predictor:
             errors.append((e.along_track_error, e.cross_track_error, e.heading_error))
             if d >= length:
                 break
+            if speed is not None:
+                v_node = speed(wp.drive, wp.steer)
+                if v_last is not None and abs(v_node - v_last) > REFINE * max(v_node, v_last):
+                    h_next = max(0.5 * h_next, step / 64.0)
+                else:
+                    h_next = min(1.5 * h_next, step)
+                v_last = v_node
             stop_s, next_segment = self.stops[stop_index]
-            h = min(step, length - d)
+            h = min(h_next, length - d)
             ks = rates[3]
             if ks > 0.0 and s + ks * h >= stop_s:  # land on the stop exactly
                 h = max((stop_s - s) / ks, 1e-12)
