@@ -9,13 +9,15 @@ and curvature rate against central finite differences in s. Units: m, rad.
 from __future__ import annotations
 
 import math
+import re
+from fractions import Fraction
 
 import numpy as np
 import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from steerpath import Arc, Bezier, Line, Path
+from steerpath import Arc, Bezier, InvalidParameter, Line, Path
 
 REFERENCE_POINTS = [[0.0, 0.0], [1.0, 0.0], [1.0, 2.0], [2.0, 2.0]]
 
@@ -126,14 +128,12 @@ def test_bezier_arc_length_inversion(bezier_pair):
 def test_bezier_table_is_continuous_across_its_nodes(bezier_pair):
     """The frame table's quintics meet at every node with equal position, tangent angle,
     curvature and curvature rate (they match the exact values and two derivatives there):
-    one ulp left and right of each node agree to 1e-12, and the interval sizes are even."""
+    one ulp left and right of each node agree to 1e-12; the nodes run from 0 to L."""
     path, _ = bezier_pair
-    seg = path.segments[0]
-    nodes = seg._nodes
-    assert nodes * seg._h == pytest.approx(path.length, rel=1e-14)
+    nodes = path.segments[0].table_nodes
+    assert nodes[0] == 0.0 and nodes[-1] == path.length and np.all(np.diff(nodes) > 0.0)
     worst = 0.0
-    for k in range(1, nodes):
-        s = k * seg._h
+    for s in nodes[1:-1]:
         left, right = path.frame(math.nextafter(s, -math.inf)), path.frame(math.nextafter(s, math.inf))
         worst = max(worst, max(abs(a - b) for a, b in zip(left, right)))
     assert worst < 1e-12
@@ -380,3 +380,150 @@ def test_bezier_curvature_rate_is_the_derivative_of_curvature(name):
     line = Path([Bezier([[0.0, 0.0], [1.0, 2.0]])]).frame(0.7)
     assert line.curvature == 0.0 and line.curvature_rate == 0.0
     assert (line.x, line.y) == pytest.approx((0.7 / math.sqrt(5), 1.4 / math.sqrt(5)), abs=1e-12)
+
+
+# -- any degree: exact rationals, hooks, near-cusps, huge and far-away curves ---------------
+def exact_derivatives(points, t, order: int = 3):
+    """B^(r)(t) for r = 0..order from the definition sum_i C(k, i) t^i (1-t)^(k-i) Q_i
+    (Q the r-th hodograph, k = n - r), in exact rational arithmetic."""
+    t = Fraction(t)
+    pts = [(Fraction(x), Fraction(y)) for x, y in points]
+    n = len(pts) - 1
+    out = []
+    for r in range(order + 1):
+        k = n - r
+        if k < 0:
+            out.append((Fraction(0), Fraction(0)))
+            continue
+        tp, up = [Fraction(1)], [Fraction(1)]
+        for _ in range(k):
+            tp.append(tp[-1] * t)
+            up.append(up[-1] * (1 - t))
+        f = math.factorial(n) // math.factorial(k)
+        out.append(tuple(f * sum(math.comb(k, i) * tp[i] * up[k - i] * p[c] for i, p in enumerate(pts))
+                         for c in (0, 1)))
+        pts = [(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts, pts[1:])]
+    return out
+
+
+def wavy(n_points: int, seed: int = 3) -> list[list[float]]:
+    """A route of n_points control points 10 m long, each up to 1 m off the x axis."""
+    rng = np.random.default_rng(seed)
+    return [[i * 10.0 / (n_points - 1), float(rng.uniform(-1.0, 1.0))] for i in range(n_points)]
+
+
+@pytest.mark.parametrize("degree", [1, 2, 3, 7, 20, 39, 60, 100])
+def test_bezier_evaluation_matches_exact_rationals(degree):
+    """B, B', B'', B''' at parameters from 0 to 1 within 1e-13 of the exact rational values,
+    relative to n!/(n-r)! max|P_i - P_0| (the power basis with Horner was 7 m off at 40
+    points)."""
+    pts = wavy(degree + 1)
+    seg = Bezier(pts)
+    rel = np.array(pts) - pts[0]
+    worst = 0.0
+    for t in (0.0, 1e-9, 0.013, 0.25, 0.5, 0.77, 0.999, 1.0):
+        exact = exact_derivatives(pts, t)
+        got = seg.derivatives_at_parameter(t)
+        for r in range(4):
+            scale = math.factorial(degree) / math.factorial(max(degree - r, 0)) * np.abs(rel).max()
+            err = max(abs(float(Fraction(g) - e)) for g, e in zip(got[r], exact[r]))
+            worst = max(worst, err / scale)
+    assert worst < 1e-13
+    assert seg.point_at_parameter(1.0) == tuple(pts[-1]) and seg.point_at_parameter(0.0) == tuple(pts[0])
+
+
+def test_forty_point_bezier_ends_at_its_last_control_point():
+    """The 40-point curve ends within 1e-9 m of its last control point and matches the
+    independent reference (de Casteljau, quad, brentq) along its length; the next segment's
+    continuity is checked against that real end."""
+    pts = wavy(40)
+    seg = Bezier(pts)
+    path = Path([seg])
+    end = path.frame(path.length)
+    assert math.hypot(end.x - pts[-1][0], end.y - pts[-1][1]) < 1e-9
+    assert seg.end == (end.x, end.y)
+    ref = ReferenceBezier(pts, intervals=128)
+    assert path.length == pytest.approx(ref.length, abs=1e-9)
+    for s in np.linspace(0.0, path.length, 9):
+        t = ref.t_of_s(s)
+        f = path.frame(s)
+        assert math.hypot(f.x - ref.point(t)[0], f.y - ref.point(t)[1]) < 1e-9
+        assert abs(float(angle_diff(f.tangent_angle, ref.tangent(t)))) < 1e-9
+    Path([seg, Line(seg.end, (11.0, 0.0))])  # accepted: starts at the real end
+    with pytest.raises(InvalidParameter, match=r"segments\[1\]"):
+        Path([seg, Line((pts[-1][0], pts[-1][1] + 1e-6), (11.0, 0.0))])
+
+
+HOOKS = {
+    # the last control point beside / behind the end anchor, 2 cm away: the cubic turns in its
+    # last centimetres (PathPlanner paths that set the final direction this way)
+    "end-turn": [[0.0, 0.0], [1.5, 0.0], [3.0, 0.28], [3.0, 0.3]],
+    "end-overshoot": [[0.0, 0.0], [1.5, 0.0], [3.0, 0.3], [2.98, 0.31]],
+    "start-turn": [[3.0, 0.3], [3.0, 0.28], [1.5, 0.0], [0.0, 0.0]],
+}
+
+
+@pytest.mark.parametrize("name", sorted(HOOKS))
+def test_hooked_cubics_are_tabulated_accurately(name):
+    """A hooked cubic (curvature in the hundreds or thousands of 1/m in its last cm) is
+    tabulated within tolerance everywhere, the hook included, with a table of a few hundred
+    intervals (the work is bounded: only the intervals near the hook are refined)."""
+    pts = HOOKS[name]
+    seg = Bezier(pts)
+    path = Path([seg])
+    ref = ReferenceBezier(pts, intervals=256)
+    assert len(seg.table_nodes) < 1000
+    assert path.length == pytest.approx(ref.length, abs=1e-9)
+    hook = (0.0, 0.03) if name.startswith("start") else (path.length - 0.03, path.length)
+    ss = np.concatenate([np.linspace(*hook, 31), np.linspace(0.0, path.length, 11)])
+    kmax = 0.0
+    for s in ss:
+        t = ref.t_of_s(s)
+        f = path.frame(s)
+        assert math.hypot(f.x - ref.point(t)[0], f.y - ref.point(t)[1]) < 1e-9
+        assert abs(float(angle_diff(f.tangent_angle, ref.tangent(t)))) < 1e-9
+        kmax = max(kmax, abs(ref.curvature(t)))
+    assert kmax > 50.0  # the hook is sampled
+
+
+def test_near_cusp_is_refused_with_the_reason():
+    """[[0,0],[1,0],[0,1e-5],[1,1e-5]] turns by pi/2 and back within 1e-8 m (curvature
+    ~1e8 1/m at t = 1/2): refused, naming the curvature, where it peaks, and the fix."""
+    with pytest.raises(InvalidParameter) as info:
+        Bezier([[0.0, 0.0], [1.0, 0.0], [0.0, 1e-5], [1.0, 1e-5]])
+    err = info.value
+    assert err.key == "points"
+    m = re.search(r"curvature up to ([0-9.e+]+) 1/m .* at t = ([0-9.]+)", str(err))
+    assert m and float(m.group(1)) > 1e6 and float(m.group(2)) == pytest.approx(0.5, abs=1e-3)
+    assert "near-cusp" in str(err) and "split the curve there" in str(err)
+
+
+def test_curve_beyond_the_coordinate_range_is_refused():
+    with pytest.raises(InvalidParameter, match=r"points: expected coordinates within \+-1e\+09 m .* 2e\+300 m"):
+        Bezier([[1e300, 0.0], [1e300, 1e290], [2e300, 1e290], [2e300, 0.0]])
+
+
+def test_ten_km_cubic():
+    """A 10 km cubic (the reference one scaled by 5000): its length against quad, its end,
+    and positions within 1e-9 m of the reference."""
+    pts = [[5000.0 * x, 5000.0 * y] for x, y in REFERENCE_POINTS]
+    seg = Bezier(pts)
+    ref = ReferenceBezier(pts)
+    assert seg.length == pytest.approx(ref.length, rel=1e-13)
+    assert seg.end == (10000.0, 10000.0)
+    for s in np.linspace(0.0, seg.length, 7):
+        t = ref.t_of_s(s)
+        f = seg.local(s)
+        assert math.hypot(f.x - ref.point(t)[0], f.y - ref.point(t)[1]) < 1e-9
+
+
+def test_cubic_far_from_the_origin_keeps_its_shape():
+    """The reference cubic moved 1e6 m away: the same frames, translated, within 16 ulps of
+    1e6 m (the table's tolerance there: 3.6e-9 m)."""
+    near = Path([Bezier(REFERENCE_POINTS)])
+    far = Path([Bezier([[x + 1e6, y - 1e6] for x, y in REFERENCE_POINTS])])
+    assert far.length == pytest.approx(near.length, abs=1e-9)
+    for s in np.linspace(0.0, near.length, 13):
+        a, b = near.frame(s), far.frame(s)
+        assert abs(b.x - 1e6 - a.x) < 8e-9 and abs(b.y + 1e6 - a.y) < 8e-9
+        assert abs(b.tangent_angle - a.tangent_angle) < 1e-8
