@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from steerpath import Arc, Bezier, ConstantHeading, Line, LinearHeading, Path, SmoothstepHeading, TangentHeading
+from steerpath import (Arc, Bezier, ConstantHeading, InvalidParameter, KeyframesHeading, Line, LinearHeading, Path,
+                       SmoothstepHeading, TangentHeading)
 
 TWO_PI = 2.0 * math.pi
 PATH = Path([Bezier([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0], [2.0, 2.0]])])
@@ -119,3 +120,85 @@ def test_one_ulp_past_the_end_is_past_it(cls):
         assert after.rate == 0.0 and after.acceleration == 0.0 and after.theta == 1.5
         if cls is LinearHeading:
             assert h.evaluate(math.nextafter(length, 0.0)).rate == pytest.approx(3.5 / length)
+
+
+# -- keyframes -------------------------------------------------------------------------------
+KEYFRAMES = [(0.0, 0.0), (1.0, 1.5), (1.6, 1.5), (3.0, -2.0)]
+
+
+@pytest.mark.parametrize("blend", ["cosine", "smoothstep"])
+def test_keyframes_by_finite_differences_and_closed_forms(blend):
+    """theta_d through every keyframe; rate and acceleration against 4th-order central
+    differences away from the keyframes; the cosine blend against (1 - cos(pi u)) / 2 written
+    out here (PathPlanner's cosineInterpolate), the smoothstep one against 3u^2 - 2u^3."""
+    prof = KeyframesHeading(KEYFRAMES, blend)
+    for s, theta in KEYFRAMES:
+        assert prof.evaluate(s).theta == pytest.approx(theta, abs=1e-15)
+    b = {"cosine": lambda u: (1.0 - math.cos(math.pi * u)) / 2.0,
+         "smoothstep": lambda u: 3 * u * u - 2 * u ** 3}[blend]
+    s = np.concatenate([np.linspace(0.05, 0.95, 10), np.linspace(1.65, 2.95, 10)])
+    h = 1e-4
+    for x in s:
+        k = max(i for i, (sk, _) in enumerate(KEYFRAMES) if sk <= x)
+        (s0, a0), (s1, a1) = KEYFRAMES[k], KEYFRAMES[k + 1]
+        assert prof.evaluate(x).theta == pytest.approx(a0 + (a1 - a0) * b((x - s0) / (s1 - s0)), abs=1e-14)
+        th = [prof.evaluate(x + j * h).theta for j in (-2, -1, 0, 1, 2)]
+        rate = (th[0] - 8 * th[1] + 8 * th[3] - th[4]) / (12 * h)
+        acc = (-th[0] + 16 * th[1] - 30 * th[2] + 16 * th[3] - th[4]) / (12 * h * h)
+        assert prof.evaluate(x).rate == pytest.approx(rate, abs=1e-7)
+        assert prof.evaluate(x).acceleration == pytest.approx(acc, abs=2e-4)
+
+
+def test_keyframes_rate_is_continuous_and_kinks_are_where_the_acceleration_jumps():
+    """The rate is 0 at every keyframe (no breakpoint); theta_d'' jumps at the keyframes that
+    start or end a turn (here all but none: 0 -> turn, turn -> hold, hold -> turn, turn -> 0)."""
+    prof = KeyframesHeading(KEYFRAMES)
+    assert prof.breakpoints == ()
+    eps = 1e-9
+    for s, _ in KEYFRAMES:
+        assert abs(prof.evaluate(s - eps).rate) < 1e-6 and abs(prof.evaluate(s + eps).rate) < 1e-6
+    jumps = [s for s, _ in KEYFRAMES if abs(prof.evaluate(s + eps).acceleration - prof.evaluate(s - eps).acceleration) > 1e-3]
+    assert prof.kinks == pytest.approx(jumps) and len(jumps) == 4
+    # two turns of equal size and length in opposite directions meet without a kink
+    smooth = KeyframesHeading([(0.0, 0.0), (1.0, 1.0), (2.0, 0.0)])
+    assert smooth.kinks == (0.0, 2.0)
+
+
+def test_keyframes_constant_outside_and_shortest_turns():
+    prof = KeyframesHeading([(0.5, 1.0), (2.0, 3.0)])
+    assert tuple(prof.evaluate(0.1)) == (1.0, 0.0, 0.0) and tuple(prof.evaluate(9.0)) == (3.0, 0.0, 0.0)
+    # 180 deg -> -90 deg: as written a 270 deg turn clockwise, the short way 90 deg counter-clockwise
+    long = KeyframesHeading([(0.0, math.pi), (1.0, -math.pi / 2)])
+    short = KeyframesHeading([(0.0, math.pi), (1.0, -math.pi / 2)], shortest=True)
+    assert long.evaluate(1.0).theta - long.evaluate(0.0).theta == pytest.approx(-1.5 * math.pi)
+    assert short.evaluate(1.0).theta - short.evaluate(0.0).theta == pytest.approx(0.5 * math.pi)
+    # each step is at most pi, and the unwrapped angles are congruent to the given ones
+    angles = [0.0, 3.0, -3.0, 6.0, -1.0, 10.0]
+    prof = KeyframesHeading(list(enumerate(angles)), shortest=True)
+    got = [theta for _, theta in prof.keyframes]
+    assert all(abs(b - a) <= math.pi for a, b in zip(got, got[1:]))
+    assert all(abs(math.remainder(g - a, TWO_PI)) < 1e-12 for g, a in zip(got, angles))
+    # unwrapping twice changes nothing, to the bit
+    again = KeyframesHeading(prof.keyframes, shortest=True)
+    assert again.keyframes == prof.keyframes
+
+
+def test_blend_headings_turn_the_short_way_when_asked():
+    h = SmoothstepHeading(math.pi, -math.pi / 2, 2.0, shortest=True)
+    assert h.end == pytest.approx(1.5 * math.pi)
+    assert LinearHeading(0.0, 5.0, 1.0, shortest=True).end == pytest.approx(5.0 - TWO_PI)
+    assert LinearHeading(0.0, 3.0, 1.0, shortest=True).end == 3.0
+
+
+@pytest.mark.parametrize("make,key,expected", [
+    (lambda: KeyframesHeading([]), "keyframes", "at least one keyframe"),
+    (lambda: KeyframesHeading([(1.0, 0.0), (1.0, 1.0)]), "keyframes[1]", "an arc length s > 1.0"),
+    (lambda: KeyframesHeading([(-1.0, 0.0)]), "keyframes[0]", "an arc length s >= 0"),
+    (lambda: KeyframesHeading([(0.0, math.nan)]), "keyframes[0]", "[s, theta] (two finite numbers)"),
+    (lambda: KeyframesHeading([(0.0, 0.0)], blend="linear"), "blend", 'one of "cosine", "smoothstep"'),
+    (lambda: KeyframesHeading([(0.0, 0.0)], shortest=1), "shortest", "a boolean"),
+])
+def test_keyframes_refuse_bad_input(make, key, expected):
+    with pytest.raises(InvalidParameter) as info:
+        make()
+    assert info.value.key == key and expected in str(info.value)

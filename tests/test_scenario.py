@@ -170,7 +170,7 @@ def test_missing_robot_key(key, expected):
 
 
 @pytest.mark.parametrize("index,key,expected", [
-    (0, "type", 'one of "line", "arc", "bezier"'), (0, "points", "an array of [x, y] pairs"),
+    (0, "type", 'one of "line", "arc", "bezier", "spline", "pathplanner"'), (0, "points", "an array of [x, y] pairs"),
     (1, "to", POINT), (2, "radius", "a finite number > 0"), (2, "angle", "a finite number != 0")])
 def test_missing_segment_key(index, key, expected):
     assert message(deleter("path", index, key)) == \
@@ -195,7 +195,7 @@ def test_heading_missing_its_keys(heading, key):
 
 def test_heading_missing_its_type():
     assert message(deleter("heading", "type")) == \
-        f's.toml: heading.type: expected one of "constant", "linear", "smoothstep", "tangent", found {MISSING}'
+        f's.toml: heading.type: expected one of "constant", "linear", "smoothstep", "tangent", "keyframes", "pathplanner", found {MISSING}'
 
 
 # -- unknown keys -----------------------------------------------------------------
@@ -238,7 +238,7 @@ def test_unknown_key_without_close_match_lists_valid_keys():
 
 def test_heading_keys_of_another_type_are_unknown():
     assert message(setter("heading", {"type": "constant", "value": 1.0, "to": 2.0})) == \
-        "s.toml: heading.to: unknown key (valid keys: type, value)"
+        "s.toml: heading.to: unknown key (valid keys: type, value, value_deg)"
 
 
 def test_unknown_key_in_toml_text():
@@ -516,16 +516,16 @@ def test_gains_at_range_limit_and_mapping():
 
 # -- segment and heading types ---------------------------------------------------------
 
-@pytest.mark.parametrize("kind,shown", [("spline", '"spline" (a string)'), (3, "3"), (["line"], '["line"]')])
+@pytest.mark.parametrize("kind,shown", [("clothoid", '"clothoid" (a string)'), (3, "3"), (["line"], '["line"]')])
 def test_unknown_segment_type(kind, shown):
     assert message(setter("path", 1, "type", kind)) == \
-        f's.toml: path[1].type: expected one of "line", "arc", "bezier", found {shown}'
+        f's.toml: path[1].type: expected one of "line", "arc", "bezier", "spline", "pathplanner", found {shown}'
 
 
 @pytest.mark.parametrize("kind,shown", [("cosine", '"cosine" (a string)'), (True, "true (a boolean)")])
 def test_unknown_heading_type(kind, shown):
     assert message(setter("heading", "type", kind)) == \
-        f's.toml: heading.type: expected one of "constant", "linear", "smoothstep", "tangent", found {shown}'
+        f's.toml: heading.type: expected one of "constant", "linear", "smoothstep", "tangent", "keyframes", "pathplanner", found {shown}'
 
 
 # -- degenerate geometry ----------------------------------------------------------------

@@ -10,19 +10,20 @@ from .errors import InvalidParameter
 from .faults import Faults
 from .follower import Gains, Mode, PathFollower, TrackingErrors, WheelCommands
 from .geometry import Pose2d, Twist2d, WheelState
-from .heading import ConstantHeading, LinearHeading, SmoothstepHeading, TangentHeading
+from .heading import ConstantHeading, KeyframesHeading, LinearHeading, SmoothstepHeading, TangentHeading
 from .kinematics import ForwardKinematics, inverse_kinematics
-from .paths import Arc, Bezier, Line, Path
+from .paths import Arc, Bezier, Line, Path, Spline
 from .plant import KinematicPlant, PlantState
 from .robot import Robot
 from .sim import SimulationResult, simulate
+from .trajectory import ModuleState, module_states
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ActuatorBound", "Arc", "Bezier", "ConstantHeading", "DriveSpeedBound", "Faults", "ForwardKinematics",
-    "Gains", "InvalidParameter", "KinematicPlant", "Line", "LinearHeading", "Mode", "Path",
-    "PathFollower", "PlantState", "Pose2d", "Robot", "SimulationResult", "SmoothstepHeading",
-    "SteerRateBound", "TangentHeading", "TrackingErrors", "Twist2d", "UnitRates", "WheelCommands",
-    "WheelState", "inverse_kinematics", "simulate",
+    "Gains", "InvalidParameter", "KeyframesHeading", "KinematicPlant", "Line", "LinearHeading", "Mode",
+    "ModuleState", "Path", "PathFollower", "PlantState", "Pose2d", "Robot", "SimulationResult",
+    "SmoothstepHeading", "Spline", "SteerRateBound", "TangentHeading", "TrackingErrors", "Twist2d", "UnitRates",
+    "WheelCommands", "WheelState", "inverse_kinematics", "module_states", "simulate",
 ]

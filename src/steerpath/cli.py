@@ -1,4 +1,4 @@
-"""Command line: ``steerpath run SCENARIO.toml --out DIR``, ``steerpath demo --out DIR``
+"""Command line: ``steerpath run SCENARIO.toml --out DIR [--trajectory]``, ``steerpath demo --out DIR``
 and ``steerpath bound SCENARIO.toml [--json] [--ds DS]``.
 
 Exit status: 0 the path end was reached; 3 ``t_max`` ran out first (outputs still
@@ -52,6 +52,8 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scenario file and write its outputs")
     run.add_argument("scenario", help="scenario file (TOML)")
     run.add_argument("--out", required=True, help="output folder (created if needed)")
+    run.add_argument("--trajectory", action="store_true",
+                     help="also write trajectory.csv: t, pose, chassis speeds, module states (docs/cli.md)")
     demo = sub.add_parser("demo", help="run the built-in iMoro experiment")
     demo.add_argument("--out", required=True, help="output folder (created if needed)")
     bound = sub.add_parser("bound", help="the zero-error minimum traversal time T* of a scenario")
@@ -87,11 +89,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ScenarioError as err:
         print(f"steerpath: error: {err}", file=sys.stderr)
         return EXIT_INVALID
+    for warning in scenario.warnings:
+        print(f"steerpath: warning: {scenario.name}: {warning}", file=sys.stderr)
 
     if args.command == "bound":
         return _bound(scenario, args.ds, args.json)
 
     result = _run(scenario, Path(args.out))
+    if getattr(args, "trajectory", False):
+        from .trajectory import write_trajectory
+
+        write_trajectory(result, Path(args.out) / "trajectory.csv", Path(args.out) / "log.csv")
     s = result.summary()
     if not result.complete:
         print(f"{scenario.name}: interrupted after {s['traversal_time']:.2f} s ({s['steps']} steps); "

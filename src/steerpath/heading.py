@@ -8,12 +8,14 @@ and it is computed from the path when omitted.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import bisect
+import math
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .errors import InvalidParameter, check_number, describe
-from .geometry import _new
+from .errors import InvalidParameter, check_array, check_bool, check_number, check_numbers, describe
+from .geometry import TWO_PI, _new
 from .paths import Path, PathFrame
 
 
@@ -63,13 +65,25 @@ class ConstantHeading(HeadingProfile):
         return f"ConstantHeading(value={self.value})"
 
 
-class _Blend(HeadingProfile):
-    """theta_d = start + (end - start) * b(u), u = s / length in [0, 1]; constant beyond."""
+def shortest_turn(angle: float, previous: float) -> float:
+    """``angle`` [rad] as the congruent angle (mod 2 pi) within pi of ``previous``:
+    unchanged, to the bit, when it already is (so unwrapping twice changes nothing)."""
+    if abs(angle - previous) <= math.pi:
+        return angle
+    return angle - TWO_PI * round((angle - previous) / TWO_PI)
 
-    def __init__(self, start: float, end: float, length: float):
+
+class _Blend(HeadingProfile):
+    """theta_d = start + (end - start) * b(u), u = s / length in [0, 1]; constant beyond.
+    ``shortest``: ``end`` is first replaced by :func:`shortest_turn` of it from ``start``."""
+
+    def __init__(self, start: float, end: float, length: float, shortest: bool = False):
         self.start = check_number(start, "start")
         self.end = check_number(end, "end")
         self.length = check_number(length, "length", "> 0")
+        self.shortest = check_bool(shortest, "shortest")
+        if self.shortest:
+            self.end = shortest_turn(self.end, self.start)
         change = self.end - self.start
         self._scale = (change, change / self.length, change / self.length**2)
 
@@ -95,7 +109,8 @@ class _Blend(HeadingProfile):
 
 class LinearHeading(_Blend):
     """theta_d = start + (end - start) s / length; constant beyond, so theta_d' jumps at
-    s = length (a breakpoint)."""
+    s = length (a breakpoint). Arguments as :class:`_Blend`: ``start``, ``end`` [rad],
+    ``length`` [m], ``shortest`` (turn the short way)."""
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
@@ -108,11 +123,89 @@ class LinearHeading(_Blend):
 
 
 class SmoothstepHeading(_Blend):
-    """theta_d = start + (end - start)(3u^2 - 2u^3), u = s / length: zero rate at both ends."""
+    """theta_d = start + (end - start)(3u^2 - 2u^3), u = s / length: zero rate at both ends.
+    Arguments as :class:`_Blend`: ``start``, ``end`` [rad], ``length`` [m], ``shortest``."""
 
     @staticmethod
     def _blend(u: float) -> tuple[float, float, float]:
         return u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u), 6.0 - 12.0 * u
+
+
+#: the blends of :class:`KeyframesHeading`: b(u), b'(u), b''(u) on u in [0, 1]
+BLENDS = {
+    "cosine": lambda u: (0.5 - 0.5 * math.cos(math.pi * u), 0.5 * math.pi * math.sin(math.pi * u),
+                         0.5 * math.pi * math.pi * math.cos(math.pi * u)),
+    "smoothstep": lambda u: (u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u), 6.0 - 12.0 * u),
+}
+
+_KEYFRAME = "[s, theta] (two finite numbers)"
+
+
+class KeyframesHeading(HeadingProfile):
+    """theta_d through ``keyframes`` [(s_k [m], theta_k [rad]), ...], s_k >= 0 strictly
+    increasing: between consecutive keyframes theta_d = theta_k + (theta_k+1 - theta_k)
+    b(u), u = (s - s_k) / (s_k+1 - s_k), with the ``blend`` b ``"cosine"`` ((1 - cos pi u) / 2,
+    PathPlanner's rotation-target interpolation by distance) or ``"smoothstep"`` (3u^2 -
+    2u^3); constant before the first keyframe and after the last.
+
+    Both blends have zero rate at u = 0 and 1, so theta_d and theta_d' are continuous (no
+    breakpoint); theta_d'' jumps at a keyframe between two turns (a kink). ``shortest``:
+    each angle is first replaced by :func:`shortest_turn` of it from the previous one, so
+    the body turns the short way (at most pi) between keyframes.
+    """
+
+    def __init__(self, keyframes: Sequence[Sequence[float]], blend: str = "cosine", shortest: bool = False):
+        items = check_array(keyframes, "keyframes", "an array of [s, theta] pairs")
+        if not items:
+            raise InvalidParameter("keyframes", "at least one keyframe [s, theta]", describe(items))
+        frames = [check_numbers(k, f"keyframes[{i}]", 2, _KEYFRAME) for i, k in enumerate(items)]
+        for i, (s, _) in enumerate(frames):
+            if s < 0.0:
+                raise InvalidParameter(f"keyframes[{i}]", "an arc length s >= 0", describe(items[i]))
+            if i and s <= frames[i - 1][0]:
+                raise InvalidParameter(f"keyframes[{i}]", f"an arc length s > {frames[i - 1][0]!r} "
+                                       "(keyframes in increasing s)", describe(items[i]))
+        if not isinstance(blend, str) or blend not in BLENDS:
+            raise InvalidParameter("blend", 'one of "cosine", "smoothstep"', describe(blend))
+        self.blend = blend
+        self.shortest = check_bool(shortest, "shortest")
+        if self.shortest:
+            for i in range(1, len(frames)):
+                frames[i][1] = shortest_turn(frames[i][1], frames[i - 1][1])
+        self.keyframes = tuple((s, theta) for s, theta in frames)
+        self._s = [s for s, _ in frames]
+        self._b = BLENDS[blend]
+        # per interval: s_k, 1 / h, theta_k, change, change / h, change / h^2
+        self._pieces = [(s0, 1.0 / (s1 - s0), a0, a1 - a0, (a1 - a0) / (s1 - s0), (a1 - a0) / (s1 - s0) ** 2)
+                        for (s0, a0), (s1, a1) in zip(frames, frames[1:])]
+
+    @property
+    def kinks(self) -> tuple[float, ...]:
+        """The keyframe s [m] where theta_d'' jumps (from one blend's end to the next's
+        start, or to or from a constant)."""
+        out = []
+        accel = [(p[5] * self._b(0.0)[2], p[5] * self._b(1.0)[2]) for p in self._pieces]
+        for k, s in enumerate(self._s):
+            left = accel[k - 1][1] if k > 0 else 0.0
+            right = accel[k][0] if k < len(accel) else 0.0
+            if left != right:
+                out.append(s)
+        return tuple(out)
+
+    def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
+        """theta_d, theta_d', theta_d'' at arc length ``s`` [m]; ``frame`` is not used."""
+        k = bisect.bisect_right(self._s, s) - 1
+        if k < 0:
+            return HeadingSample(self.keyframes[0][1], 0.0, 0.0)
+        if k >= len(self._pieces):
+            return HeadingSample(self.keyframes[-1][1], 0.0, 0.0)
+        s0, inv_h, a0, change, rate, accel = self._pieces[k]
+        b, db, ddb = self._b((s - s0) * inv_h)
+        return _new(HeadingSample, (a0 + change * b, rate * db, accel * ddb))
+
+    def __repr__(self) -> str:
+        return f"KeyframesHeading(keyframes={[list(k) for k in self.keyframes]}, blend={self.blend!r}, " \
+               f"shortest={self.shortest})"
 
 
 class TangentHeading(HeadingProfile):

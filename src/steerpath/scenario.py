@@ -52,9 +52,10 @@ from .errors import POINT, InvalidParameter, check_number, check_numbers, check_
 from .faults import Faults
 from .follower import Gains
 from .geometry import Pose2d, wrap_angle
-from .heading import (ConstantHeading, HeadingProfile, LinearHeading, SmoothstepHeading,
+from .heading import (ConstantHeading, HeadingProfile, KeyframesHeading, LinearHeading, SmoothstepHeading,
                       TangentHeading)
-from .paths import Arc, Bezier, Line, Path, Segment
+from .paths import Arc, Bezier, Line, Path, Segment, Spline
+from .pathplanner import FIELD_SIZE, PathPlannerError, PathPlannerPath, load_pathplanner
 from .robot import Robot
 
 #: largest gap [m] (and tangent mismatch [rad]) accepted between consecutive segments
@@ -67,15 +68,20 @@ _TOP_KEYS = ("name", "robot", "path", "heading", "start", "controller", "sim", "
 _ROBOT_KEYS = ("wheels", "wheel_radius", "max_drive_speed", "max_steer_rate", "wheel_reversal")
 _SEGMENT_KEYS = {
     "line": ("type", "from", "to"),
-    "arc": ("type", "from", "direction", "radius", "angle"),
+    "arc": ("type", "from", "direction", "direction_deg", "radius", "angle", "angle_deg"),
     "bezier": ("type", "points"),
+    "spline": ("type", "points", "start_direction", "start_direction_deg", "end_direction", "end_direction_deg"),
+    "pathplanner": ("type", "file", "alliance", "symmetry", "field_size"),
 }
 _HEADING_KEYS = {
-    "constant": ("type", "value"),
-    "linear": ("type", "from", "to"),
-    "smoothstep": ("type", "from", "to"),
-    "tangent": ("type", "offset"),
+    "constant": ("type", "value", "value_deg"),
+    "linear": ("type", "from", "from_deg", "to", "to_deg", "shortest"),
+    "smoothstep": ("type", "from", "from_deg", "to", "to_deg", "shortest"),
+    "tangent": ("type", "offset", "offset_deg"),
+    "keyframes": ("type", "keyframes", "blend", "shortest"),
+    "pathplanner": ("type",),
 }
+_KEYFRAME_KEYS = ("s", "fraction", "angle", "angle_deg")
 _CONTROLLER_DEFAULTS = {"k1": 1.0, "k2": 0.5, "k3": 1.0, "epsilon": 0.05}
 _SIM_DEFAULTS = {"dt": 0.01, "t_max": 600.0}
 _FAULT_KEYS = ("position_noise", "heading_noise", "actuator_lag", "dt_min", "dt_max",
@@ -112,10 +118,13 @@ class ScenarioError(InvalidParameter):
 
 
 class _Context:
-    """Error factory for one source."""
+    """Error factory for one source; ``base_dir`` resolves relative file names (``None``:
+    the current directory); ``warnings`` collects what the file asks that is not applied."""
 
-    def __init__(self, source: str):
+    def __init__(self, source: str, base_dir=None):
         self.source = source
+        self.base_dir = FilePath(base_dir) if base_dir is not None else FilePath()
+        self.warnings: list[str] = []
 
     def error(self, key: str, expected: str, found: object) -> ScenarioError:
         """``found`` is the value found in the file, or :data:`_MISSING`."""
@@ -176,12 +185,15 @@ def load_scenario(path) -> Scenario:
     except UnicodeDecodeError as exc:
         line = raw[:exc.start].count(b"\n") + 1
         raise ScenarioError(source, f"line {line}", message="not UTF-8 text") from None
-    return parse_scenario(text, source, default_name=FilePath(path).stem)
+    return parse_scenario(text, source, default_name=FilePath(path).stem, base_dir=FilePath(path).parent)
 
 
-def parse_scenario(text: str, source: str = "<string>", *, default_name: str = "scenario") -> Scenario:
+def parse_scenario(text: str, source: str = "<string>", *, default_name: str = "scenario",
+                   base_dir=None) -> Scenario:
     """Validate the TOML scenario ``text``; ``source`` names it in error messages;
-    ``default_name`` is the scenario's name when the text has no ``name`` key."""
+    ``default_name`` is the scenario's name when the text has no ``name`` key; files the
+    scenario names (a ``pathplanner`` path's ``file``) are relative to ``base_dir`` (default:
+    the current directory)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -192,21 +204,25 @@ def parse_scenario(text: str, source: str = "<string>", *, default_name: str = "
         else:
             line, detail = max(len(text.splitlines()), 1), msg
         raise ScenarioError(source, f"line {line}", message=detail) from None
-    return scenario_from_dict(data, source, default_name=default_name)
+    return scenario_from_dict(data, source, default_name=default_name, base_dir=base_dir)
 
 
-def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str = "scenario") -> Scenario:
+def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str = "scenario",
+                       base_dir=None) -> Scenario:
     """Validate a scenario given as ``data``, the dict a TOML file loads to; ``source``
-    names it in error messages; ``default_name`` is its name when ``data`` has no ``name``."""
-    ctx = _Context(source)
+    names it in error messages; ``default_name`` is its name when ``data`` has no ``name``;
+    ``base_dir``: the directory relative file names are taken from (default: the current
+    one)."""
+    ctx = _Context(source, base_dir)
     ctx.table(data, "", _TOP_KEYS, "(the scenario)")
     name = data.get("name", default_name)
     if not isinstance(name, str):
         raise ctx.error("name", "a string", name)
 
     robot, robot_spec = _robot(ctx, ctx.require(data, "robot", "robot", "a table [robot]"))
-    path, path_spec = _path(ctx, ctx.require(data, "path", "path", "one or more [[path]] tables"))
-    heading, heading_spec = _heading(ctx, ctx.require(data, "heading", "heading", "a table [heading]"), path)
+    path, path_spec, imports = _path(ctx, ctx.require(data, "path", "path", "one or more [[path]] tables"))
+    heading, heading_spec = _heading(ctx, ctx.require(data, "heading", "heading", "a table [heading]"), path,
+                                     imports)
 
     spec: dict[str, Any] = {"name": name, "robot": robot_spec, "path": path_spec, "heading": heading_spec}
     start = None
@@ -216,6 +232,9 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
                                                         "pose", 3, _POSE))
         start = Pose2d(*pose)
         spec["start"] = {"pose": pose}
+    elif imports and imports[0].first == 0:  # the PathPlanner file's ideal starting state
+        start = imports[0].path.start_pose
+        spec["start"] = {"pose": [float(v) for v in start]}
 
     t = ctx.table(data.get("controller", {}), "controller", tuple(_CONTROLLER_DEFAULTS), "[controller]")
     k = {key: t.get(key, d) for key, d in _CONTROLLER_DEFAULTS.items()}
@@ -233,7 +252,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
     if "faults" in data:
         faults, spec["faults"] = _faults(ctx, data["faults"])
 
-    return Scenario(name, robot, path, heading, gains, start, dt, t_max, spec, faults)
+    return Scenario(name, robot, path, heading, gains, start, dt, t_max, spec, faults, tuple(ctx.warnings))
 
 
 def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
@@ -248,40 +267,91 @@ def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
     return robot, spec
 
 
-def _path(ctx: _Context, value: object) -> tuple[Path, list[dict]]:
+@dataclass(frozen=True)
+class _Import:
+    """A [[path]] table of type pathplanner: its index, what the file holds, and the index
+    of its first segment in the path."""
+
+    table: int
+    path: PathPlannerPath
+    first: int
+
+
+def _path(ctx: _Context, value: object) -> tuple[Path, list[dict], list[_Import]]:
     if not isinstance(value, (list, tuple)):
         raise ctx.error("path", "an array of tables [[path]]", value)
     if not value:
         raise ctx.error("path", "at least one [[path]] segment", [])
     segments: list[Segment] = []
     specs: list[dict] = []
+    owner: list[int] = []  # the [[path]] table of each segment
+    imports: list[_Import] = []
     for i, item in enumerate(value):
         key = f"path[{i}]"
         if not isinstance(item, dict):
             raise ctx.error(key, "a table [[path]]", item)
         kind = item.get("type", _MISSING)
         if not isinstance(kind, str) or kind not in _SEGMENT_KEYS:
-            raise ctx.error(f"{key}.type", 'one of "line", "arc", "bezier"', kind)
+            raise ctx.error(f"{key}.type", 'one of "line", "arc", "bezier", "spline", "pathplanner"', kind)
         ctx.table(item, key, _SEGMENT_KEYS[kind], f"[[path]] of type {kind}")
-        seg, spec = _segment(ctx, kind, item, key, segments[-1] if segments else None)
-        segments.append(seg)
-        specs.append(spec)
+        if kind == "pathplanner":
+            imported = _pathplanner(ctx, item, key)
+            imports.append(_Import(i, imported, len(segments)))
+            new = [(seg, {"type": "bezier", "points": [list(p) for p in seg.points]}) for seg in imported.segments]
+        else:
+            new = [_segment(ctx, kind, item, key, segments[-1] if segments else None)]
+        for seg, spec in new:
+            segments.append(seg)
+            specs.append(spec)
+            owner.append(i)
 
     def rename(err: InvalidParameter) -> InvalidParameter:
-        # the only rule Path adds: a later segment starts where the previous one ends;
-        # for the segments built here only a later Bezier's first point can break it
+        # the only rule Path adds: a later segment starts where the previous one ends; for
+        # the segments built here only a later Bezier's, spline's or file's first point can
+        # break it
         m = re.fullmatch(r"segments\[(\d+)\]", err.key)
         if not m:
             return err
-        i = int(m.group(1))
-        return InvalidParameter(f"[{i}]" + (".points[0]" if specs[i]["type"] == "bezier" else ""),
-                                err.expected, err.found)
+        i = owner[int(m.group(1))]
+        kind = value[i]["type"]
+        where = {"bezier": ".points[0]", "spline": ".points[0]", "pathplanner": ".file"}.get(kind, "")
+        return InvalidParameter(f"[{i}]{where}", err.expected, err.found)
 
     try:
         path = Path(segments, CONTINUITY_TOLERANCE)
     except InvalidParameter as err:
         raise ctx.wrap(rename(err), "path") from None
-    return path, specs
+    return path, specs, imports
+
+
+def _pathplanner(ctx: _Context, item: dict, key: str) -> PathPlannerPath:
+    """A [[path]] table of type pathplanner -> the file's contents; its warnings go to the
+    context, each prefixed with the key and the file name."""
+    name = ctx.require(item, "file", f"{key}.file", "a PathPlanner .path file name (a string)")
+    if not isinstance(name, str):
+        raise ctx.error(f"{key}.file", "a PathPlanner .path file name (a string)", name)
+    file = ctx.base_dir / name
+    options = {"alliance": item.get("alliance", "blue"), "symmetry": item.get("symmetry", "rotational"),
+               "field_size": item.get("field_size", list(FIELD_SIZE))}
+    try:
+        imported = load_pathplanner(file, **options)
+    except PathPlannerError as err:
+        raise ScenarioError(ctx.source, f"{key}.file", message=f"{name}: {err}") from None
+    except InvalidParameter as err:
+        raise ctx.wrap(err, key) from None
+    ctx.warnings += [f"{key}.file {name}: {w}" for w in imported.warnings]
+    return imported
+
+
+def _angle(ctx: _Context, table: dict, name: str, prefix: str, default: object = _MISSING) -> tuple[object, str]:
+    """The angle [rad] at ``table[name]``, or at ``table[name + "_deg"]`` in degrees
+    (converted; not both), or ``default`` when neither is given; and the key it came from."""
+    deg = f"{name}_deg"
+    if name in table and deg in table:
+        raise ScenarioError(ctx.source, f"{prefix}.{deg}", message=f"give {name} (rad) or {deg} (degrees), not both")
+    if deg in table:
+        return math.radians(ctx.build(prefix, lambda: check_number(table[deg], deg))), deg
+    return table.get(name, default), name
 
 
 def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | None) -> tuple[Segment, dict]:
@@ -292,6 +362,8 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
         points = ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs")
         seg = ctx.build(key, lambda: Bezier(points), rename)
         return seg, {"type": "bezier", "points": [list(p) for p in seg.points]}
+    if kind == "spline":
+        return _spline(ctx, item, key, prev)
 
     start: object = [0.0, 0.0]
     if prev is None:
@@ -315,18 +387,22 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
 
     # arc
     radius = ctx.require(item, "radius", f"{key}.radius", "a finite number > 0")
-    angle = ctx.require(item, "angle", f"{key}.angle", "a finite number != 0")
+    angle, angle_key = _angle(ctx, item, "angle", key)
+    if angle is _MISSING:
+        raise ctx.error(f"{key}.angle", "a finite number != 0", _MISSING)
+    given, direction_key = _angle(ctx, item, "direction", key, None)
     if prev is None:
-        direction = item.get("direction", 0.0)
+        direction = 0.0 if given is None else given
     else:
         direction = prev.end_direction
-        if "direction" in item:  # accepted only when it repeats the previous end direction
-            given = ctx.build(key, lambda: check_number(item["direction"], "direction"))
+        if given is not None:  # accepted only when it repeats the previous end direction
+            given = ctx.build(key, lambda: check_number(given, direction_key))
             if abs(wrap_angle(given - direction)) > CONTINUITY_TOLERANCE:
                 raise ScenarioError(
-                    ctx.source, f"{key}.direction",
+                    ctx.source, f"{key}.{direction_key}",
                     f"the previous segment's end direction {wrap_angle(direction)!r} "
-                    "(a later arc continues tangentially; leave direction out)", describe(item["direction"]))
+                    "(a later arc continues tangentially; leave direction out)", describe(item[direction_key]))
+    rename = {**rename, "angle": angle_key, "direction": direction_key}
     seg = ctx.build(key, lambda: Arc(start, direction, radius, angle), rename)
     spec = {"type": "arc", "from": list(seg.start), "direction": seg.direction,
             "radius": seg.radius, "angle": seg.angle}
@@ -335,26 +411,98 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
     return seg, spec
 
 
-def _heading(ctx: _Context, value: object, path: Path) -> tuple[HeadingProfile, dict]:
+def _spline(ctx: _Context, item: dict, key: str, prev: Segment | None) -> tuple[Segment, dict]:
+    """A [[path]] table of type spline: a later one starts along the previous end direction
+    unless it gives ``start_direction``."""
+    points = ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs")
+    start, start_key = _angle(ctx, item, "start_direction", key, None)
+    end, end_key = _angle(ctx, item, "end_direction", key, None)
+    if start is None and prev is not None:
+        start = prev.end_direction
+    seg = ctx.build(key, lambda: Spline(points, start, end),
+                    {"start_direction": start_key, "end_direction": end_key})
+    spec = {"type": "spline", "points": [list(p) for p in seg.points]}
+    for name, given in zip(("start_direction", "end_direction"), seg.directions):
+        if given is not None:
+            spec[name] = given
+    return seg, spec
+
+
+def _keyframes(ctx: _Context, value: dict, length: float) -> list[tuple[float, object]]:
+    """heading.keyframes -> (s [m], angle) pairs; a fraction of the path ``length`` [m]
+    becomes s, an angle in degrees radians."""
+    items = ctx.require(value, "keyframes", "heading.keyframes", "an array of keyframe tables")
+    if not isinstance(items, list):
+        raise ctx.error("heading.keyframes", "an array of keyframe tables ({s = ..., angle = ...})", items)
+    pairs = []
+    for i, item in enumerate(items):
+        key = f"heading.keyframes[{i}]"
+        t = ctx.table(item, key, _KEYFRAME_KEYS, "{s or fraction, angle or angle_deg}")
+        where = [k for k in ("s", "fraction") if k in t]
+        if len(where) != 1:
+            raise ScenarioError(ctx.source, f"{key}.s", "exactly one of s [m] and fraction (of the path length)",
+                                f"{'both' if where else 'neither'}")
+        if where[0] == "s":
+            s = ctx.build(key, lambda: check_number(t["s"], "s", ">= 0"))
+            if s > length:
+                raise ScenarioError(ctx.source, f"{key}.s", f"an arc length in [0, {length!r}] (the path length)",
+                                    describe(t["s"]))
+        else:
+            f = ctx.build(key, lambda: check_number(t["fraction"], "fraction", ">= 0"))
+            if f > 1.0:
+                raise ScenarioError(ctx.source, f"{key}.fraction", "a fraction in [0, 1] of the path length",
+                                    describe(t["fraction"]))
+            s = f * length
+        angle, angle_key = _angle(ctx, t, "angle", key)
+        if angle is _MISSING:
+            raise ctx.error(f"{key}.angle", "a finite number (rad), or angle_deg", _MISSING)
+        pairs.append((s, ctx.build(key, lambda: check_number(angle, angle_key))))
+    return pairs
+
+
+def _heading(ctx: _Context, value: object, path: Path, imports: list[_Import]) -> tuple[HeadingProfile, dict]:
     if not isinstance(value, dict):
         raise ctx.error("heading", "a table [heading]", value)
     kind = value.get("type", _MISSING)
     if not isinstance(kind, str) or kind not in _HEADING_KEYS:
-        raise ctx.error("heading.type", 'one of "constant", "linear", "smoothstep", "tangent"', kind)
+        raise ctx.error("heading.type", 'one of "constant", "linear", "smoothstep", "tangent", "keyframes", '
+                        '"pathplanner"', kind)
     ctx.table(value, "heading", _HEADING_KEYS[kind], f"[heading] of type {kind}")
-    rename = {"start": "from", "end": "to"}
     if kind == "constant":
-        v = ctx.require(value, "value", "heading.value", "a finite number")
-        h = ctx.build("heading", lambda: ConstantHeading(v))
+        v, key = _angle(ctx, value, "value", "heading")
+        if v is _MISSING:
+            raise ctx.error("heading.value", "a finite number", _MISSING)
+        h = ctx.build("heading", lambda: ConstantHeading(v), {"value": key})
         return h, {"type": kind, "value": h.value}
     if kind == "tangent":
-        h = ctx.build("heading", lambda: TangentHeading(path, value.get("offset", 0.0)))
+        v, key = _angle(ctx, value, "offset", "heading", 0.0)
+        h = ctx.build("heading", lambda: TangentHeading(path, v), {"offset": key})
         return h, {"type": kind, "offset": h.offset}
-    a = ctx.require(value, "from", "heading.from", "a finite number")
-    b = ctx.require(value, "to", "heading.to", "a finite number")
+    if kind in ("keyframes", "pathplanner"):
+        if kind == "pathplanner":
+            if len(imports) != 1:
+                raise ScenarioError(ctx.source, "heading.type", 'exactly one [[path]] of type "pathplanner" '
+                                    'for the heading "pathplanner" (its rotations)', f"{len(imports)}")
+            h = imports[0].path.heading(path.segment_start(imports[0].first))
+        else:
+            pairs = _keyframes(ctx, value, path.length)
+            h = ctx.build("heading", lambda: KeyframesHeading(pairs, value.get("blend", "cosine"),
+                                                              value.get("shortest", False)))
+        return h, {"type": "keyframes", "keyframes": [{"s": s, "angle": a} for s, a in h.keyframes],
+                   "blend": h.blend, "shortest": h.shortest}
+    a, a_key = _angle(ctx, value, "from", "heading")
+    b, b_key = _angle(ctx, value, "to", "heading")
+    if a is _MISSING:
+        raise ctx.error("heading.from", "a finite number", _MISSING)
+    if b is _MISSING:
+        raise ctx.error("heading.to", "a finite number", _MISSING)
     cls = LinearHeading if kind == "linear" else SmoothstepHeading
-    h = ctx.build("heading", lambda: cls(a, b, path.length), rename)
-    return h, {"type": kind, "from": h.start, "to": h.end}
+    h = ctx.build("heading", lambda: cls(a, b, path.length, value.get("shortest", False)),
+                  {"start": a_key, "end": b_key})
+    spec = {"type": kind, "from": h.start, "to": h.end}
+    if h.shortest:
+        spec["shortest"] = True
+    return h, spec
 
 
 def _faults(ctx: _Context, value: object) -> tuple[Faults, dict]:
@@ -384,7 +532,8 @@ class Scenario:
     path: the desired path.  heading: the desired heading profile.  gains: the controller
     gains.  dt: control period [s]; t_max: simulated time limit [s]; start: pose of Q in the
     world frame, or None for the path start with theta_d(0); faults: the ``[faults]``
-    table, or None when the file has none.
+    table, or None when the file has none; warnings: what the file asks that is not applied
+    (e.g. a PathPlanner file's velocity limits and event markers), one sentence each.
     """
 
     name: str
@@ -397,6 +546,7 @@ class Scenario:
     t_max: float = field(compare=False)
     spec: dict = field(repr=False)
     faults: Faults | None = field(default=None, compare=False)
+    warnings: tuple[str, ...] = field(default=(), compare=False)
 
     def __hash__(self) -> int:
         return hash(self.to_toml())
@@ -454,6 +604,8 @@ def _toml_value(value: object) -> str:
         return _toml_float(value)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):  # an inline table
+        return "{" + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + "}"
     raise TypeError(f"cannot write {value!r} as a TOML value")
 
 
