@@ -348,7 +348,7 @@ def _angle(ctx: _Context, table: dict, name: str, prefix: str, default: object =
     (converted; not both), or ``default`` when neither is given; and the key it came from."""
     deg = f"{name}_deg"
     if name in table and deg in table:
-        raise ScenarioError(ctx.source, f"{prefix}.{deg}", message=f"give {name} (rad) or {deg} (degrees), not both")
+        raise ScenarioError(ctx.source, f"{prefix}.{deg}", f"either {name} (rad) or {deg} (degrees)", "both")
     if deg in table:
         return math.radians(ctx.build(prefix, lambda: check_number(table[deg], deg))), deg
     return table.get(name, default), name
