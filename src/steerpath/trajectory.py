@@ -7,12 +7,14 @@ has a header and one row per control period, numbers written with ``repr``:
 
 * ``t`` [s]: the time of the row; ``x, y`` [m], ``theta`` [rad]: the pose of the reference
   point Q then (world frame, theta unwrapped, as in log.csv);
-* ``vx, vy`` [m/s], ``omega`` [rad/s]: the body twist that carries this row's pose to the
-  next one's (the motion executed over the period, constant over it), in the body frame: a
-  WPILib robot-relative ``ChassisSpeeds``; zero on the last row;
-* ``speed_i`` [m/s], ``angle_i`` [rad]: wheel i's commanded module state over the period, a
+* ``vx, vy`` [m/s], ``omega`` [rad/s]: the body twist commanded for the period from t (the
+  controller's v along its velocity direction, and its yaw rate), in the body frame: a WPILib
+  robot-relative ``ChassisSpeeds``; zero on the last row (stopped);
+* ``speed_i`` [m/s], ``angle_i`` [rad]: wheel i's commanded module state for the period, a
   WPILib ``SwerveModuleState``: signed ground speed (< 0 driving backwards) and steering angle
-  in the body frame wrapped to (-pi, pi] (``Rotation2d`` radians).
+  in the body frame wrapped to (-pi, pi] (``Rotation2d`` radians). The angles are the
+  steering set-points, which follow the desired ones at the steering bound, so where a wheel
+  is still turning the states are the rigid motion of the twist only up to that lag.
 
 Frames REP-103 (x forward, y left, CCW), as WPILib's.
 """
@@ -58,39 +60,31 @@ def trajectory_columns(n_wheels: int) -> list[str]:
     return cols
 
 
-def body_twists(t: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    """Per row, the constant body twist (vx, vy, omega) that moves ``pose[k]`` (x, y, theta)
-    to ``pose[k + 1]`` over ``t[k + 1] - t[k]`` (the inverse of
-    :meth:`~steerpath.geometry.Pose2d.exp`); zeros on the last row."""
-    out = np.zeros((len(t), 3))
-    if len(t) < 2:
-        return out
-    dt = np.diff(t)
-    d_theta = np.diff(pose[:, 2])
-    c0, s0 = np.cos(pose[:-1, 2]), np.sin(pose[:-1, 2])
-    dx, dy = np.diff(pose[:, 0]), np.diff(pose[:, 1])
-    bx, by = c0 * dx + s0 * dy, -s0 * dx + c0 * dy  # the displacement in the start's body frame
-    small = np.abs(d_theta) < 1e-9
-    safe = np.where(small, 1.0, d_theta)
-    a = np.where(small, 1.0 - d_theta**2 / 6.0, np.sin(safe) / safe)        # sin(d) / d
-    b = np.where(small, 0.5 * d_theta, (1.0 - np.cos(safe)) / safe)          # (1 - cos d) / d
-    det = a * a + b * b
-    out[:-1, 0] = (a * bx + b * by) / det / dt
-    out[:-1, 1] = (-b * bx + a * by) / det / dt
-    out[:-1, 2] = d_theta / dt
-    return out
+def chassis_speeds(data: np.ndarray, path) -> np.ndarray:
+    """Per log row of ``data`` (columns as :func:`steerpath.sim.log_columns`), the commanded
+    body twist (vx, vy [m/s], omega [rad/s]): v along the velocity direction psi_v = psi_t(s)
+    - psi_e of the ``path`` at the row's target s, in the body frame at the row's theta, and
+    the commanded yaw rate (zero where the command is v = 0, e.g. without a valid pose)."""
+    col = {name: k for k, name in enumerate(BASE_COLUMNS)}
+    v, omega = data[:, col["v"]], data[:, col["omega"]]
+    psi_t = np.array([path.frame(float(s)).tangent_angle for s in data[:, col["s"]]])
+    psi_e = np.nan_to_num(data[:, col["psi_e"]])
+    alpha = psi_t - psi_e - data[:, col["theta"]]
+    moving = v != 0.0
+    return np.stack([np.where(moving, v * np.cos(alpha), 0.0), np.where(moving, v * np.sin(alpha), 0.0),
+                     omega], axis=1)
 
 
-def trajectory_rows(data: np.ndarray, n_wheels: int) -> np.ndarray:
+def trajectory_rows(data: np.ndarray, n_wheels: int, path) -> np.ndarray:
     """The trajectory.csv rows of the log rows ``data`` (columns as
-    :func:`steerpath.sim.log_columns` for ``n_wheels``), every period of the run."""
+    :func:`steerpath.sim.log_columns` for ``n_wheels``) of a run on ``path``."""
     base = len(BASE_COLUMNS)
     phi = data[:, base:base + n_wheels]
     speed = data[:, base + n_wheels:base + 2 * n_wheels]
     wheels = np.empty((len(data), 2 * n_wheels))
     wheels[:, 0::2] = speed
     wheels[:, 1::2] = wrap_pi(phi)
-    return np.hstack([data[:, 0:4], body_twists(data[:, 0], data[:, 1:4]), wheels])
+    return np.hstack([data[:, 0:4], chassis_speeds(data, path), wheels])
 
 
 def write_trajectory(result, path, log=None) -> FilePath:
@@ -103,11 +97,11 @@ def write_trajectory(result, path, log=None) -> FilePath:
             raise ValueError("log: the result holds every "
                              f"{result.stride}th row only; the trajectory needs the log.csv with every row")
         data = np.loadtxt(log, delimiter=",", skiprows=1, ndmin=2)
-    rows = trajectory_rows(data, result.robot.n_wheels)
+    rows = trajectory_rows(data, result.robot.n_wheels, result.path)
     lines = [",".join(trajectory_columns(result.robot.n_wheels))]
     lines += [",".join(map(repr, row)) for row in rows.tolist()]
     return write_text("\n".join(lines) + "\n", FilePath(path))
 
 
-__all__ = ["ModuleState", "body_twists", "module_states", "trajectory_columns", "trajectory_rows", "wrap_pi",
+__all__ = ["ModuleState", "chassis_speeds", "module_states", "trajectory_columns", "trajectory_rows", "wrap_pi",
            "write_trajectory"]
