@@ -22,7 +22,9 @@ takes ``direction``, its start tangent angle [rad] (default 0). Every later segm
 at the previous segment's end (tolerance :data:`CONTINUITY_TOLERANCE`):
 
 * a later ``line`` may repeat ``from``, accepted only when it equals the previous end;
-* a later ``bezier``'s first control point must equal the previous end;
+* a later ``bezier``'s first control point, a later ``spline``'s first point and a later
+  ``pathplanner`` file's first anchor must equal the previous end; a later spline starts
+  along the previous end direction unless it gives ``start_direction``;
 * a later ``arc`` continues tangentially from the previous end, along the previous end
   tangent. It may repeat ``from`` (accepted only when equal to the previous end) and
   ``direction`` (accepted only when equal, modulo 2 pi, to the previous end direction);
@@ -36,6 +38,13 @@ previous end exactly. The spec holds every default filled in (first segment ``fr
 ``sim`` and ``name``) with all numbers as floats (but ``faults.seed``); ``start`` and
 ``faults`` are absent when not given. A given ``faults`` holds every default filled in
 (``dt_min`` / ``dt_max`` only when given) and the pose jumps in time order.
+
+The spec is SI: an angle given in degrees (a key with ``_deg`` appended) is written in
+radians under its plain key; keyframes as ``{s, angle}`` (a fraction of the path length
+multiplied out); a ``pathplanner`` path as its ``bezier`` segments, its heading as
+``keyframes`` and, for a first one without ``[start]``, its starting state as ``start.pose``,
+so the spec needs no file. ``shortest`` of a linear or smoothstep heading appears only when
+true. What a file asks that is not applied is in :attr:`Scenario.warnings`.
 """
 
 from __future__ import annotations
@@ -453,6 +462,10 @@ def _keyframes(ctx: _Context, value: dict, length: float) -> list[tuple[float, o
                 raise ScenarioError(ctx.source, f"{key}.fraction", "a fraction in [0, 1] of the path length",
                                     describe(t["fraction"]))
             s = f * length
+        if pairs and s <= pairs[-1][0]:
+            given = f"s = {s!r}" + (f" (fraction {t['fraction']!r})" if where[0] == "fraction" else "")
+            raise ScenarioError(ctx.source, key, f"an arc length s > {pairs[-1][0]!r} (keyframes in increasing s)",
+                                given)
         angle, angle_key = _angle(ctx, t, "angle", key)
         if angle is _MISSING:
             raise ctx.error(f"{key}.angle", "a finite number (rad), or angle_deg", _MISSING)
