@@ -123,27 +123,14 @@ def frame_table() -> list[tuple[str, float]]:
     return out
 
 
-FRC = """name = "{name}"
-[robot]
-wheels = [[0.2794, 0.2794], [-0.2794, 0.2794], [-0.2794, -0.2794], [0.2794, -0.2794]]
-wheel_radius = 0.0508
-max_drive_speed = 4.5
-max_steer_rate = 12.0
-[[path]]
-type = "pathplanner"
-file = "{file}"
-[heading]
-type = "pathplanner"
-"""
-
-
 def run_table() -> list[tuple[str, float, dict]]:
     out = []
     exe = FilePath(sys.executable).with_name("steerpath")
+    example = (ROOT / "examples" / "pathplanner_route.toml").read_text()  # its FRC robot
     with tempfile.TemporaryDirectory() as tmp:
         for file in (ROOT / "examples/paths/ExampleRoute.path", FIXTURES / "Hooked2025.path"):
             scenario = FilePath(tmp) / f"{file.stem}.toml"
-            scenario.write_text(FRC.format(name=file.stem, file=file))
+            scenario.write_text(example.replace('"paths/ExampleRoute.path"', json.dumps(str(file))))
             times = []
             for k in range(3):
                 t0 = time.perf_counter()

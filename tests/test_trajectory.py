@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import math
+from pathlib import Path as FilePath
 
 import numpy as np
 import pytest
@@ -123,23 +124,12 @@ def test_module_states_are_wpilibs():
 
 
 def test_cli_writes_the_trajectory(tmp_path):
-    f = tmp_path / "s.toml"
-    f.write_text("""
-[robot]
-wheels = [[0.2794, 0.2794], [-0.2794, 0.2794], [-0.2794, -0.2794], [0.2794, -0.2794]]
-wheel_radius = 0.0508
-max_drive_speed = 4.5
-max_steer_rate = 12.0
-[[path]]
-type = "spline"
-points = [[0.0, 0.0], [1.0, 0.3], [2.0, 0.0]]
-[heading]
-type = "constant"
-value = 0.0
-""")
-    assert main(["run", str(f), "--out", str(tmp_path / "o"), "--trajectory"]) == 0
+    """The PathPlanner example with --trajectory: every log row's t and pose; without the
+    flag no trajectory.csv."""
+    example = str(FilePath(__file__).resolve().parents[1] / "examples" / "pathplanner_route.toml")
+    assert main(["run", example, "--out", str(tmp_path / "o"), "--trajectory"]) == 0
     log = np.loadtxt(tmp_path / "o" / "log.csv", delimiter=",", skiprows=1)
     traj = np.loadtxt(tmp_path / "o" / "trajectory.csv", delimiter=",", skiprows=1)
     np.testing.assert_array_equal(traj[:, :4], log[:, :4])
-    assert main(["run", str(f), "--out", str(tmp_path / "p")]) == 0
+    assert main(["run", example, "--out", str(tmp_path / "p")]) == 0
     assert not (tmp_path / "p" / "trajectory.csv").exists()

@@ -31,9 +31,9 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import InvalidParameter
+from .errors import InvalidParameter, check_array, check_point, describe
 from .geometry import _new
-from .segment import MIN_SEGMENT_LENGTH, PathFrame, Segment
+from .segment import MIN_SEGMENT_LENGTH, PathFrame, Point, Segment
 
 #: largest |coordinate| [m] of a tabulated curve: beyond, a float resolves positions only
 #: to about 2e-7 m (and the table to 16 times that)
@@ -70,10 +70,20 @@ def quintic(f0, d0, a0, f1, d1, a1):
             -15.0 * gap + 7.0 * slope - bend, 6.0 * gap - 3.0 * slope + 0.5 * bend)
 
 
+def curve_points(points: object, noun: str) -> list[Point]:
+    """``points`` as (x, y) tuples, refused unless an array of two or more points (the error
+    names ``points``, or ``points[i]`` for point i, and calls them ``noun``)."""
+    items = check_array(points, "points", "an array of [x, y] pairs")
+    pts = [check_point(p, f"points[{i}]") for i, p in enumerate(items)]
+    if len(pts) < 2:
+        raise InvalidParameter("points", f"at least 2 {noun}", f"{len(pts)} point{'' if len(pts) == 1 else 's'}")
+    return pts
+
+
 class TabulatedCurve(Segment):
     """Base class of the curves tabulated by arc length (see the module docstring).
 
-    A subclass sets ``_breaks`` (increasing curve parameters: the ends and any places where
+    A subclass sets ``points`` (its defining points), ``_breaks`` (increasing curve parameters: the ends and any places where
     P''' may jump), ``_origin`` (a point near the curve, [m]), ``_extent`` (the largest
     |coordinate| [m]) and ``_size`` (the largest distance of a defining point from the
     first, [m]), implements ``_derivatives(t, order)`` -> [P, P', ..., P^(order)] (arrays of
@@ -81,6 +91,7 @@ class TabulatedCurve(Segment):
     ``max_table_error`` is the largest position error [m] found at the midpoints.
     """
 
+    points: tuple[Point, ...]
     _breaks: np.ndarray
     _origin: tuple[float, float]
     _extent: float
@@ -108,8 +119,8 @@ class TabulatedCurve(Segment):
         self.start, self.end = (first.x, first.y), (last.x, last.y)
         self.start_direction, self.end_direction = first.tangent_angle, last.tangent_angle
 
-    def _describe_points(self) -> str:  # pragma: no cover - overridden
-        return ""
+    def _describe_points(self) -> str:
+        return describe([list(q) for q in self.points])
 
     def _speed(self, t: np.ndarray) -> np.ndarray:
         d = self._derivatives(t, 1)[1]
@@ -431,4 +442,4 @@ def _midpoint_errors(rows: np.ndarray, exact: np.ndarray) -> tuple[np.ndarray, n
     return pos, ang
 
 
-__all__ = ["MAX_COORDINATE", "MAX_DEPTH", "MAX_INTERVALS", "TabulatedCurve", "quintic"]
+__all__ = ["MAX_COORDINATE", "MAX_DEPTH", "MAX_INTERVALS", "TabulatedCurve", "curve_points", "quintic"]

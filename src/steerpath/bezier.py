@@ -20,8 +20,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .arclength import TabulatedCurve
-from .errors import InvalidParameter, check_array, check_number, check_point, describe
+from .arclength import TabulatedCurve, curve_points
+from .errors import check_number
 
 #: rows of the basis evaluated at once (bounds the memory of a high-degree evaluation)
 _CHUNK = 1 << 20
@@ -75,11 +75,7 @@ class Bezier(TabulatedCurve):
     """
 
     def __init__(self, points: Sequence[Sequence[float]], tolerance: float = 1e-9):
-        items = check_array(points, "points", "an array of [x, y] pairs")
-        pts = [check_point(p, f"points[{i}]") for i, p in enumerate(items)]
-        if len(pts) < 2:
-            raise InvalidParameter("points", "at least 2 control points",
-                                   f"{len(pts)} point{'' if len(pts) == 1 else 's'}")
+        pts = curve_points(points, "control points")
         tolerance = check_number(tolerance, "tolerance", "> 0")
         self.points = tuple(pts)
         self.degree = len(pts) - 1
@@ -95,9 +91,6 @@ class Bezier(TabulatedCurve):
         self._extent = float(np.abs(p).max())
         self._size = float(np.hypot(*self._rel.T).max())
         self._tabulate(tolerance)
-
-    def _describe_points(self) -> str:
-        return describe([list(q) for q in self.points])
 
     def _derivatives(self, t: np.ndarray, order: int) -> list[np.ndarray]:
         """[B, B', ..., B^(order)] at the parameters ``t``, each of shape (len(t), 2)."""

@@ -22,8 +22,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .arclength import TabulatedCurve, quintic
-from .errors import InvalidParameter, check_array, check_number, check_point, describe
+from .arclength import TabulatedCurve, curve_points, quintic
+from .errors import InvalidParameter, check_number, describe
 
 _HALF_BAND = 3  # unknowns (d_k, a_k) per point: the energy couples neighbours only
 
@@ -133,11 +133,7 @@ class Spline(TabulatedCurve):
 
     def __init__(self, points: Sequence[Sequence[float]], start_direction: float | None = None,
                  end_direction: float | None = None, tolerance: float = 1e-9):
-        items = check_array(points, "points", "an array of [x, y] pairs")
-        pts = [check_point(p, f"points[{i}]") for i, p in enumerate(items)]
-        if len(pts) < 2:
-            raise InvalidParameter("points", "at least 2 points",
-                                   f"{len(pts)} point{'' if len(pts) == 1 else 's'}")
+        pts = curve_points(points, "points")
         tolerance = check_number(tolerance, "tolerance", "> 0")
         given = [None if d is None else check_number(d, key)
                  for d, key in ((start_direction, "start_direction"), (end_direction, "end_direction"))]
@@ -169,9 +165,6 @@ class Spline(TabulatedCurve):
         hh = h[:, None]
         c = quintic(rel[:-1], hh * d[:-1], hh * hh * a[:-1], rel[1:], hh * d[1:], hh * hh * a[1:])
         return np.stack(c, axis=1)
-
-    def _describe_points(self) -> str:
-        return describe([list(q) for q in self.points])
 
     def _derivatives(self, t: np.ndarray, order: int) -> list[np.ndarray]:
         """[P, dP/dt, ..., d^order P / dt^order] at the parameters ``t`` in [0, N] (piece i
