@@ -527,3 +527,18 @@ def test_cubic_far_from_the_origin_keeps_its_shape():
         a, b = near.frame(s), far.frame(s)
         assert abs(b.x - 1e6 - a.x) < 8e-9 and abs(b.y + 1e6 - a.y) < 8e-9
         assert abs(b.tangent_angle - a.tangent_angle) < 1e-8
+
+
+def test_junction_continuity_by_hand():
+    """Corner (G0), line into an arc (G1: the curvature jumps by 1/r), arc into an arc of
+    the same curvature (G2), arc into the opposite arc (G1, jump -2/r), arc into a line."""
+    a = Line((0.0, 0.0), (1.0, 0.0))
+    corner = Line((1.0, 0.0), (1.0, 1.0))
+    arc1 = Arc((1.0, 0.0), 0.0, 0.5, 1.0)
+    arc2 = Arc(arc1.end, arc1.end_direction, 0.5, 0.5)
+    arc3 = Arc(arc2.end, arc2.end_direction, 0.5, -0.7)
+    tail = line_from(arc3.end, arc3.end_direction, 0.4)
+    assert [(j.continuity, j.curvature_jump) for j in Path([a, corner]).junctions] == [(0, 0.0)]
+    got = [(j.continuity, j.curvature_jump) for j in Path([a, arc1, arc2, arc3, tail]).junctions]
+    assert [c for c, _ in got] == [1, 2, 1, 1]
+    assert [k for _, k in got] == pytest.approx([2.0, 0.0, -4.0, 2.0], abs=1e-12)
