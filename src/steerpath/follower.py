@@ -28,14 +28,14 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 from .commands import Gains, Mode, TrackingErrors, WheelCommands
-from .constraints import ConstraintSet, UnitRates
+from .constraints import ConstraintSet, UnitRates, within_step
 from .errors import InvalidParameter
 from .feedback import ControlTerms, control_terms
 from .geometry import Pose2d, Twist2d, _new
 from .heading import HeadingProfile, HeadingSample
 from .kinematics import nearest_wheel_direction
 from .horizon import HorizonConfig, HorizonPlan, step_interval
-from .lower_bound import configuration_jumps, rate_jump
+from .lower_bound import configuration_jumps, rate_jump, rates_continuous
 from .manoeuvres import Reorient, SpotTurn, plan_stops, spot_turn_accel, spot_turn_rate, spot_turn_setup
 from .prediction import Predictor
 from .paths import Path, PathFrame
@@ -81,13 +81,23 @@ class FollowerState:
     last_feedforward: list[float] | None = None
 
 
+#: the jitter of the drive rates is smoothed over about this many periods (see _track_jitter)
+JITTER_PERIODS = 50
+
+
+#: the approach to a stop the robot passes is aligned from this many times the plan's
+#: align_periods periods out (see _aligned)
+ALIGN_WINDOW = 8
+
+
 def _aligned(v: float, lo: float, remaining: float, dt: float, periods: int) -> float:
     """The speed [m/s] of the approach to a stop the robot passes (acceleration bounds): the
     target lands on every stop exactly, so the last period before it is short; from
     ``periods`` periods out the remaining distance ``remaining`` [m] is split into equal
-    periods of at most ``v`` [m/s] (the speed change is then at most v / periods), never
-    below ``lo`` [m/s], the slowest the last command allows (then it is left to later
-    periods)."""
+    periods of at most ``v`` [m/s] (the speed change is then at most v / periods, and none
+    once aligned), never below ``lo`` [m/s], the slowest the last command allows (then it is
+    left to later periods). The window is ALIGN_WINDOW times the plan's align_periods: a
+    change of v / 64 fits within even a tight steering acceleration."""
     if v <= 0.0 or remaining > periods * v * dt:
         return v
     periods = math.ceil(remaining / (v * dt))
@@ -154,8 +164,29 @@ class PathFollower:
         self._drive_accels = self.constraints.limits("drive", 2)
         self._steer_accels = self.constraints.limits("steer", 2)
         self._spot_accel = spot_turn_accel(self._wheels, self.constraints)
-        self.horizon = self._horizon(horizon_config) if self.constraints.has_acceleration else None
+        self.horizon = None
+        if self.constraints.has_acceleration:
+            self._stops = self._real_stops()
+            self.horizon = self._horizon(horizon_config)
+        self._last_v = 0.0
+        self._coefficients = (None, None)  # the drive rates per unit v of the last two periods
         self.state = FollowerState()
+
+    def _real_stops(self) -> list[tuple[float, int | None]]:
+        """The stops where something the wheels see jumps at zero error (their configuration,
+        or their drive speeds or steering rates per unit v); the others (a tangent, curvature
+        continuous junction of two lines, say) are crossed within a period like any other
+        point. Used with acceleration bounds, where landing exactly on a stop that needs none
+        costs a period whose speed cannot drop that fast."""
+        out = []
+        for s, right in self._stops:
+            if right is not None:
+                left = right - 1 if right > 0 and s == self.path.segment_start(right) else right
+                if (not configuration_jumps(self.robot, self.path, self.heading, left, right, s)
+                        and rates_continuous(self.robot, self.path, self.heading, left, right, s)):
+                    continue
+            out.append((s, right))
+        return out
 
     def _horizon(self, config: HorizonConfig | None) -> HorizonPlan:
         """The speed plan for acceleration bounds, with each stop's kind from the zero-error
@@ -231,10 +262,10 @@ class PathFollower:
             pose = Pose2d(*pose)
         if not (math.isfinite(pose[0]) and math.isfinite(pose[1]) and math.isfinite(pose[2])
                 and math.isfinite(dt) and dt > 0.0):
-            return self._hold(pose, Mode.FAULT)
+            return self._hold(pose, Mode.FAULT, dt)
         st = self.state
         if st.finished:
-            return self._hold(pose, Mode.DONE)
+            return self._hold(pose, Mode.DONE, dt)
         if st.at_junction:
             self._enter_junction()
         if st.manoeuvres:
@@ -265,6 +296,8 @@ class PathFollower:
         stop, stop_segment = self._stops[st.stop_index]
         v_land = (stop - s) / (ks * dt) if ks > 0.0 else math.inf  # lands exactly on the stop
         v_bound = v
+        if self.horizon is not None:
+            self._track_jitter(wheels.signs, drive, dt)
         if self.horizon is not None and v > 0.0:  # the plan and the step from the last command
             v = min(v, self.horizon.cap((pose, s, st.floor, st.segment, st.stop_index, prev), errors, v,
                                         drive, steer, dt),
@@ -284,7 +317,7 @@ class PathFollower:
                                                         max(map(abs, unit.steer)), kb)
             v = min(max(min(v, hi), lo), v_bound, v_land, v_means if v_means > 0.0 else v_bound)
             if ks > 0.0 and not self.horizon.halts(st.stop_index):
-                v = _aligned(v, lo, (stop - s) / ks, dt, self.horizon.config.align_periods)
+                v = _aligned(v, lo, (stop - s) / ks, dt, ALIGN_WINDOW * self.horizon.config.align_periods)
             elif v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
                 rest = self._rest_speed(unit, dt)  # else it lands a period later
                 if v_land > rest and lo <= rest:
@@ -300,6 +333,7 @@ class PathFollower:
         st.s = s_new
         st.angles = [a + r * dt for a, r in zip(angles, steer_rates)]  # where the set-points end
         st.last_speeds, st.last_rates = speeds, steer_rates
+        self._last_v = v
         if self.horizon is not None:
             st.last_feedforward = [v * r for r in unit.steer]
         self.speed.record(drive, steer, v * dt, dt, wheels.signs)
@@ -349,6 +383,25 @@ class PathFollower:
             return max(lo, slo), min(hi, shi)
         return lo, hi
 
+    def _track_jitter(self, signs, drive, dt: float) -> None:
+        """Update the plan's jitter: the share of a drive-acceleration limit that the noise in
+        the wheels' drive rates per unit v c_i uses from one period to the next at the last
+        speed v: max over wheels of v |c_i - 2 c_i,last + c_i,before| / (2 limit_i dt) (a second
+        difference: the rates' smooth change along the path cancels, a noise of the pose does
+        not), smoothed over about JITTER_PERIODS periods (it rises at once). The plan then
+        brakes earlier, by the deceleration the noise leaves (without noise it stays about 0)."""
+        plan = self.horizon
+        now = [g * q for g, q in zip(signs, drive)]
+        last, before = self._coefficients
+        v = self._last_v
+        frac = 0.0
+        if last is not None and before is not None and v > 0.0:
+            for c, c1, c2, lim in zip(now, last, before, self._drive_accels):
+                if lim < math.inf:
+                    frac = max(frac, v * abs(c - 2.0 * c1 + c2) / (2.0 * lim * dt))
+        self._coefficients = (now, last)
+        plan.jitter = frac if frac > plan.jitter else plan.jitter + (frac - plan.jitter) / JITTER_PERIODS
+
     def _braking_speed(self, remaining: float, unit: UnitRates, dt: float) -> float:
         """The largest v [m/s] from which braking by the steps the rates per unit v ``unit``
         allow (delta = a dt, with the plan's margin) lands exactly on a stop ``remaining``
@@ -357,7 +410,7 @@ class PathFollower:
         not pass ``remaining``. The target's own distance to a stop where the robot halts,
         beside the plan, which predicts it (its condition v^2 <= 2 a (d - v dt / 2) is this one
         at multiples of delta and up to a dt^2 / 8 optimistic between them)."""
-        delta = (1.0 - self.horizon.config.margin) * self._rest_speed(unit, dt)
+        delta = self.horizon.room * self._rest_speed(unit, dt)
         if delta == math.inf:
             return math.inf
         per = max(remaining, 0.0) / (dt * delta)  # in units of delta dt
@@ -450,6 +503,7 @@ class PathFollower:
         self.speed.reset()
         if self.horizon is not None:
             self.horizon.reset()
+            self._coefficients = (None, None)
 
     def _nearest(self, targets: Sequence[float]) -> list[float]:
         prev = self.state.angles or [0.0] * len(targets)
@@ -470,18 +524,29 @@ class PathFollower:
         return WheelCommands(tuple(current), st.last_speeds, st.last_rates, 0.0, terms.velocity_direction,
                              omega, st.s, terms.errors, mode)
 
-    def _hold(self, pose: Pose2d, mode: Mode) -> WheelCommands:
+    def _hold(self, pose: Pose2d, mode: Mode, dt: float = 0.0) -> WheelCommands:
+        """Stopped (``mode`` DONE or FAULT): every wheel held where it is; with acceleration
+        bounds, a wheel still moving or steering comes to rest by one period's change ``dt``
+        [s] at a time (its set-point following its rate)."""
+        st = self.state
         n = self.robot.n_wheels
-        angles = self.state.angles or [0.0] * n
+        angles = st.angles or [0.0] * n
         if pose.is_finite():
             _, _, terms = self.target(pose)
             errors, direction = terms.errors, terms.velocity_direction
         else:
             nan = math.nan
             errors, direction = TrackingErrors(nan, nan, nan, nan), 0.0
-        self.state.last_speeds = self.state.last_rates = self.state.last_feedforward = None
-        return WheelCommands(tuple(angles), (0.0,) * n, (0.0,) * n, 0.0,
-                             direction, 0.0, self.state.s, errors, mode)
+        speeds = rates = (0.0,) * n
+        if self.horizon is not None and st.last_speeds is not None and math.isfinite(dt) and dt > 0.0:
+            speeds = tuple(within_step(0.0, s, a * dt) for s, a in zip(st.last_speeds, self._drive_accels))
+            rates = tuple(within_step(0.0, r, a * dt) for r, a in zip(st.last_rates, self._steer_accels))
+        if any(speeds) or any(rates):
+            st.last_speeds, st.last_rates, st.last_feedforward = speeds, rates, list(rates)
+            st.angles = [a + r * dt for a, r in zip(angles, rates)]
+        else:
+            st.last_speeds = st.last_rates = st.last_feedforward = None
+        return WheelCommands(tuple(angles), speeds, rates, 0.0, direction, 0.0, st.s, errors, mode)
 
 
 __all__ = ["ControlTerms", "FollowerState", "Gains", "Mode", "PathFollower", "TrackingErrors",

@@ -39,7 +39,8 @@ class HorizonConfig:
     replan_period: [s] the longest time between two plans.
     braking_distances: the horizon is the distance of one replan period at the speed bound
         plus this many braking distances from it.
-    error_jump: [m, rad] replan when xe, ye or theta_e differ from the prediction by more.
+    error_jump: [m, rad] replan when xe, ye or theta_e differ from the prediction by more
+        (a 1 cm pose jump does; 2 mm of pose noise mostly does not).
     nodes: the most planning nodes over a horizon (their spacing is at least one period at
         the speed bound).
     align_periods: a stop the robot passes (where the rates jump) is approached at its
@@ -50,7 +51,7 @@ class HorizonConfig:
     margin: float = 0.02
     replan_period: float = 1.0
     braking_distances: float = 4.0
-    error_jump: float = 0.005
+    error_jump: float = 0.008
     nodes: int = 240
     align_periods: int = 8
 
@@ -102,6 +103,10 @@ class HorizonPlan:
         self.jumps = list(jumps)
         self.size = size
         self.plans = 0  # plans made (a count for tests and studies)
+        #: the share of a second-order limit that the rates' change from one period to the next
+        #: uses up at constant speed (pose noise: the wheels' rates per unit v jitter), set by the
+        #: follower; the plan leaves it free (see :attr:`room`)
+        self.jitter = 0.0
         self.reset()
 
     def reset(self) -> None:
@@ -180,7 +185,7 @@ class HorizonPlan:
         for k, index in reversed(pred.stops):  # a jump of the rates: at most dt / jump through
             jump = self.jumps[index]  # it, from align_periods periods before it
             if jump > 0.0:
-                cap = (1.0 - cfg.margin) * dt / jump
+                cap = self.room * dt / jump
                 d, canonical = _capped_before(d, canonical, k, cfg.align_periods * cap * dt, cap * cap)
         canonical = interpolated(canonical, d)
         ends = controllable_ends(canonical, d, 0.0)  # at rest on a stop or the horizon's end
@@ -194,8 +199,15 @@ class HorizonPlan:
         self.plans += 1
 
     def _planned(self, c: Canonical) -> Canonical:
-        """The canonical form with every second-order limit reduced by the margin."""
-        return c._replace(g=(1.0 - self.config.margin) * c.g)
+        """The canonical form with every second-order limit reduced by the margin and the
+        share of it the commands' jitter uses up (:attr:`jitter`)."""
+        return c._replace(g=self.room * c.g)
+
+    @property
+    def room(self) -> float:
+        """The share of every second-order limit the plan uses: 1 - margin - jitter (at least
+        half of it)."""
+        return max(1.0 - self.config.margin - self.jitter, 0.5)
 
     def _reference_accel(self, drive: Sequence[float], steer: Sequence[float]) -> float:
         """An estimate of the base acceleration [m/s^2] the second-order limits allow at a
@@ -208,7 +220,7 @@ class HorizonPlan:
                     out = min(out, lim / abs(c))
         base = cs.limit("base", 2)
         out = min(out, base)
-        return (1.0 - self.config.margin) * out
+        return self.room * out
 
     def planned_profile(self):
         """The forward pass of the current plan (:class:`~steerpath.planner.SpeedProfile`),

@@ -293,6 +293,27 @@ def _jumps(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet,
     return rate_jump(robot, path, heading, cs, left, right, s) > 1e-9
 
 
+def _sides(robot: Robot, path: Path, heading: HeadingProfile, left: int, right: int, s: float):
+    """The zero-error rate profiles just before s [m] on segment ``left`` and just after it
+    on segment ``right`` (three nodes each, the outer ones at s)."""
+    eps = 1e-9 * max(1.0, abs(s))
+    after = math.nextafter(s, math.inf)  # (a heading breakpoint answers its left side at s)
+    a, _ = zero_error_profile(robot, path, heading, left, np.array([s - 2 * eps, s - eps, s]))
+    b, _ = zero_error_profile(robot, path, heading, right, np.array([after, s + eps, s + 2 * eps]))
+    return a, b
+
+
+def rates_continuous(robot: Robot, path: Path, heading: HeadingProfile, left: int, right: int, s: float) -> bool:
+    """Whether every wheel's drive speed and steering rate per unit v of ``robot`` at zero
+    error on ``path`` with ``heading`` are continuous across s [m] (segment ``left``'s left
+    limit to segment ``right``'s right one), to 1e-9 relative: nothing the wheels see jumps."""
+    a, b = _sides(robot, path, heading, left, right, s)
+    for va, vb in ((np.abs(a.drive[-1]), np.abs(b.drive[0])), (a.steer[-1], b.steer[0])):
+        if np.max(np.abs(vb - va)) > 1e-9 * max(1.0, float(np.max(np.abs(va)))):
+            return False
+    return True
+
+
 def rate_jump(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet, left: int, right: int,
               s: float) -> float:
     """The largest jump across s [m] (segment ``left``'s left limit to segment ``right``'s
@@ -300,10 +321,7 @@ def rate_jump(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintS
     constraint's quantity per unit v (constraints ``cs``), over its limit [s/m]: max_j |c_j+ - c_j-| / g_j (drive speeds by magnitude). Passing s at speed v
     changes the quantity by v |c_j+ - c_j-| at once, so one control period ``dt`` [s] keeps
     the limit when v <= dt / rate_jump. 0 where nothing jumps."""
-    eps = 1e-9 * max(1.0, abs(s))
-    after = math.nextafter(s, math.inf)  # (a heading breakpoint answers its left side at s)
-    a, _ = zero_error_profile(robot, path, heading, left, np.array([s - 2 * eps, s - eps, s]))
-    b, _ = zero_error_profile(robot, path, heading, right, np.array([after, s + eps, s + 2 * eps]))
+    a, b = _sides(robot, path, heading, left, right, s)
     worst = 0.0
     for c in cs.second:
         va, vb = a.values(c.quantity)[0][-1], b.values(c.quantity)[0][0]
@@ -433,4 +451,4 @@ def closed_form_time(robot: Robot, path: Path, heading: HeadingProfile, ds: floa
 
 
 __all__ = ["LowerBound", "closed_form_time", "configuration_jumps", "lower_bound", "lower_bound_accel",
-           "rate_jump", "rest_to_rest_time", "zero_error_profile"]
+           "rate_jump", "rates_continuous", "rest_to_rest_time", "zero_error_profile"]
