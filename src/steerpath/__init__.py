@@ -17,17 +17,20 @@ __version__ = "0.1.0"
 
 #: public name -> the module that defines it
 _EXPORTS = {
-    "ActuatorBound": "bounds", "DriveSpeedBound": "bounds", "SteerRateBound": "bounds", "UnitRates": "bounds",
-    "InvalidParameter": "errors", "Faults": "faults",
-    "Gains": "follower", "Mode": "follower", "PathFollower": "follower", "TrackingErrors": "follower",
-    "WheelCommands": "follower",
+    "Gains": "commands", "Mode": "commands", "TrackingErrors": "commands", "WheelCommands": "commands",
+    "ActuatorBound": "constraints", "BaseAccel": "constraints", "BaseSpeed": "constraints",
+    "ConstraintSet": "constraints", "DriveAccel": "constraints", "DriveSpeed": "constraints",
+    "DriveSpeedBound": "constraints", "SteerAccel": "constraints", "SteerRate": "constraints",
+    "SteerRateBound": "constraints", "UnitRates": "constraints", "YawRate": "constraints",
+    "InvalidParameter": "errors", "Faults": "faults", "PathFollower": "follower",
     "Pose2d": "geometry", "Twist2d": "geometry", "WheelState": "geometry",
-    "ConstantHeading": "heading", "LinearHeading": "heading", "SmoothstepHeading": "heading",
-    "TangentHeading": "heading",
+    "ConstantHeading": "heading", "KeyframesHeading": "heading", "LinearHeading": "heading",
+    "SmoothstepHeading": "heading", "TangentHeading": "heading",
     "ForwardKinematics": "kinematics", "inverse_kinematics": "kinematics",
-    "Arc": "paths", "Bezier": "paths", "Line": "paths", "Path": "paths",
+    "Arc": "paths", "Bezier": "paths", "Line": "paths", "Path": "paths", "Spline": "paths",
     "KinematicPlant": "plant", "PlantState": "plant", "Robot": "robot",
     "SimulationResult": "sim", "simulate": "sim",
+    "ModuleState": "trajectory", "module_states": "trajectory",
 }
 
 __all__ = sorted(_EXPORTS, key=str.lower)

@@ -18,6 +18,10 @@ set-points differs.
 - :class:`SlewLimitedFollower`: greedy steering slew limit (PathPlanner's setpoint
   generator): as the desaturate baseline, but each wheel's angle set-point moves by at most
   max_steer_rate * dt per period, and the commanded speeds are kept.
+- :class:`TrapezoidFollower`: what trajectory generators do today (WPILib's
+  TrajectoryGenerator with a TrajectoryConfig of a maximum velocity and acceleration): the
+  chassis speed along the path is a rest-to-rest trapezoid in s at the robot's drive-speed
+  and drive-acceleration limits, converted to module states and desaturated as above.
 """
 
 from __future__ import annotations
@@ -25,8 +29,10 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from .bounds import BaseSpeedBound, DriveSpeedBound
-from .follower import ControlTerms, Gains, PathFollower
+from .commands import Gains
+from .constraints import BaseSpeed, ConstraintSet, DriveSpeed
+from .feedback import ControlTerms
+from .follower import PathFollower
 from .geometry import Pose2d, Twist2d, WheelState
 from .heading import HeadingProfile
 from .kinematics import inverse_kinematics, nearest_wheel_direction
@@ -118,14 +124,28 @@ def swerve_backend(wheels, prefer_wpimath: bool = True):
 def constant_speed(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
                    ds: float = 1e-3) -> PathFollower:
     """The steerpath follower at the largest constant base speed that keeps every bound on
-    the zero-error path (the minimum of the lower-bound profile v*(s)).
+    the zero-error path (the minimum of the lower-bound profile v*(s)); everything else (the
+    steering set-points' caps, the manoeuvres) reads the robot's constraint set.
 
     ``robot``, ``path``, ``heading``, ``gains``: as :class:`~steerpath.follower.PathFollower`.
     ``ds``: the arc-length step [m] of the lower-bound profile the speed is taken from.
     """
     v = lower_bound(robot, path, heading, ds).min_speed
-    return PathFollower(robot, path, heading, gains, bounds=[BaseSpeedBound(v)], look_ahead=False,
-                        catch_up=False)
+    return ConstantSpeedFollower(robot, path, heading, gains, speed=v)
+
+
+class ConstantSpeedFollower(PathFollower):
+    """The steerpath follower commanding one base ``speed`` [m/s] throughout (the junction
+    landings apart), without look-ahead or catch-up; robot, path, heading, gains: as
+    :class:`~steerpath.follower.PathFollower`."""
+
+    def __init__(self, robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
+                 speed: float = 0.0):
+        super().__init__(robot, path, heading, gains, look_ahead=False, catch_up=False)
+        self.base_speed = float(speed)
+
+    def _admissible_speed(self, wheels, yaw: float) -> float:
+        return self.base_speed
 
 
 class DesaturateFollower(PathFollower):
@@ -134,16 +154,21 @@ class DesaturateFollower(PathFollower):
     robot, path, heading, gains: as :class:`~steerpath.follower.PathFollower` (the same
     feedback: errors, approach angle, heading law).
     nominal_speed: the chassis speed [m/s] asked for before desaturation (default the
-        robot's max_drive_speed).
+        robot's drive-speed limit).
+
+    The drive-speed limit it desaturates to, and the steering-rate limits of the slew-limited
+    variant, are those of the robot's constraint set (:attr:`Robot.constraints`).
     prefer_wpimath: use WPILib's ``SwerveDrive4Kinematics`` for a 4-wheel robot when
         robotpy-wpimath is installed (default); False always uses steerpath's kinematics.
     """
 
     def __init__(self, robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
                  nominal_speed: float | None = None, prefer_wpimath: bool = True):
-        self.nominal_speed = robot.max_drive_speed if nominal_speed is None else float(nominal_speed)
+        self.limits = ConstraintSet(robot.constraints, robot.n_wheels)
+        self.max_speed = self.limits.limit("drive")
+        self.nominal_speed = self.max_speed if nominal_speed is None else float(nominal_speed)
         super().__init__(robot, path, heading, gains,
-                         bounds=[BaseSpeedBound(self.nominal_speed), DriveSpeedBound(robot.max_drive_speed)],
+                         bounds=[BaseSpeed(self.nominal_speed), DriveSpeed(self.limits.limits("drive"))],
                          jump_factor=math.inf, look_ahead=False, catch_up=False, stop_at_junctions=False)
         self.backend = swerve_backend(robot.wheels, prefer_wpimath)
 
@@ -151,7 +176,7 @@ class DesaturateFollower(PathFollower):
         a = terms.velocity_direction - pose.theta
         u = self.nominal_speed
         twist = Twist2d(u * math.cos(a), u * math.sin(a), u * terms.yaw)
-        return self.backend.module_states(twist, self.robot.max_drive_speed, self._angles)
+        return self.backend.module_states(twist, self.max_speed, self.state.angles)
 
     def _setpoints(self, terms, pose, angles, signs, unit, v, dt):
         states = self._module_states(terms, pose)
@@ -169,14 +194,52 @@ class SlewLimitedFollower(DesaturateFollower):
 
     def _setpoints(self, terms, pose, angles, signs, unit, v, dt):
         states = self._module_states(terms, pose)
-        cap = self.robot.max_steer_rate
-        current = self._angles or [st.angle for st in states]
-        rates = tuple(max(-cap, min(cap, (st.angle - c) / dt)) for st, c in zip(states, current))
+        current = self.state.angles or [st.angle for st in states]
+        rates = tuple(max(-cap, min(cap, (st.angle - c) / dt))
+                      for st, c, cap in zip(states, current, self.limits.limits("steer")))
         return tuple(current), tuple(st.speed for st in states), rates
+
+
+class TrapezoidFollower(DesaturateFollower):
+    """A trapezoidal chassis-speed profile with WPILib-style desaturation (see the module
+    docstring): the chassis speed of the period starting t seconds into the run, with the
+    target at s, is min(v_max, a (t + dt), sqrt(2 a (L - s))) (accelerating in time as a
+    sampled trajectory does, braking to rest at the path end), with ``max_speed`` [m/s]
+    (default the robot's drive-speed limit) and ``max_accel`` [m/s^2] (default its
+    drive-acceleration limit, or unbounded); the wheels' speeds are then desaturated to the
+    drive limit, their steering left to the module servos.
+    robot, path, heading, gains, prefer_wpimath: as :class:`DesaturateFollower`."""
+
+    def __init__(self, robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
+                 max_speed: float | None = None, max_accel: float | None = None, prefer_wpimath: bool = True):
+        super().__init__(robot, path, heading, gains, max_speed, prefer_wpimath)
+        self.max_accel = (robot.max_drive_accel or math.inf) if max_accel is None else float(max_accel)
+        self.clock = 0.0  # [s] since the first update
+        self._speed = 0.0
+
+    def update(self, pose, dt: float):
+        """As :meth:`PathFollower.update` (measured ``pose``, period ``dt`` [s]), with the
+        trapezoid's speed for the period."""
+        if isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0:
+            remaining = max(self.path.length - self.state.s, 0.0)
+            self._speed = min(self.nominal_speed, self.max_accel * (self.clock + dt),
+                              math.sqrt(2.0 * self.max_accel * remaining))
+            self.clock += dt
+        return super().update(pose, dt)
+
+    def _admissible_speed(self, wheels, yaw: float) -> float:
+        return min(super()._admissible_speed(wheels, yaw), self._speed)
+
+    def _module_states(self, terms: ControlTerms, pose: Pose2d):
+        a = terms.velocity_direction - pose.theta
+        u = self._speed
+        twist = Twist2d(u * math.cos(a), u * math.sin(a), u * terms.yaw)
+        return self.backend.module_states(twist, self.max_speed, self.state.angles)
 
 
 BASELINES = {
     "constant_speed": constant_speed,
     "desaturate": DesaturateFollower,
     "slew_limit": SlewLimitedFollower,
+    "trapezoid": TrapezoidFollower,
 }

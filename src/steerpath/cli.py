@@ -1,6 +1,6 @@
-"""Command line: ``steerpath run SCENARIO.toml --out DIR [--no-figures]``, ``steerpath demo
---out DIR [--no-figures]``, ``steerpath bound SCENARIO.toml [--json] [--ds DS]`` and
-``steerpath --version`` (docs/cli.md).
+"""Command line: ``steerpath run SCENARIO.toml --out DIR [--no-figures] [--trajectory]``,
+``steerpath demo --out DIR [--no-figures] [--trajectory]``, ``steerpath bound SCENARIO.toml
+[--json] [--ds DS]`` and ``steerpath --version`` (docs/cli.md).
 
 Exit status: 0 the path end was reached; 3 ``t_max`` ran out first (outputs still
 written); 2 a usage error, an invalid scenario or an output folder that cannot take the
@@ -28,8 +28,11 @@ EXIT_OK, EXIT_INTERNAL, EXIT_INVALID, EXIT_TIMEOUT, EXIT_OUTPUT, EXIT_INTERRUPTE
 #: rows a run keeps in memory for its figures (the log file gets every row)
 MAX_ROWS_IN_MEMORY = 50_000
 
-#: most samples ``steerpath bound`` takes (path length / ds)
+#: most samples ``steerpath bound`` takes for T* (path length / ds)
 MAX_BOUND_SAMPLES = 10**8
+#: finest grid [m] and most samples of ``steerpath bound``'s T*_acc (see accel_bound_ds)
+MIN_ACCEL_DS = 1e-4
+MAX_ACCEL_SAMPLES = 10**6
 
 
 class _Progress:
@@ -79,6 +82,8 @@ def _parser() -> argparse.ArgumentParser:
     for cmd in (run, demo):
         cmd.add_argument("--out", required=True, help="output folder (created if needed)")
         cmd.add_argument("--no-figures", action="store_true", help="write no PNG figures")
+        cmd.add_argument("--trajectory", action="store_true",
+                         help="also write trajectory.csv: t, pose, chassis speeds, module states (docs/cli.md)")
     bound = sub.add_parser("bound", help="the zero-error minimum traversal time T* of a scenario")
     bound.add_argument("scenario", help="scenario file (TOML)")
     bound.add_argument("--json", action="store_true", help="print a JSON object")
@@ -151,6 +156,8 @@ def _command(args, signals: console.Signals) -> int:
     except ScenarioError as err:
         console.say(f"steerpath: error: {err}", err=True)
         return EXIT_INVALID
+    for warning in scenario.warnings:
+        console.say(f"steerpath: warning: {scenario.name}: {warning}", err=True)
     if args.command == "bound":
         return _bound(scenario, args.ds, args.json)
     return _run_command(scenario, args, signals)
@@ -158,9 +165,13 @@ def _command(args, signals: console.Signals) -> int:
 
 def _output_names() -> tuple[str, ...]:
     """Every file of an output folder, summary.json last (see OutputFolder.commit)."""
-    from .plots import FIGURE_NAMES
+    from .plots import ACCEL_FIGURE, FIGURE_NAMES
 
-    return ("log.csv", "scenario.toml", *FIGURE_NAMES, "summary.json")
+    return ("log.csv", "scenario.toml", TRAJECTORY, *FIGURE_NAMES, ACCEL_FIGURE, "summary.json")
+
+
+#: the file ``--trajectory`` writes
+TRAJECTORY = "trajectory.csv"
 
 
 def _run_command(scenario, args, signals: console.Signals) -> int:
@@ -173,7 +184,7 @@ def _run_command(scenario, args, signals: console.Signals) -> int:
             console.say(f"steerpath: error: --out {err}", err=True)
             return EXIT_INVALID
         try:
-            result, failure = _run(scenario, folder, not args.no_figures, signals)
+            result, failure, skipped = _run(scenario, folder, args, signals)
             folder.commit()
         except (OSError, OutputError) as err:
             folder.discard()
@@ -184,16 +195,17 @@ def _run_command(scenario, args, signals: console.Signals) -> int:
         except BaseException:
             folder.discard()
             raise
-        return _report(scenario, result, failure, args.out, signals)
+        return _report(scenario, result, failure, skipped, args.out, signals)
 
 
-def _run(scenario, folder, figures: bool, signals: console.Signals):
+def _run(scenario, folder, args, signals: console.Signals):
     """Run ``scenario``, streaming log.csv into ``folder`` (an OutputFolder), then write
-    scenario.toml, summary.json and, with ``figures``, the figures; ``signals`` are
-    deferred (recorded, not raised) meanwhile. A signal ends the run after the period
-    under way (the rows done so far are kept, the summary says incomplete; no row is ever
-    cut in half), and a signal while the figures are drawn skips the rest of them. Returns
-    the result and the first figure error's message (or None)."""
+    scenario.toml, summary.json, with ``args.trajectory`` trajectory.csv, and unless
+    ``args.no_figures`` the figures; ``signals`` are deferred (recorded, not raised)
+    meanwhile. A signal ends the run after the period under way (the rows done so far are
+    kept, the summary says incomplete; no row is ever cut in half), and a signal while
+    trajectory.csv or the figures are written skips the rest of them. Returns the result,
+    the first figure error's message (or None) and the names a signal left unwritten."""
     from .record import StreamingLog, write_json, write_text
     from .sim import Recorder, log_columns
 
@@ -211,31 +223,46 @@ def _run(scenario, folder, figures: bool, signals: console.Signals):
     write_text(scenario.to_toml(), folder.path("scenario.toml"))
     write_json(result.summary(), folder.path("summary.json"))
     seen = len(signals.received)
-    if not figures or len(result.data) < 2:
-        return result, None
-    return result, _figures(result, folder, lambda: len(signals.received) > seen)
+    stop = lambda: len(signals.received) > seen  # noqa: E731
+    skipped = []
+    if args.trajectory:
+        from .trajectory import write_trajectory
+
+        write_trajectory(result, folder.path(TRAJECTORY), folder.path("log.csv"))
+    if args.no_figures or len(result.data) < 2:
+        return result, None, skipped
+    failure, undrawn = _figures(result, folder, stop)
+    return result, failure, skipped + undrawn
 
 
-def _figures(result, folder, stop) -> str | None:
-    """Draw the figures of ``result`` into ``folder`` one by one until ``stop()``; returns
-    the message of the first that cannot be drawn (the others are drawn), or None."""
-    from .plots import FIGURE_NAMES, write_figures
+def _figures(result, folder, stop) -> tuple[str | None, list[str]]:
+    """Draw the figures of ``result`` (:func:`steerpath.plots.figure_names`) into ``folder``
+    one by one until ``stop()``; returns the message of the first that cannot be drawn (the
+    others are drawn) or None, and the figures ``stop()`` left undrawn."""
+    from .plots import figure_names, write_figures
 
     failures = []
-    for name in FIGURE_NAMES:
+    names = figure_names(result)
+    for k, name in enumerate(names):
         if stop():
-            break
+            return _failure(failures), names[k:]
         try:
             write_figures(result, folder.staging, [name])
         except Exception as exc:
             failures.append(f"{name}: cannot draw it ({_where(exc)})")
+    return _failure(failures), []
+
+
+def _failure(failures: list[str]) -> str | None:
+    """One message for the figure errors ``failures`` (None when there are none)."""
     if not failures:
         return None
     more = f" (and {len(failures) - 1} other figures)" if len(failures) > 1 else ""
     return failures[0] + more
 
 
-def _report(scenario, result, failure: str | None, out: str, signals: console.Signals) -> int:
+def _report(scenario, result, failure: str | None, skipped: list[str], out: str,
+            signals: console.Signals) -> int:
     """The one-line result of a run on stdout (or stderr), and its exit status."""
     s = result.summary()
     if not result.complete:
@@ -247,14 +274,22 @@ def _report(scenario, result, failure: str | None, out: str, signals: console.Si
                 f"{1000 * s['final_position_error']:.3f} mm; max drive ratio {s['max_drive_ratio']:.4f}, "
                 f"max steer ratio {s['max_steer_ratio']:.4f}; outputs in {out}")
     if signals:
-        console.say(f"{scenario.name}: interrupted while drawing the figures; log.csv, summary.json and "
-                    f"scenario.toml are in {out}, the figures not drawn yet are missing", err=True)
+        missing = f"{', '.join(skipped)} not written" if skipped else "nothing missing"
+        console.say(f"{scenario.name}: interrupted while writing the outputs; log.csv, summary.json and "
+                    f"scenario.toml are in {out} ({missing})", err=True)
         return EXIT_INTERRUPTED
     if failure is not None:
         console.say(f"steerpath: error: {out}: {failure}; log.csv, summary.json, scenario.toml and the "
-                    "other figures are written", err=True)
+                    "other outputs are written", err=True)
         return EXIT_OUTPUT
     return EXIT_OK if result.reached_end else EXIT_TIMEOUT
+
+
+def accel_bound_ds(length: float, ds: float) -> float:
+    """The grid spacing [m] of ``steerpath bound``'s T*_acc on a path of ``length`` [m] for
+    ``--ds`` = ``ds``: ``ds``, but no finer than MIN_ACCEL_DS and than length /
+    MAX_ACCEL_SAMPLES (the planner holds its whole grid in memory)."""
+    return max(ds, MIN_ACCEL_DS, length / MAX_ACCEL_SAMPLES)
 
 
 def _bound(scenario, ds: float, as_json: bool) -> int:
@@ -269,11 +304,20 @@ def _bound(scenario, ds: float, as_json: bool) -> int:
     from .lower_bound import lower_bound
 
     lb = lower_bound(scenario.robot, scenario.path, scenario.heading, ds)
+    extra = {}
+    if scenario.robot.has_acceleration_bounds:
+        from .lower_bound import lower_bound_accel
+
+        ds_accel = accel_bound_ds(scenario.path.length, ds)
+        extra = {"lower_bound_time_accel": lower_bound_accel(scenario.robot, scenario.path, scenario.heading,
+                                                             ds_accel).time, "ds_accel": ds_accel}
     if as_json:
-        console.say(json.dumps({"name": scenario.name, **lb.to_dict()}))
+        console.say(json.dumps({"name": scenario.name, **lb.to_dict(), **extra}))
     else:
+        accel = (f"; with acceleration bounds T*_acc = {extra['lower_bound_time_accel']:.6f} s "
+                 f"(ds = {extra['ds_accel']:g} m)" if extra else "")
         console.say(f"{scenario.name}: T* = {lb.time:.6f} s over {lb.length:.6f} m (min v* = "
-                    f"{lb.min_speed:.6g} m/s, junction stops {lb.junction_time:.3f} s, ds = {ds:g} m)")
+                    f"{lb.min_speed:.6g} m/s, junction stops {lb.junction_time:.3f} s, ds = {ds:g} m){accel}")
     return EXIT_OK
 
 
