@@ -147,14 +147,11 @@ def test_no_helper_process_and_nothing_survives_sigkill(tmp_path):
 
 
 def _when_loading(tmp_path) -> Path:
-    """A scenario that takes seconds to load: five 1.5 km Bezier segments (their arc-length
-    tables take about a second each)."""
+    """A scenario that takes seconds to load: 1,000 cubic Bezier segments (the most a path may
+    have, MAX_CURVE_POINTS / 4; about 7 ms each to tabulate)."""
     text = (ROOT / "examples" / "straight_crab.toml").read_text().split("[[path]]")[0]
-    x, segs = 0.0, []
-    for _ in range(5):
-        segs.append(f"[[path]]\ntype = \"bezier\"\npoints = [[{x}, 0.0], [{x + 333}, 400.0], [{x + 666}, -400.0], "
-                    f"[{x + 999}, 0.0]]\n")
-        x += 999
+    segs = [f"[[path]]\ntype = \"bezier\"\npoints = [[{x}.0, 0.0], [{x}.3, 0.2], [{x}.6, -0.2], [{x + 1}.0, 0.0]]\n"
+            for x in range(1000)]
     f = tmp_path / "slow_load.toml"
     f.write_text(text + "".join(segs) + "[heading]\ntype = \"constant\"\nvalue = 0.0\n")
     return f

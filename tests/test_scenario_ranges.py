@@ -6,6 +6,7 @@ are refused; the documented table is the code's."""
 from __future__ import annotations
 
 import copy
+import json
 import math
 import random
 import re
@@ -167,16 +168,13 @@ def test_counts_and_sizes():
     with pytest.raises(ScenarioError, match="robot.wheels: expected at most 64 wheels, found 65 wheels"):
         scenario_from_dict(data)
     data = base()
-    pts = [[k * 1000.0 / 7, (-1.0) ** k] for k in range(ranges.MAX_BEZIER_POINTS)]
-    pts[0], pts[-1] = [0.0, 0.0], [1000.0, 0.0]  # 1000 m apart: the largest extent
+    n = ranges.MAX_BEZIER_POINTS
+    pts = [[k * 1e4 / (n - 1), 100.0 * (-1.0) ** k] for k in range(n)]  # 10 km, alternating by 100 m
     data["path"] = [{"type": "bezier", "points": pts}]
     data["sim"]["dt"], data["sim"]["t_max"] = 1.0, 3.0
     _finite_run(data)
-    data["path"][0]["points"] = pts + [[999.0, 0.0]]
-    with pytest.raises(ScenarioError, match=r"path\[0\].points: expected at most 8 control points .*found 9 points"):
-        scenario_from_dict(data)
-    data["path"][0]["points"] = pts[:-1] + [[math.nextafter(1000.0, 2000.0), 0.0]]
-    with pytest.raises(ScenarioError, match=r"path\[0\].points\[7\]: expected a control point within 1000 m"):
+    data["path"][0]["points"] = pts + [[1e4 + 1.0, 0.0]]
+    with pytest.raises(ScenarioError, match=r"path\[0\].points: expected at most 400 control points .*found 401 points"):
         scenario_from_dict(data)
     data = base()
     data["path"] = [{"type": "arc", "radius": 1e6, "angle": 10.0}]  # 1e7 m: the longest path
@@ -287,8 +285,8 @@ def test_the_documented_table_is_the_codes():
     assert {row[0]: float(row[1]) for row in limits} == {
         "control periods of a run (t_max / dt)": ranges.MAX_STEPS, "wheels": ranges.MAX_WHEELS,
         "Bezier control points": ranges.MAX_BEZIER_POINTS, "path length [m]": ranges.MAX_PATH_LENGTH,
-        "distance of a Bezier control point from the first [m]": ranges.MAX_BEZIER_EXTENT,
-        "largest curvature × length of a Bezier": ranges.MAX_BEZIER_SHARPNESS,
+        "points of all the curves of a path (Bezier, spline, 4 per PathPlanner cubic)": ranges.MAX_CURVE_POINTS,
+        "arc-length table intervals of all the curves of a path": ranges.MAX_TABLE_INTERVALS,
         "name length [characters]": ranges.MAX_NAME_LENGTH, "scenario file size [bytes]": MAX_FILE_BYTES,
         "samples of steerpath bound (length / ds)": MAX_BOUND_SAMPLES}
 
@@ -317,39 +315,91 @@ def test_accepted_ends_write_back_exactly():
     assert scenario_from_dict(tomllib.loads(spec_to_toml(s.spec))).spec == s.spec
 
 
-def _quadratic_turn(delta: float) -> tuple[float, float]:
-    """Largest curvature x length of the quadratic Bezier (0, 0), (1, 0), (0, delta), in
-    closed form: B' = 2 (1 - 2t, t delta), B' x B'' = 4 delta (constant), so the curvature
-    peaks where |B'| is least, at t = 2 / (4 + delta^2); the length by quadrature."""
+def _quadratic(delta: float) -> tuple[float, float]:
+    """Largest curvature x length and length of the quadratic Bezier (0, 0), (1, 0), (0,
+    delta), in closed form: B' = 2 (1 - 2t, t delta), B' x B'' = 4 delta (constant), so the
+    curvature peaks where |B'| is least, at t = 2 / (4 + delta^2); the length by quadrature."""
     from scipy.integrate import quad
 
     t = 2.0 / (4.0 + delta**2)
     slowest = 2.0 * math.hypot(1 - 2 * t, t * delta)
     length = quad(lambda u: 2.0 * math.hypot(1 - 2 * u, u * delta), 0.0, 1.0, points=[t], epsabs=1e-13)[0]
-    return 4.0 * delta / slowest**3 * length, t
+    return 4.0 * delta / slowest**3 * length, length
 
 
-@pytest.mark.parametrize("delta", [0.5, 0.1, 0.0895, 1e-3, 1e-5])
-def test_bezier_turn_against_the_closed_form(delta):
-    turn = ranges.bezier_turn([[0.0, 0.0], [1.0, 0.0], [0.0, delta]])
-    sharpness, t = _quadratic_turn(delta)
-    assert turn.sharpness == pytest.approx(sharpness, rel=1e-6)
-    assert turn.t == pytest.approx(t, abs=1e-6)
+@pytest.mark.parametrize("delta", [0.0895, 1e-2, 1e-3])
+def test_sharp_turns_load_at_once(delta):
+    """Quadratics far sharper than the old limit (curvature x length 500; here 5e2 .. 5e5)
+    load within a second, their length the quadrature's; a cusp is refused naming where."""
+    import time
 
-
-def test_a_bezier_turning_too_sharply_is_refused():
-    """Just under and over the limit (delta = 0.0895 turns at 1/504 of its length): the
-    sharper one is refused at once, naming where it turns; a cusp keeps its own message."""
+    sharpness, length = _quadratic(delta)
+    assert sharpness > 500.0
     data = base()
-    data["path"] = [{"type": "bezier", "points": [[0.0, 0.0], [1.0, 0.0], [0.0, 0.0915]]}]
-    assert _quadratic_turn(0.0915)[0] < ranges.MAX_BEZIER_SHARPNESS
-    scenario_from_dict(data)
-    data["path"][0]["points"][2][1] = 0.0895
-    assert _quadratic_turn(0.0895)[0] > ranges.MAX_BEZIER_SHARPNESS
-    with pytest.raises(ScenarioError, match=r"path\[0\].points: expected a curve whose tightest radius of curvature "
-                                            r"is at least 1/500 of its length .* at t = 0.49"):
-        scenario_from_dict(data)
+    data["path"] = [{"type": "bezier", "points": [[0.0, 0.0], [1.0, 0.0], [0.0, delta]]}]
+    t0 = time.perf_counter()
+    s = scenario_from_dict(data)
+    assert time.perf_counter() - t0 < 5.0  # about 30 ms here: a generous ceiling for a loaded machine
+    assert s.path.length == pytest.approx(length, rel=1e-9)
     data["path"][0]["points"][2][1] = 0.0
     with pytest.raises(ScenarioError, match=r"expected a regular curve \(B'\(t\) != 0\), found derivative vanishing "
                                             r"at t = 0.5, point \[0.5, 0\]"):
+        scenario_from_dict(data)
+
+
+def _spline_points(n: int, x0: float = 0.0) -> list[list[float]]:
+    return [[x0 + k, 0.1 * math.sin(k / 7)] for k in range(n)]
+
+
+def _pathplanner_file(folder: Path, start: list[float], cubics: int) -> str:
+    """A 2025 .path file of ``cubics`` straight cubics from ``start``; returns its name."""
+    def waypoint(x, y):
+        return {"anchor": {"x": x, "y": y}, "prevControl": {"x": x - 0.3, "y": y}, "nextControl": {"x": x + 0.3, "y": y}}
+
+    (folder / "p.path").write_text(json.dumps({"version": "2025.0", "goalEndState": {"rotation": 0.0},
+                                               "waypoints": [waypoint(start[0] + k, start[1])
+                                                             for k in range(cubics + 1)]}))
+    return "p.path"
+
+
+def test_the_curves_of_a_path_share_one_point_budget(tmp_path):
+    """Points of Beziers, splines and PathPlanner cubics (4 each) count together: up to
+    MAX_CURVE_POINTS is accepted; one more, or a file with more waypoints than the cubics
+    left, is refused before it is built, naming the key and the count before it."""
+    n = ranges.MAX_CURVE_POINTS
+    data = base()
+    spline = _spline_points(n - 4)
+    x, y = spline[-1]
+    data["path"] = [{"type": "spline", "points": spline},
+                    {"type": "bezier", "points": [[x, y], [x + 1.0, y + 0.1], [x + 2.0, y + 0.1], [x + 3.0, y]]}]
+    data["heading"] = {"type": "tangent"}
+    scenario_from_dict(copy.deepcopy(data))
+    data["path"][1]["points"].append([x + 4.0, y])
+    with pytest.raises(ScenarioError, match=rf"path\[1\].points: expected at most {n} points over all the curves .* "
+                                            rf"{n - 4} before this one\).*found 5 points"):
+        scenario_from_dict(data)
+    data["path"][1] = {"type": "pathplanner", "file": _pathplanner_file(tmp_path, [x, y], 2)}  # 1 cubic left
+    with pytest.raises(ScenarioError, match=r"path\[1\].file: p.path: waypoints: expected at most 2 waypoints "
+                                            r"\(the path's curves have at most 1 cubics left\), found 3"):
+        scenario_from_dict(data, base_dir=tmp_path)
+    data["path"][0]["points"] = spline = spline[:-4]  # 8 points left: both cubics
+    _pathplanner_file(tmp_path, spline[-1], 2)
+    assert len(scenario_from_dict(data, base_dir=tmp_path).path.segments) == 3
+
+
+def test_the_curves_tables_share_one_interval_budget(monkeypatch):
+    """The arc-length tables of a path's curves, counted as the curves are built (each
+    Bezier's own table_nodes, built independently here): at the limit accepted, one
+    interval beyond refused at the curve that crosses it."""
+    from steerpath.paths import Bezier
+
+    curves = [[[2.0 * k, 0.0], [2.0 * k + 0.5, 1.0], [2.0 * k + 1.5, -1.0], [2.0 * k + 2.0, 0.0]] for k in range(3)]
+    total = sum(len(Bezier(c).table_nodes) - 1 for c in curves)
+    data = base()
+    data["path"] = [{"type": "bezier", "points": c} for c in curves]
+    monkeypatch.setattr(ranges, "MAX_TABLE_INTERVALS", total)
+    scenario_from_dict(copy.deepcopy(data))
+    monkeypatch.setattr(ranges, "MAX_TABLE_INTERVALS", total - 1)
+    with pytest.raises(ScenarioError, match=rf"path\[2\]: expected curves whose arc-length tables hold at most "
+                                            rf"{total - 1} intervals in all .* found {total} with this one"):
         scenario_from_dict(data)

@@ -108,10 +108,10 @@ class PathPlannerPath:
 
 
 def load_pathplanner(file, alliance: str = "blue", symmetry: str = "rotational",
-                     field_size: Sequence[float] = FIELD_SIZE) -> PathPlannerPath:
+                     field_size: Sequence[float] = FIELD_SIZE, max_segments: int | None = None) -> PathPlannerPath:
     """Read the ``.path`` ``file`` (a path-like) and convert it (see :func:`parse_pathplanner`
-    for ``alliance``, ``symmetry`` and ``field_size``). A file that cannot be read or is not
-    JSON raises :class:`PathPlannerError` with key ``""``."""
+    for ``alliance``, ``symmetry``, ``field_size`` and ``max_segments``). A file that cannot
+    be read or is not JSON raises :class:`PathPlannerError` with key ``""``."""
     try:
         text = FilePath(file).read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -122,16 +122,18 @@ def load_pathplanner(file, alliance: str = "blue", symmetry: str = "rotational",
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise PathPlannerError("", "JSON", f"{exc.msg} at line {exc.lineno}, column {exc.colno}") from None
-    return parse_pathplanner(data, alliance, symmetry, field_size)
+    return parse_pathplanner(data, alliance, symmetry, field_size, max_segments)
 
 
 def parse_pathplanner(data: Any, alliance: str = "blue", symmetry: str = "rotational",
-                      field_size: Sequence[float] = FIELD_SIZE) -> PathPlannerPath:
+                      field_size: Sequence[float] = FIELD_SIZE, max_segments: int | None = None) -> PathPlannerPath:
     """Convert the JSON object ``data`` of a ``.path`` file (module docstring).
 
     alliance: ``"blue"`` (as drawn) or ``"red"`` (flipped to the other side of the field).
     symmetry: ``"rotational"`` or ``"mirrored"``, the field's symmetry for ``"red"``.
     field_size: (length, width) [m] of the field, for ``"red"``.
+    max_segments: most cubics (waypoints less one) accepted, refused before any is built
+        (None: no limit).
     """
     flip = _flipper(alliance, symmetry, field_size)
     top = _object(data, "")
@@ -140,6 +142,9 @@ def parse_pathplanner(data: Any, alliance: str = "blue", symmetry: str = "rotati
     waypoints = _array(top, "waypoints", "")
     if len(waypoints) < 2:
         raise PathPlannerError("waypoints", "at least 2 waypoints", f"{len(waypoints)}")
+    if max_segments is not None and len(waypoints) - 1 > max_segments:
+        raise PathPlannerError("waypoints", f"at most {max_segments + 1} waypoints (the path's curves have at "
+                               f"most {max_segments} cubics left)", f"{len(waypoints)}")
     segments = _segments(waypoints, flip)
     starts = [0.0]
     for seg in segments:

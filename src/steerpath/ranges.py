@@ -2,8 +2,8 @@
 
 Outside them a scenario would not run: a value overflows (a wheel at 1e200 m, a heading
 span of 1e308 rad), underflows or stalls the loop (a control period of 5e-324 s, a
-``t_max`` of 1e308 s), or costs far more than it is worth (a Bezier of degree 30, whose
-arc-length table never converges in floating point). The scenario loader refuses such a
+``t_max`` of 1e308 s), or costs far more than it is worth (a Bezier of degree 1000, whose
+arc-length table takes minutes to converge in floating point; a path of 20,000 curves). The scenario loader refuses such a
 value before any object is built, naming the range:
 ``sim.dt: expected a finite number in [1e-06, 10] (s), found 5e-324``.
 
@@ -16,9 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple, Sequence
-
-import numpy as np
+from typing import Sequence
 
 from .errors import RULES, InvalidParameter, _to_float, describe, is_number
 
@@ -68,66 +66,6 @@ def check_items(value: object, key: str, ranges: Sequence[Range], expected: str)
             raise InvalidParameter(key, expected, describe(value))
 
 
-class BezierTurn(NamedTuple):
-    """How sharply a Bezier turns: ``slowest`` = min |B'(t)| over the largest distance of a
-    control point from the first (0 at a cusp); ``sharpness`` = its largest curvature
-    [1/m] times its ``length`` [m] (scale-free); ``t`` and ``radius`` [m]: where it turns
-    most sharply, and the radius of curvature there."""
-
-    slowest: float
-    sharpness: float
-    t: float
-    radius: float
-    length: float
-
-
-def _bernstein(ctrl: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """The Bezier with control points ``ctrl`` (shape (m + 1, 2)) at the parameters ``t``."""
-    m = len(ctrl) - 1
-    k = np.arange(m + 1)
-    coef = np.array([math.comb(m, j) for j in k], dtype=float)
-    basis = coef * t[:, None] ** k * (1.0 - t[:, None]) ** (m - k)
-    return basis @ ctrl
-
-
-def bezier_turn(points: Sequence[Sequence[float]], samples: int = 4097) -> BezierTurn:
-    """:class:`BezierTurn` of the Bezier through the control ``points`` [m], from its first
-    and second derivatives in Bernstein form on ``samples`` parameters, the slowest point
-    refined by golden-section search (a sharp turn is where the curve is slowest)."""
-    p = np.asarray(points, dtype=float)
-    n = len(p) - 1
-    d1 = n * np.diff(p, axis=0)
-    d2 = (n - 1) * np.diff(d1, axis=0) if n >= 2 else np.zeros((1, 2))
-
-    def speed(t: float) -> float:
-        return float(np.hypot(*_bernstein(d1, np.array([t]))[0]))
-
-    ts = np.linspace(0.0, 1.0, samples)
-    v1, v2 = _bernstein(d1, ts), _bernstein(d2, ts)
-    speeds = np.hypot(v1[:, 0], v1[:, 1])
-    length = float(np.sum(0.5 * (speeds[1:] + speeds[:-1]) * np.diff(ts)))
-    k = int(np.argmin(speeds))
-    a, b = ts[max(k - 1, 0)], ts[min(k + 1, samples - 1)]
-    g = (math.sqrt(5.0) - 1.0) / 2.0
-    for _ in range(60):
-        c, d = b - g * (b - a), a + g * (b - a)
-        if speed(c) < speed(d):
-            b = d
-        else:
-            a = c
-    tt = np.append(ts, 0.5 * (a + b))
-    v1, v2 = _bernstein(d1, tt), _bernstein(d2, tt)
-    sp = np.hypot(v1[:, 0], v1[:, 1])
-    chord = float(np.max(np.hypot(*(p - p[0]).T)))
-    slowest = float(np.min(sp)) / chord if chord > 0 else 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        kappa = np.abs(v1[:, 0] * v2[:, 1] - v1[:, 1] * v2[:, 0]) / sp**3
-    kappa = np.where(sp > 0, kappa, np.inf)
-    j = int(np.argmax(kappa))
-    return BezierTurn(slowest, float(kappa[j]) * length, float(tt[j]),
-                      1.0 / float(kappa[j]) if kappa[j] > 0 else math.inf, length)
-
-
 #: path coordinates (segment ends, control points, arc starts), the start position and
 #: pose-jump displacements [m]: at 1e6 m a float still resolves 1.2e-10 m
 COORDINATE = Range(-1e6, 1e6, "m")
@@ -159,15 +97,18 @@ ACTUATOR_LAG = Range(0.0, 1e3, "s", ">= 0")
 MAX_STEPS = 10**7
 #: most wheels of a robot
 MAX_WHEELS = 64
-#: most control points of a Bezier segment (degree 7): higher degrees lose the precision
-#: its arc-length table needs
-MAX_BEZIER_POINTS = 8
-#: largest distance [m] of a Bezier's control point from its first one
-MAX_BEZIER_EXTENT = 1e3
-#: largest curvature times length of a Bezier (its tightest radius of curvature is at least
-#: 1/500 of its length): the nodes its arc-length table needs grow like this product
-#: (about 20 per unit), a table of about 10,000 nodes, some seconds to build
-MAX_BEZIER_SHARPNESS = 500.0
+#: most control points of a Bezier segment (degree 399): measured on random and alternating
+#: control points, a Bezier of up to 700 builds its arc-length table in at most 2 s, but
+#: from about 800 the rounding noise of |B'| can keep the table refining for 20 s to minutes
+#: (benchmarks/scenario_limits.py)
+MAX_BEZIER_POINTS = 400
+#: most points of all the curves of a path together (Bezier control points, spline points,
+#: 4 per cubic of a PathPlanner file): the curves take about 1 to 2 ms per point to build,
+#: so loading a path stays within seconds
+MAX_CURVE_POINTS = 4000
+#: most arc-length table intervals of all the curves of a path together (about 1 kB each
+#: in memory: at most about 300 MB)
+MAX_TABLE_INTERVALS = 2**18
 #: longest path [m]
 MAX_PATH_LENGTH = 1e7
 #: TOML integers (faults.seed) are 64-bit
@@ -176,8 +117,7 @@ SEED_RANGE = (-2**63, 2**63 - 1)
 MAX_NAME_LENGTH = 256
 
 
-__all__ = ["ACTUATOR_LAG", "ANGLE", "ARC_ANGLE", "ARC_RADIUS", "BOUNDARY_LAYER", "BezierTurn", "COORDINATE",
-           "DRIVE_SPEED", "EVENT_TIME", "GAIN", "HEADING_NOISE", "MAX_BEZIER_EXTENT", "MAX_BEZIER_POINTS",
-           "MAX_BEZIER_SHARPNESS", "MAX_NAME_LENGTH",
-           "MAX_PATH_LENGTH", "MAX_STEPS", "MAX_WHEELS", "PERIOD", "POSITION_NOISE", "Range", "SEED_RANGE",
-           "STEER_RATE", "T_MAX", "WHEEL_COORDINATE", "WHEEL_RADIUS", "bezier_turn", "check_items"]
+__all__ = ["ACTUATOR_LAG", "ANGLE", "ARC_ANGLE", "ARC_RADIUS", "BOUNDARY_LAYER", "COORDINATE", "DRIVE_SPEED",
+           "EVENT_TIME", "GAIN", "HEADING_NOISE", "MAX_BEZIER_POINTS", "MAX_CURVE_POINTS", "MAX_NAME_LENGTH",
+           "MAX_PATH_LENGTH", "MAX_STEPS", "MAX_TABLE_INTERVALS", "MAX_WHEELS", "PERIOD", "POSITION_NOISE", "Range",
+           "SEED_RANGE", "STEER_RATE", "T_MAX", "WHEEL_COORDINATE", "WHEEL_RADIUS", "check_items"]

@@ -66,6 +66,7 @@ from .commands import Gains
 from .geometry import Pose2d, wrap_angle
 from .heading import (ConstantHeading, HeadingProfile, KeyframesHeading, LinearHeading, SmoothstepHeading,
                       TangentHeading)
+from .arclength import TabulatedCurve
 from .paths import Arc, Bezier, Line, Path, Segment, Spline
 from .pathplanner import FIELD_SIZE, PathPlannerError, PathPlannerPath, load_pathplanner
 from .robot import Robot
@@ -403,6 +404,7 @@ def _path(ctx: _Context, value: object) -> tuple[Path, list[dict], list[_Import]
     specs: list[dict] = []
     owner: list[int] = []  # the [[path]] table of each segment
     imports: list[_Import] = []
+    budget = _CurveBudget(ctx.source)
     for i, item in enumerate(value):
         key = f"path[{i}]"
         if not isinstance(item, dict):
@@ -412,12 +414,15 @@ def _path(ctx: _Context, value: object) -> tuple[Path, list[dict], list[_Import]
             raise ctx.error(f"{key}.type", 'one of "line", "arc", "bezier", "spline", "pathplanner"', kind)
         ctx.table(item, key, _SEGMENT_KEYS[kind], f"[[path]] of type {kind}")
         if kind == "pathplanner":
-            imported = _pathplanner(ctx, item, key)
+            imported = _pathplanner(ctx, item, key, budget)
             imports.append(_Import(i, imported, len(segments)))
             new = [(seg, {"type": "bezier", "points": [list(p) for p in seg.points]}) for seg in imported.segments]
         else:
+            if kind in ("bezier", "spline") and isinstance(item.get("points"), list):
+                budget.spend_points(len(item["points"]), f"{key}.points")  # before the curve is built
             new = [_segment(ctx, kind, item, key, segments[-1] if segments else None)]
         for seg, spec in new:
+            budget.spend_table(seg, key)
             segments.append(seg)
             specs.append(spec)
             owner.append(i)
@@ -444,9 +449,41 @@ def _path(ctx: _Context, value: object) -> tuple[Path, list[dict], list[_Import]
     return path, specs, imports
 
 
-def _pathplanner(ctx: _Context, item: dict, key: str) -> PathPlannerPath:
-    """A [[path]] table of type pathplanner -> the file's contents; its warnings go to the
-    context, each prefixed with the key and the file name."""
+class _CurveBudget:
+    """What the curves of one path (of the scenario ``source``) have used so far of
+    ranges.MAX_CURVE_POINTS and ranges.MAX_TABLE_INTERVALS; a curve beyond either is refused."""
+
+    def __init__(self, source: str):
+        self.source = source
+        self.points = 0
+        self.intervals = 0
+
+    @property
+    def points_left(self) -> int:
+        return ranges.MAX_CURVE_POINTS - self.points
+
+    def spend_points(self, count: int, key: str) -> None:
+        """Count the ``count`` points of the curve at ``key``, refused beyond the limit."""
+        if count > self.points_left:
+            raise ScenarioError(self.source, key, f"at most {ranges.MAX_CURVE_POINTS} points over all the curves "
+                                f"of the path (Bezier, spline, 4 per PathPlanner cubic; {self.points} before this "
+                                "one): split the scenario", f"{count} points")
+        self.points += count
+
+    def spend_table(self, segment: Segment, key: str) -> None:
+        """Count the arc-length table intervals of ``segment`` (built for ``key``)."""
+        if isinstance(segment, TabulatedCurve):
+            self.intervals += len(segment.table_nodes) - 1
+        if self.intervals > ranges.MAX_TABLE_INTERVALS:
+            raise ScenarioError(self.source, key, f"curves whose arc-length tables hold at most "
+                                f"{ranges.MAX_TABLE_INTERVALS} intervals in all (simpler or fewer curves: "
+                                "split the scenario)", f"{self.intervals} with this one")
+
+
+def _pathplanner(ctx: _Context, item: dict, key: str, budget: _CurveBudget) -> PathPlannerPath:
+    """A [[path]] table of type pathplanner -> the file's contents (at most as many cubics as
+    the path's ``budget`` has points left for); its warnings go to the context, each
+    prefixed with the key and the file name."""
     name = ctx.require(item, "file", f"{key}.file", "a PathPlanner .path file name (a string)")
     if not isinstance(name, str):
         raise ctx.error(f"{key}.file", "a PathPlanner .path file name (a string)", name)
@@ -454,11 +491,12 @@ def _pathplanner(ctx: _Context, item: dict, key: str) -> PathPlannerPath:
     options = {"alliance": item.get("alliance", "blue"), "symmetry": item.get("symmetry", "rotational"),
                "field_size": item.get("field_size", list(FIELD_SIZE))}
     try:
-        imported = load_pathplanner(file, **options)
+        imported = load_pathplanner(file, **options, max_segments=budget.points_left // 4)
     except PathPlannerError as err:
         raise ScenarioError(ctx.source, f"{key}.file", message=f"{name}: {err}") from None
     except InvalidParameter as err:
         raise ctx.wrap(err, key) from None
+    budget.spend_points(4 * len(imported.segments), f"{key}.file")
     ctx.warnings += [f"{key}.file {name}: {w}" for w in imported.warnings]
     return imported
 
@@ -479,7 +517,8 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
     their errors are re-raised under ``key`` with their parameter names as file keys."""
     rename = {"start": "from", "end": "to"}
     if kind == "bezier":
-        points = _bezier_points(ctx, ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs"), key)
+        points = _curve_points(ctx, ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs"), key,
+                               ranges.MAX_BEZIER_POINTS)
         seg = ctx.build(key, lambda: Bezier(points), rename)
         return seg, {"type": "bezier", "points": [list(p) for p in seg.points]}
     if kind == "spline":
@@ -536,36 +575,24 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
     return seg, spec
 
 
-def _bezier_points(ctx: _Context, value: object, key: str) -> list[tuple[float, float]]:
-    """A Bezier's control points, refused beyond the ranges: at most
-    ranges.MAX_BEZIER_POINTS, coordinates in ranges.COORDINATE, each within
-    ranges.MAX_BEZIER_EXTENT of the first, no turn sharper than
-    ranges.MAX_BEZIER_SHARPNESS allows (its arc-length table would take minutes)."""
+def _curve_points(ctx: _Context, value: object, key: str, most: int | None = None) -> list[tuple[float, float]]:
+    """The points of a Bezier or spline at ``key``, refused beyond the ranges: at most
+    ``most`` of them (None: no limit of its own), coordinates in ranges.COORDINATE. Near-cusps
+    and curves too sharp for their arc-length table are refused by the constructors, within
+    milliseconds."""
     points = ctx.build(key, lambda: check_points(value, "points"))
-    if len(points) > ranges.MAX_BEZIER_POINTS:
-        raise ScenarioError(ctx.source, f"{key}.points", f"at most {ranges.MAX_BEZIER_POINTS} control points "
-                            f"(degree {ranges.MAX_BEZIER_POINTS - 1}; split the curve)", f"{len(points)} points")
+    if most is not None and len(points) > most:
+        raise ScenarioError(ctx.source, f"{key}.points", f"at most {most} control points "
+                            f"(degree {most - 1}; split the curve)", f"{len(points)} points")
     for i, p in enumerate(points):
         ctx.limit_point(list(p), f"{key}.points[{i}]")
-        if math.hypot(p[0] - points[0][0], p[1] - points[0][1]) > ranges.MAX_BEZIER_EXTENT:
-            raise ctx.error(f"{key}.points[{i}]", f"a control point within {ranges.MAX_BEZIER_EXTENT:g} m "
-                            "of the first (split the curve)", list(p))
-    if len(points) < 2:
-        return points  # refused by the constructor
-    turn = ranges.bezier_turn(points)
-    if turn.slowest < 1e-6:  # a cusp, or as good as one: refused by the constructor, naming
-        ctx.build(key, lambda: Bezier(points, tolerance=1.0))  # where (no fine table is built)
-    if turn.sharpness > ranges.MAX_BEZIER_SHARPNESS:
-        raise ScenarioError(ctx.source, f"{key}.points", "a curve whose tightest radius of curvature is at least "
-                            f"1/{ranges.MAX_BEZIER_SHARPNESS:g} of its length (split it there, or use an arc)",
-                            f"a radius of {turn.radius:.3g} m at t = {turn.t:.6g} on a curve of {turn.length:.6g} m")
     return points
 
 
 def _spline(ctx: _Context, item: dict, key: str, prev: Segment | None) -> tuple[Segment, dict]:
     """A [[path]] table of type spline: a later one starts along the previous end direction
     unless it gives ``start_direction``."""
-    points = ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs")
+    points = _curve_points(ctx, ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs"), key)
     start, start_key = _angle(ctx, item, "start_direction", key, None)
     end, end_key = _angle(ctx, item, "end_direction", key, None)
     if start is None and prev is not None:
