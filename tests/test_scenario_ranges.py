@@ -78,7 +78,28 @@ CASES = {
     "faults.actuator_lag": (setter("faults", "actuator_lag"), ranges.ACTUATOR_LAG),
     "faults.dt_min": (lambda d, v: d.update(faults={"dt_min": v, "dt_max": 10.0}, sim={"dt": 0.01, "t_max": 3 * v}),
                       ranges.PERIOD),
+    "robot.max_drive_accel": (setter("robot", "max_drive_accel"), ranges.DRIVE_ACCEL),
+    "robot.max_steer_accel": (setter("robot", "max_steer_accel"), ranges.STEER_ACCEL),
+    "path[0].angle_deg": (lambda d, v: d.update(path=[{"type": "arc", "radius": 1e-3, "angle_deg": v}]),
+                          ranges.ARC_ANGLE_DEG),
+    "path[0].direction_deg": (lambda d, v: d.update(path=[{"type": "arc", "radius": 1.0, "angle": 1.0,
+                                                            "direction_deg": v}]), ranges.ANGLE_DEG),
+    "path[0].start_direction": (lambda d, v: d.update(path=[{"type": "spline", "points": SPLINE, "start_direction": v}]),
+                                ranges.ANGLE),
+    "path[0].end_direction_deg": (lambda d, v: d.update(path=[{"type": "spline", "points": SPLINE,
+                                                                "end_direction_deg": v}]), ranges.ANGLE_DEG),
+    "heading.to_deg": (lambda d, v: d.update(heading={"type": "smoothstep", "from": 0.0, "to_deg": v}), ranges.ANGLE_DEG),
+    "heading.value_deg": (lambda d, v: d.update(heading={"type": "constant", "value_deg": v}), ranges.ANGLE_DEG),
+    "heading.keyframes[1].angle": (lambda d, v: d.update(heading=_keyframes("angle", v)), ranges.ANGLE),
+    "heading.keyframes[1].angle_deg": (lambda d, v: d.update(heading=_keyframes("angle_deg", v)), ranges.ANGLE_DEG),
 }
+SPLINE = [[0.0, 0.0], [0.5, 0.2], [1.0, 0.0]]
+
+
+def _keyframes(key: str, value: float) -> dict:
+    return {"type": "keyframes", "keyframes": [{"s": 0.0, "angle": 0.0}, {"fraction": 1.0, key: value}]}
+
+
 POINTS = {  # key path -> (setter of one coordinate, range); the other coordinate is 0
     "robot.wheels[0]": (lambda d, v, i: d["robot"]["wheels"].__setitem__(0, [v, 0.5] if i == 0 else [0.5, v]),
                         ranges.WHEEL_COORDINATE),
@@ -88,6 +109,8 @@ POINTS = {  # key path -> (setter of one coordinate, range); the other coordinat
                                                      "to": [v - math.copysign(1.0, v), 1.0] if i == 0
                                                      else [1.0, v - math.copysign(1.0, v)]}]), ranges.COORDINATE),
     "start.pose": (lambda d, v, i: d.update(start={"pose": [v, 0.0, 0.0] if i == 0 else [0.0, 0.0, v]}), None),
+    "path[0].points[1]": (lambda d, v, i: d.update(path=[{"type": "spline", "points": [
+        [0.0, 0.0], [v, 1.0] if i == 0 else [1.0, v]]}]), ranges.COORDINATE),
 }
 
 
@@ -275,8 +298,12 @@ def test_the_documented_table_is_the_codes():
               "robot.wheel_radius": ranges.WHEEL_RADIUS, "robot.max_drive_speed": ranges.DRIVE_SPEED,
               "robot.max_steer_rate": ranges.STEER_RATE, "robot.wheels (each coordinate)": ranges.WHEEL_COORDINATE,
               "path coordinates, start.pose x and y, faults.pose_jumps dx and dy": ranges.COORDINATE,
-              "heading values, arc direction, start.pose theta, faults.pose_jumps dtheta": ranges.ANGLE,
-              "arc radius": ranges.ARC_RADIUS, "arc angle": ranges.ARC_ANGLE,
+              "heading values, keyframe angles, arc direction, spline start_direction and end_direction, "
+              "start.pose theta, faults.pose_jumps dtheta": ranges.ANGLE,
+              "the same angles in degrees (_deg keys)": ranges.ANGLE_DEG,
+              "arc radius": ranges.ARC_RADIUS, "arc angle": ranges.ARC_ANGLE, "arc angle_deg": ranges.ARC_ANGLE_DEG,
+              "pathplanner field_size (length and width)": ranges.FIELD_SIZE,
+              "robot.max_drive_accel": ranges.DRIVE_ACCEL, "robot.max_steer_accel": ranges.STEER_ACCEL,
               "controller.k1, controller.k3": ranges.GAIN, "controller.epsilon": ranges.BOUNDARY_LAYER,
               "faults.position_noise": ranges.POSITION_NOISE, "faults.heading_noise": ranges.HEADING_NOISE,
               "faults.actuator_lag": ranges.ACTUATOR_LAG, "faults.pose_jumps t, faults.invalid_poses": ranges.EVENT_TIME}
@@ -287,6 +314,8 @@ def test_the_documented_table_is_the_codes():
         "Bezier control points": ranges.MAX_BEZIER_POINTS, "path length [m]": ranges.MAX_PATH_LENGTH,
         "points of all the curves of a path (Bezier, spline, 4 per PathPlanner cubic)": ranges.MAX_CURVE_POINTS,
         "arc-length table intervals of all the curves of a path": ranges.MAX_TABLE_INTERVALS,
+        "segments of a path ([[path]] tables and PathPlanner cubics)": ranges.MAX_SEGMENTS,
+        "keyframes of a heading (a PathPlanner file: its rotation targets and 2)": ranges.MAX_KEYFRAMES,
         "name length [characters]": ranges.MAX_NAME_LENGTH, "scenario file size [bytes]": MAX_FILE_BYTES,
         "samples of steerpath bound (length / ds)": MAX_BOUND_SAMPLES}
 
@@ -351,15 +380,14 @@ def _spline_points(n: int, x0: float = 0.0) -> list[list[float]]:
     return [[x0 + k, 0.1 * math.sin(k / 7)] for k in range(n)]
 
 
-def _pathplanner_file(folder: Path, start: list[float], cubics: int) -> str:
-    """A 2025 .path file of ``cubics`` straight cubics from ``start``; returns its name."""
+def _pathplanner_file(folder: Path, start: list[float], cubics: int, name: str = "p.path") -> str:
+    """A 2025 .path file ``name`` of ``cubics`` straight cubics from ``start``; returns its name."""
     def waypoint(x, y):
         return {"anchor": {"x": x, "y": y}, "prevControl": {"x": x - 0.3, "y": y}, "nextControl": {"x": x + 0.3, "y": y}}
 
-    (folder / "p.path").write_text(json.dumps({"version": "2025.0", "goalEndState": {"rotation": 0.0},
-                                               "waypoints": [waypoint(start[0] + k, start[1])
-                                                             for k in range(cubics + 1)]}))
-    return "p.path"
+    (folder / name).write_text(json.dumps({"version": "2025.0", "goalEndState": {"rotation": 0.0},
+                                           "waypoints": [waypoint(start[0] + k, start[1]) for k in range(cubics + 1)]}))
+    return name
 
 
 def test_the_curves_of_a_path_share_one_point_budget(tmp_path):
@@ -380,7 +408,7 @@ def test_the_curves_of_a_path_share_one_point_budget(tmp_path):
         scenario_from_dict(data)
     data["path"][1] = {"type": "pathplanner", "file": _pathplanner_file(tmp_path, [x, y], 2)}  # 1 cubic left
     with pytest.raises(ScenarioError, match=r"path\[1\].file: p.path: waypoints: expected at most 2 waypoints "
-                                            r"\(the path's curves have at most 1 cubics left\), found 3"):
+                                            r"\(the path has room for 1 more cubics\), found 3"):
         scenario_from_dict(data, base_dir=tmp_path)
     data["path"][0]["points"] = spline = spline[:-4]  # 8 points left: both cubics
     _pathplanner_file(tmp_path, spline[-1], 2)
@@ -403,3 +431,74 @@ def test_the_curves_tables_share_one_interval_budget(monkeypatch):
     with pytest.raises(ScenarioError, match=rf"path\[2\]: expected curves whose arc-length tables hold at most "
                                             rf"{total - 1} intervals in all .* found {total} with this one"):
         scenario_from_dict(data)
+
+
+def test_segment_and_keyframe_counts(tmp_path):
+    """MAX_SEGMENTS segments load (a PathPlanner file's cubics counted too, before they are
+    built), one more is refused naming it; so are keyframes beyond MAX_KEYFRAMES."""
+    n = ranges.MAX_SEGMENTS
+    data = base()
+    data["path"] = [{"type": "line", "to": [0.01 * (k + 1), 0.0]} for k in range(n)]
+    assert len(scenario_from_dict(copy.deepcopy(data)).path.segments) == n
+    data["path"].append({"type": "line", "to": [1.0, 1.0]})
+    with pytest.raises(ScenarioError, match=rf"path\[{n}\]: expected a path of at most {n} segments .*found "
+                                            rf"segment {n + 1}"):
+        scenario_from_dict(data)
+    data["path"] = data["path"][:n - 1]  # n - 1 lines and the file's one cubic
+    end = data["path"][-1]["to"]
+    data["path"].append({"type": "pathplanner", "file": _pathplanner_file(tmp_path, end, 1)})
+    assert len(scenario_from_dict(copy.deepcopy(data), base_dir=tmp_path).path.segments) == n
+    _pathplanner_file(tmp_path, end, 2)
+    with pytest.raises(ScenarioError, match=r"p.path: waypoints: expected at most 2 waypoints \(the path has room "
+                                            r"for 1 more cubics\), found 3"):
+        scenario_from_dict(data, base_dir=tmp_path)
+    data = base()
+    k = ranges.MAX_KEYFRAMES
+    data["heading"] = {"type": "keyframes", "keyframes": [{"fraction": j / (k - 1), "angle": 0.1 * (j % 3)}
+                                                          for j in range(k)]}
+    assert len(scenario_from_dict(copy.deepcopy(data)).heading.keyframes) == k
+    data["heading"]["keyframes"].insert(0, {"s": 0.0, "angle": 0.0})
+    data["heading"]["keyframes"][1] = {"s": 1e-6, "angle": 0.0}
+    with pytest.raises(ScenarioError, match=rf"heading.keyframes: expected at most {k} keyframes, found {k + 1}"):
+        scenario_from_dict(data)
+
+
+def test_pathplanner_files_within_the_ranges(tmp_path):
+    """field_size in FIELD_SIZE (its ends run); the red alliance's control points, flipped
+    by hand here, must lie in COORDINATE; rotation targets up to MAX_KEYFRAMES - 2."""
+    data = base()
+    start = [1.0, 2.0]
+    data["path"] = [{"type": "pathplanner", "file": _pathplanner_file(tmp_path, start, 2), "alliance": "red"}]
+    data["heading"] = {"type": "pathplanner"}
+    for size in (ranges.FIELD_SIZE.lo, ranges.FIELD_SIZE.hi):
+        data["path"][0]["field_size"] = [size, size]
+        s = scenario_from_dict(copy.deepcopy(data), base_dir=tmp_path)
+        assert s.path.segments[0].points[0] == pytest.approx((size - start[0], size - start[1]))  # rotational flip
+        _finite_run_in(data, tmp_path)
+    data["path"][0]["field_size"] = [math.nextafter(ranges.FIELD_SIZE.hi, math.inf), 8.0]
+    with pytest.raises(ScenarioError, match=r"path\[0\].field_size: expected \[length, width\] in \[1e-06, 1e\+06\]"):
+        scenario_from_dict(data, base_dir=tmp_path)
+    far = _pathplanner_file(tmp_path, [-999999.5, 2.0], 2, "far.path")
+    data["path"][0].update(file=far, field_size=[2.0, 8.0])  # the first anchor at x = 2 + 999999.5 once flipped
+    with pytest.raises(ScenarioError, match=r"far.path: waypoints\[0..1\]: expected control points in \[-1e\+06, "
+                                            r"1e\+06\] \(m\) \(on the alliance's side of the field\), found "
+                                            r"\[1000001.5, 6.0\]"):
+        scenario_from_dict(data, base_dir=tmp_path)
+    doc = json.loads((tmp_path / "p.path").read_text())
+    k = ranges.MAX_KEYFRAMES - 2
+    for count in (k, k + 1):
+        doc["rotationTargets"] = [{"waypointRelativePos": 2.0 * (j + 1) / (count + 1), "rotationDegrees": j % 7}
+                                  for j in range(count)]
+        (tmp_path / "rot.path").write_text(json.dumps(doc))
+        data["path"][0].update(file="rot.path")
+        if count == k:
+            assert len(scenario_from_dict(copy.deepcopy(data), base_dir=tmp_path).heading.keyframes) == k + 2
+            continue
+        with pytest.raises(ScenarioError, match=rf"rot.path: rotationTargets: expected at most {k} rotation targets "
+                                                rf".*found {k + 1}"):
+            scenario_from_dict(data, base_dir=tmp_path)
+
+
+def _finite_run_in(data: dict, base_dir: Path) -> None:
+    r = scenario_from_dict(copy.deepcopy(data), "s.toml", base_dir=base_dir).run()
+    assert r.rows >= 2 and np.isfinite(r.data).all() and math.isfinite(r.summary()["lower_bound_time"])

@@ -143,8 +143,8 @@ def parse_pathplanner(data: Any, alliance: str = "blue", symmetry: str = "rotati
     if len(waypoints) < 2:
         raise PathPlannerError("waypoints", "at least 2 waypoints", f"{len(waypoints)}")
     if max_segments is not None and len(waypoints) - 1 > max_segments:
-        raise PathPlannerError("waypoints", f"at most {max_segments + 1} waypoints (the path's curves have at "
-                               f"most {max_segments} cubics left)", f"{len(waypoints)}")
+        raise PathPlannerError("waypoints", f"at most {max_segments + 1} waypoints (the path has room for "
+                               f"{max_segments} more cubics)", f"{len(waypoints)}")
     segments = _segments(waypoints, flip)
     starts = [0.0]
     for seg in segments:

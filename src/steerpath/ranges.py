@@ -77,9 +77,19 @@ WHEEL_COORDINATE = Range(-1e3, 1e3, "m")
 WHEEL_RADIUS = Range(1e-6, 1e3, "m", "> 0")
 DRIVE_SPEED = Range(1e-6, 1e3, "m/s", "> 0")
 STEER_RATE = Range(1e-6, 1e3, "rad/s", "> 0")
+DRIVE_ACCEL = Range(1e-6, 1e6, "m/s^2", "> 0")
+STEER_ACCEL = Range(1e-6, 1e6, "rad/s^2", "> 0")
 ARC_RADIUS = Range(1e-6, 1e6, "m", "> 0")
 #: an arc's signed turning angle [rad] (1,591 turns at most)
 ARC_ANGLE = Range(-1e4, 1e4, "rad", "!= 0")
+#: the same angles given in degrees (a key ending in ``_deg``): inside ANGLE and ARC_ANGLE
+#: once converted
+ANGLE_DEG = Range(-5e7, 5e7, "deg")
+ARC_ANGLE_DEG = Range(-5e5, 5e5, "deg", "!= 0")
+#: a PathPlanner path's field_size (length and width) [m]
+FIELD_SIZE = Range(1e-6, 1e6, "m", "> 0")
+#: degrees of a range in radians, for the keys given in degrees
+DEGREES = {ANGLE: ANGLE_DEG, ARC_ANGLE: ARC_ANGLE_DEG}
 #: the per-metre gains k1, k3 [1/m]
 GAIN = Range(1e-6, 1e6, "1/m", "> 0")
 #: the cross-track boundary layer epsilon [m]
@@ -109,6 +119,12 @@ MAX_CURVE_POINTS = 4000
 #: most arc-length table intervals of all the curves of a path together (about 1 kB each
 #: in memory: at most about 300 MB)
 MAX_TABLE_INTERVALS = 2**18
+#: most segments of a path ([[path]] tables, a PathPlanner file's cubics): with acceleration
+#: bounds the controller and T*_acc look at every junction once, about 1.2 ms each
+MAX_SEGMENTS = 5000
+#: most keyframes of a heading (a PathPlanner file's: its rotation targets and two more);
+#: with acceleration bounds each one is looked at like a junction
+MAX_KEYFRAMES = 1000
 #: longest path [m]
 MAX_PATH_LENGTH = 1e7
 #: TOML integers (faults.seed) are 64-bit
@@ -117,7 +133,8 @@ SEED_RANGE = (-2**63, 2**63 - 1)
 MAX_NAME_LENGTH = 256
 
 
-__all__ = ["ACTUATOR_LAG", "ANGLE", "ARC_ANGLE", "ARC_RADIUS", "BOUNDARY_LAYER", "COORDINATE", "DRIVE_SPEED",
-           "EVENT_TIME", "GAIN", "HEADING_NOISE", "MAX_BEZIER_POINTS", "MAX_CURVE_POINTS", "MAX_NAME_LENGTH",
-           "MAX_PATH_LENGTH", "MAX_STEPS", "MAX_TABLE_INTERVALS", "MAX_WHEELS", "PERIOD", "POSITION_NOISE", "Range",
-           "SEED_RANGE", "STEER_RATE", "T_MAX", "WHEEL_COORDINATE", "WHEEL_RADIUS", "check_items"]
+__all__ = ["ACTUATOR_LAG", "ANGLE", "ANGLE_DEG", "ARC_ANGLE", "ARC_ANGLE_DEG", "ARC_RADIUS", "BOUNDARY_LAYER",
+           "COORDINATE", "DEGREES", "DRIVE_ACCEL", "DRIVE_SPEED", "EVENT_TIME", "FIELD_SIZE", "GAIN", "HEADING_NOISE",
+           "MAX_BEZIER_POINTS", "MAX_CURVE_POINTS", "MAX_KEYFRAMES", "MAX_NAME_LENGTH", "MAX_PATH_LENGTH",
+           "MAX_SEGMENTS", "MAX_STEPS", "MAX_TABLE_INTERVALS", "MAX_WHEELS", "PERIOD", "POSITION_NOISE", "Range",
+           "SEED_RANGE", "STEER_ACCEL", "STEER_RATE", "T_MAX", "WHEEL_COORDINATE", "WHEEL_RADIUS", "check_items"]

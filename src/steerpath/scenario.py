@@ -83,8 +83,8 @@ _MISSING_TEXT = "no value (required key missing)"
 _TOP_KEYS = ("name", "robot", "path", "heading", "start", "controller", "sim", "faults")
 _ROBOT_KEYS = ("wheels", "wheel_radius", "max_drive_speed", "max_steer_rate", "wheel_reversal",
                "max_drive_accel", "max_steer_accel")
-#: optional robot keys, in the spec only when given
-_ROBOT_OPTIONAL = ("max_drive_accel", "max_steer_accel")
+#: optional robot keys (in the spec only when given) and their ranges
+_ROBOT_OPTIONAL = {"max_drive_accel": ranges.DRIVE_ACCEL, "max_steer_accel": ranges.STEER_ACCEL}
 _SEGMENT_KEYS = {
     "line": ("type", "from", "to"),
     "arc": ("type", "from", "direction", "direction_deg", "radius", "angle", "angle_deg"),
@@ -374,9 +374,10 @@ def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
     for key, rng in limits.items():
         args[key] = ctx.require(t, key, f"robot.{key}", "a finite number > 0")
         ctx.limit(args[key], f"robot.{key}", rng)
-    for key in _ROBOT_OPTIONAL:
+    for key, rng in _ROBOT_OPTIONAL.items():
         if key in t:
             args[key] = t[key]
+            ctx.limit(args[key], f"robot.{key}", rng)
     robot = ctx.build("robot", lambda: Robot(wheel_reversal=t.get("wheel_reversal", True), **args))
     spec = {"wheels": [list(w) for w in robot.wheels], "wheel_radius": robot.wheel_radius,
             "max_drive_speed": robot.max_drive_speed, "max_steer_rate": robot.max_steer_rate,
@@ -404,7 +405,7 @@ def _path(ctx: _Context, value: object) -> tuple[Path, list[dict], list[_Import]
     specs: list[dict] = []
     owner: list[int] = []  # the [[path]] table of each segment
     imports: list[_Import] = []
-    budget = _CurveBudget(ctx.source)
+    budget = _PathBudget(ctx.source)
     for i, item in enumerate(value):
         key = f"path[{i}]"
         if not isinstance(item, dict):
@@ -449,29 +450,36 @@ def _path(ctx: _Context, value: object) -> tuple[Path, list[dict], list[_Import]
     return path, specs, imports
 
 
-class _CurveBudget:
-    """What the curves of one path (of the scenario ``source``) have used so far of
-    ranges.MAX_CURVE_POINTS and ranges.MAX_TABLE_INTERVALS; a curve beyond either is refused."""
+class _PathBudget:
+    """What one path (of the scenario ``source``) has used so far of ranges.MAX_SEGMENTS,
+    and what its curves have used of ranges.MAX_CURVE_POINTS and ranges.MAX_TABLE_INTERVALS;
+    a segment beyond any of them is refused."""
 
     def __init__(self, source: str):
         self.source = source
+        self.segments = 0
         self.points = 0
         self.intervals = 0
 
     @property
-    def points_left(self) -> int:
-        return ranges.MAX_CURVE_POINTS - self.points
+    def cubics_left(self) -> int:
+        """How many more cubic Beziers the path can take."""
+        return min((ranges.MAX_CURVE_POINTS - self.points) // 4, ranges.MAX_SEGMENTS - self.segments)
 
     def spend_points(self, count: int, key: str) -> None:
         """Count the ``count`` points of the curve at ``key``, refused beyond the limit."""
-        if count > self.points_left:
+        if count > ranges.MAX_CURVE_POINTS - self.points:
             raise ScenarioError(self.source, key, f"at most {ranges.MAX_CURVE_POINTS} points over all the curves "
                                 f"of the path (Bezier, spline, 4 per PathPlanner cubic; {self.points} before this "
                                 "one): split the scenario", f"{count} points")
         self.points += count
 
     def spend_table(self, segment: Segment, key: str) -> None:
-        """Count the arc-length table intervals of ``segment`` (built for ``key``)."""
+        """Count ``segment`` (built for ``key``) and its arc-length table's intervals."""
+        self.segments += 1
+        if self.segments > ranges.MAX_SEGMENTS:
+            raise ScenarioError(self.source, key, f"a path of at most {ranges.MAX_SEGMENTS} segments ([[path]] "
+                                "tables and the cubics of PathPlanner files)", f"segment {self.segments}")
         if isinstance(segment, TabulatedCurve):
             self.intervals += len(segment.table_nodes) - 1
         if self.intervals > ranges.MAX_TABLE_INTERVALS:
@@ -480,18 +488,22 @@ class _CurveBudget:
                                 "split the scenario)", f"{self.intervals} with this one")
 
 
-def _pathplanner(ctx: _Context, item: dict, key: str, budget: _CurveBudget) -> PathPlannerPath:
+def _pathplanner(ctx: _Context, item: dict, key: str, budget: _PathBudget) -> PathPlannerPath:
     """A [[path]] table of type pathplanner -> the file's contents (at most as many cubics as
-    the path's ``budget`` has points left for); its warnings go to the context, each
-    prefixed with the key and the file name."""
+    the path's ``budget`` has room for, coordinates in ranges.COORDINATE, at most
+    ranges.MAX_KEYFRAMES keyframes); its warnings go to the context, each prefixed with the
+    key and the file name."""
     name = ctx.require(item, "file", f"{key}.file", "a PathPlanner .path file name (a string)")
     if not isinstance(name, str):
         raise ctx.error(f"{key}.file", "a PathPlanner .path file name (a string)", name)
     file = ctx.base_dir / name
     options = {"alliance": item.get("alliance", "blue"), "symmetry": item.get("symmetry", "rotational"),
                "field_size": item.get("field_size", list(FIELD_SIZE))}
+    ctx.limit_items(options["field_size"], f"{key}.field_size", (ranges.FIELD_SIZE,) * 2,
+                    f"[length, width] in {ranges.FIELD_SIZE.bounds}")
     try:
-        imported = load_pathplanner(file, **options, max_segments=budget.points_left // 4)
+        imported = load_pathplanner(file, **options, max_segments=budget.cubics_left)
+        _check_import(imported)
     except PathPlannerError as err:
         raise ScenarioError(ctx.source, f"{key}.file", message=f"{name}: {err}") from None
     except InvalidParameter as err:
@@ -501,14 +513,31 @@ def _pathplanner(ctx: _Context, item: dict, key: str, budget: _CurveBudget) -> P
     return imported
 
 
-def _angle(ctx: _Context, table: dict, name: str, prefix: str, default: object = _MISSING) -> tuple[object, str]:
+def _check_import(imported: PathPlannerPath) -> None:
+    """Refuse (PathPlannerError) a PathPlanner path with a control point outside
+    ranges.COORDINATE (once flipped) or more than ranges.MAX_KEYFRAMES keyframes."""
+    for i, seg in enumerate(imported.segments):
+        for p in seg.points:
+            if any(ranges.COORDINATE.refuses(c) for c in p):
+                raise PathPlannerError(f"waypoints[{i}..{i + 1}]", f"control points in {ranges.COORDINATE.bounds} "
+                                       "(on the alliance's side of the field)", describe(list(p)))
+    if len(imported.keyframes) > ranges.MAX_KEYFRAMES:
+        raise PathPlannerError("rotationTargets", f"at most {ranges.MAX_KEYFRAMES - 2} rotation targets (a heading "
+                               f"has at most {ranges.MAX_KEYFRAMES} keyframes)", f"{len(imported.keyframes) - 2}")
+
+
+def _angle(ctx: _Context, table: dict, name: str, prefix: str, default: object = _MISSING,
+           rng: ranges.Range = ranges.ANGLE) -> tuple[object, str]:
     """The angle [rad] at ``table[name]``, or at ``table[name + "_deg"]`` in degrees
-    (converted; not both), or ``default`` when neither is given; and the key it came from."""
+    (converted; not both), or ``default`` when neither is given; and the key it came from.
+    A value outside ``rng`` (in degrees: ranges.DEGREES[rng]) is refused."""
     deg = f"{name}_deg"
     if name in table and deg in table:
         raise ScenarioError(ctx.source, f"{prefix}.{deg}", f"either {name} (rad) or {deg} (degrees)", "both")
     if deg in table:
+        ctx.limit(table[deg], f"{prefix}.{deg}", ranges.DEGREES[rng])
         return math.radians(ctx.build(prefix, lambda: check_number(table[deg], deg))), deg
+    ctx.limit(table.get(name), f"{prefix}.{name}", rng)
     return table.get(name, default), name
 
 
@@ -549,12 +578,10 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
     # arc
     radius = ctx.require(item, "radius", f"{key}.radius", "a finite number > 0")
     ctx.limit(radius, f"{key}.radius", ranges.ARC_RADIUS)
-    angle, angle_key = _angle(ctx, item, "angle", key)
+    angle, angle_key = _angle(ctx, item, "angle", key, rng=ranges.ARC_ANGLE)
     if angle is _MISSING:
         raise ctx.error(f"{key}.angle", "a finite number != 0", _MISSING)
     given, direction_key = _angle(ctx, item, "direction", key, None)
-    ctx.limit(angle, f"{key}.{angle_key}", ranges.ARC_ANGLE)
-    ctx.limit(given, f"{key}.{direction_key}", ranges.ANGLE)
     if prev is None:
         direction = 0.0 if given is None else given
     else:
@@ -612,6 +639,9 @@ def _keyframes(ctx: _Context, value: dict, length: float) -> list[tuple[float, o
     items = ctx.require(value, "keyframes", "heading.keyframes", "an array of keyframe tables")
     if not isinstance(items, list):
         raise ctx.error("heading.keyframes", "an array of keyframe tables ({s = ..., angle = ...})", items)
+    if len(items) > ranges.MAX_KEYFRAMES:
+        raise ScenarioError(ctx.source, "heading.keyframes", f"at most {ranges.MAX_KEYFRAMES} keyframes",
+                            f"{len(items)} keyframes")
     pairs = []
     for i, item in enumerate(items):
         key = f"heading.keyframes[{i}]"
@@ -650,8 +680,6 @@ def _heading(ctx: _Context, value: object, path: Path, imports: list[_Import]) -
         raise ctx.error("heading.type", 'one of "constant", "linear", "smoothstep", "tangent", "keyframes", '
                         '"pathplanner"', kind)
     ctx.table(value, "heading", _HEADING_KEYS[kind], f"[heading] of type {kind}")
-    for key in _HEADING_KEYS[kind][1:]:
-        ctx.limit(value.get(key), f"heading.{key}", ranges.ANGLE)
     if kind == "constant":
         v, key = _angle(ctx, value, "value", "heading")
         if v is _MISSING:
