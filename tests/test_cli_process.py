@@ -240,6 +240,51 @@ def test_a_huge_file_is_refused(tmp_path, capsys):
     assert "robot: expected a table [robot], found no value" in capsys.readouterr().err
 
 
+PATHPLANNER_SCENARIO = (ROOT / "examples" / "pathplanner_route.toml").read_text()
+BAD_UTF8 = b'{"version": "2025.0", "x": "\xff"}'
+
+
+@pytest.mark.skipif(not (hasattr(os, "mkfifo") and os.path.exists("/dev/zero")), reason="no FIFOs or /dev/zero")
+@pytest.mark.parametrize("kind", ["fifo", "dev zero", "huge", "directory", "nested", "long integer", "not UTF-8"])
+def test_pathplanner_files_get_the_same_checks(tmp_path, kind):
+    """A scenario's PathPlanner file that is a FIFO without a writer, /dev/zero, over 1 MiB,
+    a folder, JSON nested 100,000 deep, an integer of 5,000 digits or not UTF-8: exit status
+    2 at once, one line naming the scenario, its key and the file."""
+    from steerpath.files import MAX_FILE_BYTES
+
+    target = tmp_path / "paths" / "ExampleRoute.path"
+    target.parent.mkdir()
+    if kind == "fifo":
+        os.mkfifo(target)
+    elif kind == "dev zero":
+        target.symlink_to("/dev/zero")
+    elif kind == "huge":
+        target.write_bytes(b" " * (MAX_FILE_BYTES + 1))
+    elif kind == "directory":
+        target.mkdir()
+    elif kind == "nested":
+        target.write_text("[" * 100_000 + "]" * 100_000)
+    elif kind == "long integer":
+        target.write_text('{"version": ' + "1" * 5000 + "}")
+    else:
+        target.write_bytes(BAD_UTF8)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(PATHPLANNER_SCENARIO)
+    expected = {"fifo": "found not a regular file (a FIFO)", "dev zero": "found not a regular file (a character device)",
+                "huge": f"found too large (a PathPlanner .path file has at most {MAX_FILE_BYTES} bytes)",
+                "directory": "found is a directory, not a PathPlanner .path file",
+                "nested": "expected JSON, found arrays or objects nested too deeply",
+                "long integer": "expected JSON, found an integer too long to read (more than 4300 digits)",
+                "not UTF-8": f"expected UTF-8 text, found an undecodable byte at offset {BAD_UTF8.index(0xFF)}"}[kind]
+    t0 = time.perf_counter()
+    proc = subprocess.run(CLI + ["run", str(scenario), "--out", str(tmp_path / "out")], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2 and time.perf_counter() - t0 < 30
+    assert proc.stderr.startswith(f"steerpath: error: {scenario}: path[0].file: paths/ExampleRoute.path: ")
+    assert proc.stderr.endswith(expected + "\n") and proc.stderr.count("\n") == 1, proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def test_control_characters_cannot_forge_a_line(tmp_path, capsys):
     """A key, a file name and a scenario name with a newline (and an escape sequence): each
     message stays one line, the characters shown escaped."""

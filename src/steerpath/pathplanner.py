@@ -34,11 +34,11 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
-from pathlib import Path as FilePath
 from typing import Any, Sequence
 
 from .bezier import Bezier
 from .errors import InvalidParameter, check_number, describe, is_number
+from .files import FileRefused, read_regular_file
 from .geometry import Pose2d
 from .heading import KeyframesHeading
 from .paths import Path
@@ -110,18 +110,25 @@ class PathPlannerPath:
 def load_pathplanner(file, alliance: str = "blue", symmetry: str = "rotational",
                      field_size: Sequence[float] = FIELD_SIZE, max_segments: int | None = None) -> PathPlannerPath:
     """Read the ``.path`` ``file`` (a path-like) and convert it (see :func:`parse_pathplanner`
-    for ``alliance``, ``symmetry``, ``field_size`` and ``max_segments``). A file that cannot
-    be read or is not JSON raises :class:`PathPlannerError` with key ``""``."""
+    for ``alliance``, ``symmetry``, ``field_size`` and ``max_segments``). Only a regular file of
+    at most :data:`~steerpath.files.MAX_FILE_BYTES` is read (a FIFO or a device is refused
+    without reading from it, :func:`steerpath.files.read_regular_file`), as UTF-8 (a leading
+    byte order mark skipped). A file that cannot be read or is not JSON raises
+    :class:`PathPlannerError` with key ``""``."""
     try:
-        text = FilePath(file).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise PathPlannerError("", "a PathPlanner .path file", "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PathPlannerError("", "a readable UTF-8 file", f"{type(exc).__name__}: {exc}") from None
+        text = read_regular_file(file, "PathPlanner .path file").decode("utf-8-sig")
+    except FileRefused as exc:
+        raise PathPlannerError("", "a PathPlanner .path file", str(exc)) from None
+    except UnicodeDecodeError as exc:
+        raise PathPlannerError("", "UTF-8 text", f"an undecodable byte at offset {exc.start}") from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise PathPlannerError("", "JSON", f"{exc.msg} at line {exc.lineno}, column {exc.colno}") from None
+    except RecursionError:
+        raise PathPlannerError("", "JSON", "arrays or objects nested too deeply") from None
+    except ValueError:  # an integer of over 4300 digits
+        raise PathPlannerError("", "JSON", "an integer too long to read (more than 4300 digits)") from None
     return parse_pathplanner(data, alliance, symmetry, field_size, max_segments)
 
 

@@ -51,9 +51,7 @@ from __future__ import annotations
 
 import difflib
 import math
-import os
 import re
-import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
@@ -62,6 +60,7 @@ from typing import Any, Callable
 from . import ranges
 from .errors import POINT, InvalidParameter, check_number, check_numbers, check_point, check_points, describe
 from .faults import Faults
+from .files import MAX_FILE_BYTES, FileRefused, read_regular_file  # (MAX_FILE_BYTES: the largest file read)
 from .commands import Gains
 from .geometry import Pose2d, wrap_angle
 from .heading import (ConstantHeading, HeadingProfile, KeyframesHeading, LinearHeading, SmoothstepHeading,
@@ -73,9 +72,6 @@ from .robot import Robot
 
 #: largest gap [m] (and tangent mismatch [rad]) accepted between consecutive segments
 CONTINUITY_TOLERANCE = 1e-9
-
-#: largest scenario file [bytes] read
-MAX_FILE_BYTES = 1 << 20
 
 _MISSING = object()
 _MISSING_TEXT = "no value (required key missing)"
@@ -213,7 +209,10 @@ def load_scenario(path) -> Scenario:
     Only a regular file of at most :data:`MAX_FILE_BYTES` is read (a FIFO or a device is
     refused without waiting on it), as UTF-8 (a leading byte order mark is skipped)."""
     source = str(path)
-    raw = _read_file(path, source)
+    try:
+        raw = read_regular_file(path, "scenario file", MAX_FILE_BYTES)
+    except FileRefused as exc:
+        raise ScenarioError(source, "", message=str(exc)) from None
     if raw.startswith(b"\xef\xbb\xbf"):  # a UTF-8 byte order mark, as some editors write
         raw = raw[3:]
     try:
@@ -222,48 +221,6 @@ def load_scenario(path) -> Scenario:
         line = raw[:exc.start].count(b"\n") + 1
         raise ScenarioError(source, f"line {line}", message="not UTF-8 text") from None
     return parse_scenario(text, source, default_name=FilePath(path).stem, base_dir=FilePath(path).parent)
-
-
-_FILE_KINDS = ((stat.S_ISDIR, "is a directory, not a scenario file"), (stat.S_ISFIFO, "a FIFO"),
-               (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
-               (stat.S_ISSOCK, "a socket"))
-
-
-def _read_file(path, source: str) -> bytes:
-    """The bytes of the regular file at ``path``, refused (ScenarioError) when it is
-    missing, unreadable, not a regular file or larger than MAX_FILE_BYTES."""
-    def refuse(message: str) -> ScenarioError:
-        return ScenarioError(source, "", message=message)
-
-    try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
-    except FileNotFoundError:
-        raise refuse("no such file") from None
-    except IsADirectoryError:
-        raise refuse("is a directory, not a scenario file") from None
-    except OSError as exc:
-        raise refuse(f"cannot read ({exc.strerror or exc})") from None
-    except ValueError as exc:  # an embedded NUL character
-        raise refuse(f"not a usable file name ({exc})") from None
-    try:
-        mode = os.fstat(fd).st_mode
-        for kind, what in _FILE_KINDS:
-            if kind(mode):
-                raise refuse(what if kind is stat.S_ISDIR else f"not a regular file ({what})")
-        chunks, size = [], 0
-        while size <= MAX_FILE_BYTES:
-            chunk = os.read(fd, MAX_FILE_BYTES + 1 - size)
-            if not chunk:
-                break
-            chunks.append(chunk)
-            size += len(chunk)
-    except OSError as exc:
-        raise refuse(f"cannot read ({exc.strerror or exc})") from None
-    finally:
-        os.close(fd)
-    if size > MAX_FILE_BYTES:
-        raise refuse(f"too large (a scenario file has at most {MAX_FILE_BYTES} bytes)")
-    return b"".join(chunks)
 
 
 def parse_scenario(text: str, source: str = "<string>", *, default_name: str = "scenario",
