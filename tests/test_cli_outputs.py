@@ -283,3 +283,69 @@ def test_an_internal_error_is_one_line_and_leaves_the_folder(tmp_path, capsys, m
     assert err.count("\n") == 1 and "Traceback" not in err
     assert err.startswith("steerpath: internal error: ZeroDivisionError: division by zero (at test_cli_outputs.py:")
     assert snapshot(out) == first
+
+
+def accel_short(tmp_path, t_max: float = 0.4) -> Path:
+    """examples/frc_accel.toml (a robot with acceleration bounds) cut at ``t_max`` s."""
+    f = tmp_path / "accel.toml"
+    f.write_text((ROOT / "examples" / "frc_accel.toml").read_text().replace("t_max = 20.0", f"t_max = {t_max}"))
+    return f
+
+
+def test_trajectory_and_accelerations_belong_to_the_set(tmp_path, capsys):
+    """trajectory.csv (--trajectory) and accelerations.png (a robot with acceleration bounds)
+    come with their run's set and go with the next run that does not write them."""
+    out = tmp_path / "out"
+    assert run(capsys, "run", str(accel_short(tmp_path)), "--out", str(out), "--trajectory")[0] == 3
+    assert {p.name for p in out.iterdir()} == SET | set(FIGURES) | {"accelerations.png", "trajectory.csv"}
+    log = (out / "log.csv").read_text().splitlines()
+    traj = (out / "trajectory.csv").read_text().splitlines()
+    assert len(traj) == len(log) and [r.split(",")[:4] for r in traj[1:]] == [r.split(",")[:4] for r in log[1:]]
+    assert run(capsys, "run", str(short(tmp_path)), "--out", str(out))[0] == 3  # no bounds, no --trajectory
+    assert {p.name for p in out.iterdir()} == SET | set(FIGURES)
+    assert run(capsys, "run", str(accel_short(tmp_path)), "--out", str(out), "--no-figures", "--trajectory")[0] == 3
+    assert {p.name for p in out.iterdir()} == SET | {"trajectory.csv"}  # no PNG, accelerations.png neither
+
+
+def test_a_failed_run_keeps_the_previous_trajectory(tmp_path, capsys, monkeypatch):
+    """A disk that fills while trajectory.csv is written: exit status 4, the earlier set
+    (its trajectory.csv too) exactly as it was, no staging folder."""
+    out = tmp_path / "out"
+    assert run(capsys, "run", str(short(tmp_path)), "--out", str(out), "--trajectory", "--no-figures")[0] == 3
+    first = snapshot(out)
+    from steerpath import trajectory
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(trajectory, "trajectory_rows", full)
+    status, _, err = run(capsys, "run", str(short(tmp_path, 1.0)), "--out", str(out), "--trajectory", "--no-figures")
+    assert status == 4 and "No space left on device" in err and len(err.splitlines()) == 1
+    assert snapshot(out) == first
+
+
+def test_a_signal_while_the_trajectory_is_written(tmp_path, capsys, monkeypatch):
+    """SIGINT after the first block of trajectory.csv: the file is skipped (and an older one
+    removed with the rest of the earlier set), exit status 130, one line saying what is
+    missing; log.csv, summary.json and scenario.toml are written."""
+    import signal
+
+    from steerpath import trajectory
+
+    out = tmp_path / "out"
+    assert run(capsys, "run", str(short(tmp_path)), "--out", str(out), "--trajectory", "--no-figures")[0] == 3
+    monkeypatch.setattr(trajectory, "BLOCK", 8)
+    rows = trajectory.trajectory_rows
+
+    def interrupted(*args):
+        os.kill(os.getpid(), signal.SIGINT)  # deferred by the run: recorded, not raised
+        return rows(*args)
+
+    monkeypatch.setattr(trajectory, "trajectory_rows", interrupted)
+    status, stdout, err = run(capsys, "run", str(short(tmp_path, 1.0)), "--out", str(out), "--trajectory",
+                              "--no-figures")
+    assert status == 130 and len(stdout.splitlines()) == 1
+    assert err.splitlines() == [f"straight_crab: interrupted while writing the outputs; log.csv, summary.json and "
+                                f"scenario.toml are in {out} (trajectory.csv not written)"]
+    assert {p.name for p in out.iterdir()} == SET
+    assert json.loads((out / "summary.json").read_text())["traversal_time"] == pytest.approx(1.0)

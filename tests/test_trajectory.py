@@ -21,6 +21,7 @@ from steerpath.kinematics import ForwardKinematics
 from steerpath.cli import main
 from steerpath.record import StreamingLog
 from steerpath.sim import Recorder, log_columns
+from steerpath import trajectory
 from steerpath.trajectory import module_states, trajectory_columns, wrap_pi, write_trajectory
 
 ROBOT = Robot(wheels=[(0.2794, 0.2794), (-0.2794, 0.2794), (-0.2794, -0.2794), (0.2794, -0.2794)],
@@ -121,6 +122,57 @@ def test_module_states_are_wpilibs():
         assert (speeds.vx, speeds.vy, speeds.omega) == pytest.approx(tuple(fk), abs=1e-9)
         assert (speeds.vx, speeds.vy, speeds.omega) == pytest.approx(tuple(twist), abs=0.1)
         pose = pose.exp(twist, 0.01)
+
+
+def test_streamed_from_the_log_it_is_the_in_memory_file(run, tmp_path, monkeypatch):
+    """A thinned run's trajectory.csv, streamed block by block from its log.csv, is byte for
+    byte the one written from the unthinned result of the same loop (every row in memory)."""
+    monkeypatch.setattr(trajectory, "BLOCK", 16)
+    log = StreamingLog(tmp_path / "log.csv", log_columns(4))
+    rec = Recorder(ROBOT, block_sink=log.write_block, max_rows=20)
+    thinned = simulate(ROBOT, PATH, HEADING, dt=0.01, recorder=rec)
+    log.finish()
+    assert thinned.stride > 1 and thinned.rows == run.rows > 4 * trajectory.BLOCK
+    full = write_trajectory(run, tmp_path / "full.csv")
+    streamed = write_trajectory(thinned, tmp_path / "streamed.csv", tmp_path / "log.csv")
+    assert streamed.read_bytes() == full.read_bytes()
+
+
+def _long_log(folder, rows: int, source) -> FilePath:
+    """A log.csv of ``rows`` rows: the rows of the run ``source`` repeated."""
+    f = folder / f"log{rows}.csv"
+    body = "".join(",".join(map(repr, row)) + "\n" for row in source.data.tolist())
+    reps, extra = divmod(rows, len(source.data))
+    f.write_text(",".join(log_columns(4)) + "\n" + body * reps + "".join(body.splitlines(True)[:extra]))
+    return f
+
+
+def test_streaming_memory_stays_flat(run, tmp_path, monkeypatch):
+    """Peak memory (tracemalloc) writing 40,000 rows from a log is within 1.5 times that of
+    4,000 rows: the log is read BLOCK (here 256) rows at a time, not whole."""
+    import tracemalloc
+    from types import SimpleNamespace
+
+    monkeypatch.setattr(trajectory, "BLOCK", 256)
+    peaks = {}
+    for rows in (4_000, 40_000):
+        log = _long_log(tmp_path, rows, run)
+        thinned = SimpleNamespace(robot=ROBOT, path=PATH, stride=2, data=run.data[::2])
+        tracemalloc.start()
+        out = write_trajectory(thinned, tmp_path / f"t{rows}.csv", log)
+        peaks[rows] = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        with open(out) as fh:
+            assert sum(1 for _ in fh) == rows + 1
+    assert peaks[40_000] < 1.5 * peaks[4_000], peaks
+
+
+def test_a_stop_abandons_the_file(run, tmp_path, monkeypatch):
+    """should_stop() true before the second block: None, and nothing left in the folder."""
+    monkeypatch.setattr(trajectory, "BLOCK", 16)
+    asked = []
+    assert write_trajectory(run, tmp_path / "t.csv", should_stop=lambda: asked.append(1) or len(asked) > 1) is None
+    assert len(asked) == 2 and list(tmp_path.iterdir()) == []
 
 
 def test_cli_writes_the_trajectory(tmp_path):

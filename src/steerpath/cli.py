@@ -228,7 +228,8 @@ def _run(scenario, folder, args, signals: console.Signals):
     if args.trajectory:
         from .trajectory import write_trajectory
 
-        write_trajectory(result, folder.path(TRAJECTORY), folder.path("log.csv"))
+        if write_trajectory(result, folder.path(TRAJECTORY), folder.path("log.csv"), should_stop=stop) is None:
+            skipped.append(TRAJECTORY)
     if args.no_figures or len(result.data) < 2:
         return result, None, skipped
     failure, undrawn = _figures(result, folder, stop)

@@ -21,14 +21,15 @@ Frames REP-103 (x forward, y left, CCW), as WPILib's.
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path as FilePath
-from typing import NamedTuple
+from typing import Callable, Iterator, NamedTuple
 
 import numpy as np
 
 from .geometry import TWO_PI
-from .record import write_text
+from .record import atomic_open, format_rows
 from .sim import BASE_COLUMNS
 
 
@@ -87,21 +88,55 @@ def trajectory_rows(data: np.ndarray, n_wheels: int, path) -> np.ndarray:
     return np.hstack([data[:, 0:4], chassis_speeds(data, path), wheels])
 
 
-def write_trajectory(result, path, log=None) -> FilePath:
+#: log rows converted and written at once (the memory of write_trajectory stays flat)
+BLOCK = 4096
+
+
+class _Stopped(Exception):
+    """write_trajectory's ``should_stop()`` said stop."""
+
+
+def write_trajectory(result, path, log=None, should_stop: Callable[[], bool] | None = None) -> FilePath | None:
     """Write the trajectory of ``result`` (a :class:`~steerpath.sim.SimulationResult`) to
-    ``path`` (atomically). A result that kept only every ``stride``-th row in memory takes
-    every row from its ``log`` file (log.csv, required then). Returns the path written."""
-    data = result.data
+    ``path`` (atomically), BLOCK rows at a time. A result that kept only every ``stride``-th
+    row in memory takes every row from its ``log`` file (log.csv, required then), streamed,
+    so the memory stays flat however long the run. ``should_stop()``, asked before each
+    block, abandons the file (nothing is left under ``path``). Returns the path written, or
+    None when stopped."""
+    n = result.robot.n_wheels
     if result.stride != 1:
         if log is None:
             raise ValueError("log: the result holds every "
                              f"{result.stride}th row only; the trajectory needs the log.csv with every row")
-        data = np.loadtxt(log, delimiter=",", skiprows=1, ndmin=2)
-    rows = trajectory_rows(data, result.robot.n_wheels, result.path)
-    lines = [",".join(trajectory_columns(result.robot.n_wheels))]
-    lines += [",".join(map(repr, row)) for row in rows.tolist()]
-    return write_text("\n".join(lines) + "\n", FilePath(path))
+        blocks = log_blocks(log, len(BASE_COLUMNS) + 3 * n)
+    else:
+        blocks = (result.data[k:k + BLOCK] for k in range(0, len(result.data), BLOCK))
+    try:
+        with atomic_open(path) as fh:
+            fh.write(",".join(trajectory_columns(n)) + "\n")
+            for block in blocks:
+                if should_stop is not None and should_stop():
+                    raise _Stopped
+                fh.write(format_rows(trajectory_rows(block, n, result.path)))
+    except _Stopped:
+        return None
+    return FilePath(path)
 
 
-__all__ = ["ModuleState", "chassis_speeds", "module_states", "trajectory_columns", "trajectory_rows", "wrap_pi",
-           "write_trajectory"]
+def log_blocks(log, width: int) -> Iterator[np.ndarray]:
+    """The rows of the log.csv file ``log`` (header skipped) as float arrays of up to BLOCK
+    rows and ``width`` columns, read as they are needed."""
+    with open(log, encoding="ascii") as fh:
+        fh.readline()
+        while True:
+            lines = list(itertools.islice(fh, BLOCK))
+            if not lines:
+                return
+            block = np.array([line.split(",") for line in lines], dtype=float)
+            if block.ndim != 2 or block.shape[1] != width:
+                raise ValueError(f"log: expected rows of {width} numbers, found a block of shape {block.shape}")
+            yield block
+
+
+__all__ = ["BLOCK", "ModuleState", "chassis_speeds", "log_blocks", "module_states", "trajectory_columns",
+           "trajectory_rows", "wrap_pi", "write_trajectory"]
