@@ -191,6 +191,60 @@ def test_sigint_ends_bound(tmp_path):
     assert "interrupted (SIGINT)" in stderr
 
 
+def _crab(tmp_path, length: float, accel: bool) -> Path:
+    """straight_crab.toml ``length`` m long, with a drive acceleration bound of 0.1 m/s^2."""
+    text = (ROOT / "examples" / "straight_crab.toml").read_text().replace("to = [2.0, 0.0]", f"to = [{length}, 0.0]")
+    f = tmp_path / "crab.toml"
+    f.write_text(text.replace("[robot]", "[robot]\nmax_drive_accel = 0.1") if accel else text)
+    return f
+
+
+def test_bound_with_acceleration_bounds_keeps_to_the_sample_limit(tmp_path):
+    """10 km at --ds 0.02: T* on 500,000 samples, T*_acc on the run's grid of at most
+    200,000 nodes (ds_accel = 0.05 m; it holds its whole grid in memory). All wheels drive
+    along the line at 0.05 m/s: T*_acc = L / v + v / a exactly (trapezoid, rest to rest);
+    the coarse grid can only add to it, by at most two intervals' time."""
+    f = _crab(tmp_path, 10_000.0, True)
+    proc = subprocess.run(CLI + ["bound", str(f), "--json", "--ds", "0.02"], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["ds_accel"] == 0.05 and out["lower_bound_time"] == pytest.approx(10_000 / 0.05, rel=1e-12)
+    exact = 10_000 / 0.05 + 0.05 / 0.1
+    assert exact - 1e-6 <= out["lower_bound_time_accel"] <= exact + 2 * 0.05 / 0.05
+    from steerpath.cli import accel_bound_ds
+
+    assert accel_bound_ds(10_000.0, 1e-4) == 0.05 and accel_bound_ds(2.0, 1e-5) == 1e-4
+
+
+ACCEL_PROBE = """import sys
+from steerpath import cli, lower_bound
+inner = lower_bound.lower_bound_accel
+def announced(*args, **kwargs):
+    sys.stderr.write("T*_acc started\\n"); sys.stderr.flush()
+    return inner(*args, **kwargs)
+lower_bound.lower_bound_accel = announced
+sys.exit(cli.main(sys.argv[1:]))
+"""
+
+
+def test_sigint_ends_bound_in_the_acceleration_bound(tmp_path):
+    """SIGINT while T*_acc is computed (announced by the probe wrapped around it): exit
+    status 130 within seconds, one line, no traceback."""
+    f = _crab(tmp_path, 10_000.0, True)
+    proc = subprocess.Popen([sys.executable, "-c", ACCEL_PROBE, "bound", str(f), "--ds", "0.05"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stderr.readline() == "T*_acc started\n"
+    time.sleep(0.5)
+    assert proc.poll() is None  # about 4 s of work on 200,000 nodes
+    t0 = time.time()
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and time.time() - t0 < 10
+    no_traceback(stderr)
+    assert stdout == "" and stderr.splitlines() == ["steerpath: interrupted (SIGINT); nothing written"]
+
+
 def test_an_ignored_sighup_stays_ignored(tmp_path):
     """Under nohup (SIGHUP ignored when the process starts) a hangup does not end the run;
     a SIGTERM then does."""

@@ -30,9 +30,8 @@ MAX_ROWS_IN_MEMORY = 50_000
 
 #: most samples ``steerpath bound`` takes for T* (path length / ds)
 MAX_BOUND_SAMPLES = 10**8
-#: finest grid [m] and most samples of ``steerpath bound``'s T*_acc (see accel_bound_ds)
+#: finest grid [m] of ``steerpath bound``'s T*_acc (see accel_bound_ds)
 MIN_ACCEL_DS = 1e-4
-MAX_ACCEL_SAMPLES = 10**6
 
 
 class _Progress:
@@ -289,8 +288,11 @@ def _report(scenario, result, failure: str | None, skipped: list[str], out: str,
 def accel_bound_ds(length: float, ds: float) -> float:
     """The grid spacing [m] of ``steerpath bound``'s T*_acc on a path of ``length`` [m] for
     ``--ds`` = ``ds``: ``ds``, but no finer than MIN_ACCEL_DS and than length /
-    MAX_ACCEL_SAMPLES (the planner holds its whole grid in memory)."""
-    return max(ds, MIN_ACCEL_DS, length / MAX_ACCEL_SAMPLES)
+    sim.MAX_LOWER_BOUND_SAMPLES, as a run's (the planner holds its whole grid in memory,
+    about 2.5 kB per node: 200,000 nodes take about 500 MB and 4.5 s)."""
+    from .sim import MAX_LOWER_BOUND_SAMPLES
+
+    return max(ds, MIN_ACCEL_DS, length / MAX_LOWER_BOUND_SAMPLES)
 
 
 def _bound(scenario, ds: float, as_json: bool) -> int:
