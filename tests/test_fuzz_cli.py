@@ -27,6 +27,8 @@ from steerpath import ranges
 from steerpath.cli import main
 from steerpath.scenario import ScenarioError, _toml_value, load_scenario
 
+ROOT = Path(__file__).resolve().parents[1]
+FIXTURES = ROOT / "tests" / "fixtures" / "pathplanner"
 EXAMPLES = int(os.environ.get("STEERPATH_FUZZ_EXAMPLES", "0"))
 SEED = int(os.environ.get("STEERPATH_FUZZ_SEED", "0"))
 #: at most this many control periods in a generated run that is accepted
@@ -124,13 +126,33 @@ def robots(draw) -> dict:
              "max_steer_rate": draw(number(ranges.STEER_RATE, (0.2, 20.0)))}
     if draw(st.booleans()):
         robot["wheel_reversal"] = draw(rarely(st.booleans(), odd_value()))
+    for key, rng, typical in (("max_drive_accel", ranges.DRIVE_ACCEL, (0.5, 20.0)),
+                              ("max_steer_accel", ranges.STEER_ACCEL, (5.0, 100.0))):
+        if draw(st.integers(0, 3)) == 0:
+            robot[key] = draw(number(rng, typical))
     return robot
+
+
+def angle_key(draw, table: dict, name: str, rng: ranges.Range, typical: tuple[float, float]) -> None:
+    """``table[name]`` in radians, or now and then ``name_deg`` in degrees (rarely both)."""
+    how = draw(rarely(st.sampled_from(["rad", "deg"]), st.just("both"), 15))
+    if how in ("rad", "both"):
+        table[name] = draw(number(rng, typical))
+    if how in ("deg", "both"):
+        table[f"{name}_deg"] = draw(number(ranges.DEGREES[rng], tuple(math.degrees(v) for v in typical)))
+
+
+#: PathPlanner files for a pathplanner path (absolute: a scenario's own folder is a temporary
+#: one), and files that are not one
+PATHPLANNER_FILES = [str(FIXTURES / "Hooked2025.path"), str(FIXTURES / "Pickup2024.path"),
+                     str(ROOT / "examples" / "paths" / "ExampleRoute.path")]
+ODD_FILES = [str(FIXTURES.parent / "not_json.path"), str(FIXTURES), "/dev/zero", "missing.path", ""]
 
 
 @st.composite
 def segment(draw, prev_end, first: bool) -> dict:
-    kinds = ["line", "arc"] + (["bezier"] if prev_end is not None or first else [])
-    kind = draw(rarely(st.sampled_from(kinds), st.just("spiral")))
+    kinds = ["line", "arc"] + (["bezier", "spline"] if prev_end is not None or first else [])
+    kind = draw(rarely(st.sampled_from(kinds), st.sampled_from(["spiral", "pathplanner"]), 12))
     seg: dict = {"type": kind}
     if kind == "line":
         if first and draw(st.booleans()):
@@ -140,13 +162,26 @@ def segment(draw, prev_end, first: bool) -> dict:
         if first and draw(st.booleans()):
             seg["from"] = draw(point())
             seg["direction"] = draw(number(ranges.ANGLE, (-7.0, 7.0)))
+            angle_key(draw, seg, "direction", ranges.ANGLE, (-7.0, 7.0))
         seg["radius"] = draw(number(ranges.ARC_RADIUS, (0.1, 5.0)))
-        seg["angle"] = draw(number(ranges.ARC_ANGLE, (-7.0, 7.0)))
-    elif kind == "bezier":
+        angle_key(draw, seg, "angle", ranges.ARC_ANGLE, (-7.0, 7.0))
+    elif kind in ("bezier", "spline"):
         pts = [prev_end if prev_end is not None else draw(point())]
-        for _ in range(draw(rarely(st.integers(1, 5), st.integers(6, 9)))):
+        for _ in range(draw(rarely(st.integers(1, 5), st.integers(6, 12)))):
             pts.append(draw(point(pts[-1])))
         seg["points"] = pts
+        if kind == "spline":
+            for name in ("start_direction", "end_direction"):
+                if draw(st.integers(0, 2)) == 0:
+                    angle_key(draw, seg, name, ranges.ANGLE, (-3.2, 3.2))
+    elif kind == "pathplanner":
+        seg["file"] = draw(rarely(st.sampled_from(PATHPLANNER_FILES), st.sampled_from(ODD_FILES), 6))
+        if draw(st.booleans()):
+            seg["alliance"] = draw(rarely(st.sampled_from(["blue", "red"]), odd_value()))
+            seg["symmetry"] = draw(rarely(st.sampled_from(["rotational", "mirrored"]), odd_value()))
+        if draw(st.integers(0, 3)) == 0:
+            seg["field_size"] = draw(rarely(st.lists(number(ranges.FIELD_SIZE, (8.0, 20.0)), min_size=2, max_size=2),
+                                            odd_value()))
     return seg
 
 
@@ -156,20 +191,46 @@ def paths(draw) -> list:
     for i in range(draw(st.integers(1, 3))):
         seg = draw(segment(end, i == 0))
         segs.append(seg)
-        end = seg.get("to") if seg["type"] == "line" else seg.get("points", [None])[-1]  # arcs: None
+        end = seg.get("to") if seg["type"] == "line" else seg.get("points", [None])[-1]  # arcs, files: None
     return segs
 
 
 @st.composite
-def headings(draw) -> dict:
-    kind = draw(rarely(st.sampled_from(["constant", "linear", "smoothstep", "tangent"]), st.just("wobble")))
-    angle = number(ranges.ANGLE, (-7.0, 7.0))
+def keyframes(draw) -> list:
+    """Mostly 1 to 5 keyframes in increasing s, each at a fraction of the path or at an s
+    (the fraction times 0.2 m, within the shortest generated path), its angle in radians or
+    degrees; rarely none or 30, and rarely one with both or neither of s and fraction, or an
+    odd value."""
+    n = draw(rarely(st.integers(1, 5), st.sampled_from([0, 30])))
+    fractions = sorted(set(draw(st.lists(st.floats(0.0, 1.0), min_size=n, max_size=n))))
+    frames = []
+    for f in fractions:
+        k: dict = {"fraction": f} if draw(st.booleans()) else {"s": 0.2 * f}
+        angle_key(draw, k, "angle", ranges.ANGLE, (-7.0, 7.0))
+        frames.append(k)
+    if frames and draw(st.integers(0, 15)) == 0:
+        frames[draw(st.integers(0, len(frames) - 1))] = draw(st.one_of(
+            st.just({"s": 0.0, "fraction": 0.0, "angle": 0.0}), st.just({"angle": 1.0}),
+            st.just({"s": 0.0, "angle": 0.0, "angle_deg": 0.0}), st.builds(dict, s=odd_value(), angle=odd_value())))
+    return frames
+
+
+@st.composite
+def headings(draw, pathplanner: bool = False) -> dict:
+    kinds = ["constant", "linear", "smoothstep", "tangent", "keyframes"] + (["pathplanner"] * 3 if pathplanner else [])
+    kind = draw(rarely(st.sampled_from(kinds), st.sampled_from(["wobble", "pathplanner"])))
     keys = {"constant": ("value",), "linear": ("from", "to"), "smoothstep": ("from", "to"),
-            "tangent": ("offset",), "wobble": ("value",)}[kind]
-    h = {"type": kind}
+            "tangent": ("offset",), "wobble": ("value",), "keyframes": (), "pathplanner": ()}[kind]
+    h: dict = {"type": kind}
     for k in keys:
         if kind != "tangent" or draw(st.booleans()):
-            h[k] = draw(angle)
+            angle_key(draw, h, k, ranges.ANGLE, (-7.0, 7.0))
+    if kind in ("linear", "smoothstep", "keyframes") and draw(st.booleans()):
+        h["shortest"] = draw(rarely(st.booleans(), odd_value()))
+    if kind == "keyframes":
+        h["keyframes"] = draw(rarely(keyframes(), odd_value(), 40))
+        if draw(st.booleans()):
+            h["blend"] = draw(rarely(st.sampled_from(["cosine", "smoothstep"]), odd_value()))
     return h
 
 
@@ -220,7 +281,7 @@ def scenarios(draw) -> dict:
             ["a\nsteerpath: error: forged", "$\\frac{1}{0}$ x" * 3, "n" * 256, "n" * 257]), 4))
     doc["robot"] = draw(robots())
     doc["path"] = draw(paths())
-    doc["heading"] = draw(headings())
+    doc["heading"] = draw(headings(any(seg.get("type") == "pathplanner" for seg in doc["path"])))
     if draw(st.booleans()):
         doc["start"] = {"pose": draw(rarely(
             st.lists(number(ranges.COORDINATE, (-0.3, 0.3)), min_size=3, max_size=3), odd_value()))}

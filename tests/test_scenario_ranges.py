@@ -502,3 +502,24 @@ def test_pathplanner_files_within_the_ranges(tmp_path):
 def _finite_run_in(data: dict, base_dir: Path) -> None:
     r = scenario_from_dict(copy.deepcopy(data), "s.toml", base_dir=base_dir).run()
     assert r.rows >= 2 and np.isfinite(r.data).all() and math.isfinite(r.summary()["lower_bound_time"])
+
+
+def test_keyframes_at_least_the_gap_apart():
+    """Keyframes MIN_KEYFRAME_GAP apart run (every number finite); closer ones are refused
+    naming the keyframe; in Python, a gap whose square underflows (it divided by zero) is
+    refused with InvalidParameter."""
+    from steerpath.errors import InvalidParameter
+    from steerpath.heading import KeyframesHeading
+
+    data = base()
+    gap = ranges.MIN_KEYFRAME_GAP
+    data["heading"] = {"type": "keyframes", "keyframes": [{"s": 0.5, "angle": 0.0}, {"s": 0.5 + gap, "angle": 1e3}]}
+    _finite_run(data)
+    data["heading"]["keyframes"][1]["s"] = math.nextafter(0.5 + gap, 0.0)
+    with pytest.raises(ScenarioError, match=r"heading.keyframes\[1\]: expected an arc length s >= 0.500001 "
+                                            r"\(keyframes at least 1e-06 m apart\), found s = 0.50000099"):
+        scenario_from_dict(data)
+    with pytest.raises(InvalidParameter, match=r"keyframes\[1\]: expected a keyframe far enough from the previous"):
+        KeyframesHeading([(0.0, 0.0), (1e-170, 1.0)])
+    with pytest.raises(InvalidParameter, match=r"keyframes\[2\]"):
+        KeyframesHeading([(0.0, 0.0), (1.0, 0.0), (1.0 + 1e-160, 1e300)])

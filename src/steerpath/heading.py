@@ -141,6 +141,22 @@ BLENDS = {
 _KEYFRAME = "[s, theta] (two finite numbers)"
 
 
+def _piece(i: int, s0: float, a0: float, s1: float, a1: float, item: object) -> tuple[float, ...]:
+    """(s0, 1 / h, a0, change, change / h, change / h^2) of the blend from keyframe i - 1 at
+    (s0, a0) to keyframe i at (s1, a1) [m, rad], h = s1 - s0; refused (InvalidParameter
+    naming ``keyframes[i]``, ``item`` as given) where one of them is not a finite number (h
+    so small that h^2 underflows, or the rates overflow)."""
+    h, change = s1 - s0, a1 - a0
+    try:
+        piece = (s0, 1.0 / h, a0, change, change / h, change / h**2)
+    except ZeroDivisionError:
+        piece = (math.inf,)
+    if not all(math.isfinite(v) for v in piece):
+        raise InvalidParameter(f"keyframes[{i}]", "a keyframe far enough from the previous one for theta_d' = "
+                               "change / gap and theta_d'' = change / gap^2 to be finite", describe(item))
+    return piece
+
+
 class KeyframesHeading(HeadingProfile):
     """theta_d through ``keyframes`` [(s_k [m], theta_k [rad]), ...], s_k >= 0 strictly
     increasing: between consecutive keyframes theta_d = theta_k + (theta_k+1 - theta_k)
@@ -176,8 +192,8 @@ class KeyframesHeading(HeadingProfile):
         self._s = [s for s, _ in frames]
         self._b = BLENDS[blend]
         # per interval: s_k, 1 / h, theta_k, change, change / h, change / h^2
-        self._pieces = [(s0, 1.0 / (s1 - s0), a0, a1 - a0, (a1 - a0) / (s1 - s0), (a1 - a0) / (s1 - s0) ** 2)
-                        for (s0, a0), (s1, a1) in zip(frames, frames[1:])]
+        self._pieces = [_piece(i + 1, s0, a0, s1, a1, items[i + 1])
+                        for i, ((s0, a0), (s1, a1)) in enumerate(zip(frames, frames[1:]))]
 
     @property
     def kinks(self) -> tuple[float, ...]:

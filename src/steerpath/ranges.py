@@ -125,6 +125,8 @@ MAX_SEGMENTS = 5000
 #: most keyframes of a heading (a PathPlanner file's: its rotation targets and two more);
 #: with acceleration bounds each one is looked at like a junction
 MAX_KEYFRAMES = 1000
+#: smallest gap [m] between consecutive keyframes of a heading (theta_d'' grows like 1 / gap^2)
+MIN_KEYFRAME_GAP = 1e-6
 #: longest path [m]
 MAX_PATH_LENGTH = 1e7
 #: TOML integers (faults.seed) are 64-bit
@@ -136,5 +138,5 @@ MAX_NAME_LENGTH = 256
 __all__ = ["ACTUATOR_LAG", "ANGLE", "ANGLE_DEG", "ARC_ANGLE", "ARC_ANGLE_DEG", "ARC_RADIUS", "BOUNDARY_LAYER",
            "COORDINATE", "DEGREES", "DRIVE_ACCEL", "DRIVE_SPEED", "EVENT_TIME", "FIELD_SIZE", "GAIN", "HEADING_NOISE",
            "MAX_BEZIER_POINTS", "MAX_CURVE_POINTS", "MAX_KEYFRAMES", "MAX_NAME_LENGTH", "MAX_PATH_LENGTH",
-           "MAX_SEGMENTS", "MAX_STEPS", "MAX_TABLE_INTERVALS", "MAX_WHEELS", "PERIOD", "POSITION_NOISE", "Range",
+           "MAX_SEGMENTS", "MAX_STEPS", "MAX_TABLE_INTERVALS", "MAX_WHEELS", "MIN_KEYFRAME_GAP", "PERIOD", "POSITION_NOISE", "Range",
            "SEED_RANGE", "STEER_ACCEL", "STEER_RATE", "T_MAX", "WHEEL_COORDINATE", "WHEEL_RADIUS", "check_items"]

@@ -618,10 +618,13 @@ def _keyframes(ctx: _Context, value: dict, length: float) -> list[tuple[float, o
                 raise ScenarioError(ctx.source, f"{key}.fraction", "a fraction in [0, 1] of the path length",
                                     describe(t["fraction"]))
             s = f * length
+        given = f"s = {s!r}" + (f" (fraction {t['fraction']!r})" if where[0] == "fraction" else "")
         if pairs and s <= pairs[-1][0]:
-            given = f"s = {s!r}" + (f" (fraction {t['fraction']!r})" if where[0] == "fraction" else "")
             raise ScenarioError(ctx.source, key, f"an arc length s > {pairs[-1][0]!r} (keyframes in increasing s)",
                                 given)
+        if pairs and s - pairs[-1][0] < ranges.MIN_KEYFRAME_GAP:
+            raise ScenarioError(ctx.source, key, f"an arc length s >= {pairs[-1][0] + ranges.MIN_KEYFRAME_GAP!r} "
+                                f"(keyframes at least {ranges.MIN_KEYFRAME_GAP:g} m apart)", given)
         angle, angle_key = _angle(ctx, t, "angle", key)
         if angle is _MISSING:
             raise ctx.error(f"{key}.angle", "a finite number (rad), or angle_deg", _MISSING)
