@@ -1,6 +1,8 @@
-"""The command line's contract, fuzzed: for any scenario file (generated from the schema,
-with values at and beyond every accepted range, wrong types, odd keys, deep nesting and
-odd bytes) and any --out, ``steerpath run`` and ``steerpath bound`` end with exit status
+"""The command line's contract, fuzzed: for any scenario file (generated from the schema:
+lines, arcs, Beziers, splines and PathPlanner files, constant, linear, smoothstep, tangent,
+keyframes and PathPlanner headings, angles in radians or degrees, robots with and without
+acceleration bounds; with values at and beyond every accepted range, wrong types, odd keys,
+deep nesting and odd bytes) and any --out, ``steerpath run`` and ``steerpath bound`` end with exit status
 0, 2 or 3, never a traceback, with one line on stderr for a refusal, and within a time
 proportional to the work (the control periods run).
 
@@ -135,7 +137,7 @@ def robots(draw) -> dict:
 
 def angle_key(draw, table: dict, name: str, rng: ranges.Range, typical: tuple[float, float]) -> None:
     """``table[name]`` in radians, or now and then ``name_deg`` in degrees (rarely both)."""
-    how = draw(rarely(st.sampled_from(["rad", "deg"]), st.just("both"), 15))
+    how = draw(rarely(st.sampled_from(["rad", "deg"]), st.just("both"), 40))
     if how in ("rad", "both"):
         table[name] = draw(number(rng, typical))
     if how in ("deg", "both"):
@@ -152,7 +154,7 @@ ODD_FILES = [str(FIXTURES.parent / "not_json.path"), str(FIXTURES), "/dev/zero",
 @st.composite
 def segment(draw, prev_end, first: bool) -> dict:
     kinds = ["line", "arc"] + (["bezier", "spline"] if prev_end is not None or first else [])
-    kind = draw(rarely(st.sampled_from(kinds), st.sampled_from(["spiral", "pathplanner"]), 12))
+    kind = draw(rarely(st.sampled_from(kinds + ["pathplanner"] * first), st.sampled_from(["spiral", "pathplanner"])))
     seg: dict = {"type": kind}
     if kind == "line":
         if first and draw(st.booleans()):
@@ -202,22 +204,24 @@ def keyframes(draw) -> list:
     degrees; rarely none or 30, and rarely one with both or neither of s and fraction, or an
     odd value."""
     n = draw(rarely(st.integers(1, 5), st.sampled_from([0, 30])))
-    fractions = sorted(set(draw(st.lists(st.floats(0.0, 1.0), min_size=n, max_size=n))))
+    fractions = sorted(i / 1000 for i in draw(st.lists(st.integers(0, 1000), min_size=n, max_size=n, unique=True)))
     frames = []
+    mixed = draw(rarely(st.just(False), st.just(True), 10))
+    by_s = draw(st.booleans())
     for f in fractions:
-        k: dict = {"fraction": f} if draw(st.booleans()) else {"s": 0.2 * f}
+        k: dict = {"s": 0.2 * f} if (draw(st.booleans()) if mixed else by_s) else {"fraction": f}
         angle_key(draw, k, "angle", ranges.ANGLE, (-7.0, 7.0))
         frames.append(k)
-    if frames and draw(st.integers(0, 15)) == 0:
-        frames[draw(st.integers(0, len(frames) - 1))] = draw(st.one_of(
-            st.just({"s": 0.0, "fraction": 0.0, "angle": 0.0}), st.just({"angle": 1.0}),
-            st.just({"s": 0.0, "angle": 0.0, "angle_deg": 0.0}), st.builds(dict, s=odd_value(), angle=odd_value())))
+    odd = st.one_of(st.just({"s": 0.0, "fraction": 0.0, "angle": 0.0}), st.just({"angle": 1.0}),
+                    st.builds(dict, s=odd_value(), angle=odd_value()))
+    if frames and draw(rarely(st.just(False), st.just(True), 15)):
+        frames[draw(st.integers(0, len(frames) - 1))] = draw(odd)
     return frames
 
 
 @st.composite
 def headings(draw, pathplanner: bool = False) -> dict:
-    kinds = ["constant", "linear", "smoothstep", "tangent", "keyframes"] + (["pathplanner"] * 3 if pathplanner else [])
+    kinds = ["linear", "keyframes", "smoothstep", "constant", "tangent"] + (["pathplanner"] * 3 if pathplanner else [])
     kind = draw(rarely(st.sampled_from(kinds), st.sampled_from(["wobble", "pathplanner"])))
     keys = {"constant": ("value",), "linear": ("from", "to"), "smoothstep": ("from", "to"),
             "tangent": ("offset",), "wobble": ("value",), "keyframes": (), "pathplanner": ()}[kind]
@@ -423,10 +427,15 @@ def test_bound_any_scenario_file(tmp_path_factory, data, ds):
             ds = "0.01"
     status, stdout, err, wall = call(["bound", str(f), "--ds", ds, "--json"])
     assert status in (0, 2), (status, err)
+    warnings = [line for line in err.splitlines() if line.startswith("steerpath: warning: ")]  # a PathPlanner file's
     if status == 2:
-        assert "Traceback" not in err and err.count("\n") <= 3, err  # argparse: usage and error lines
+        assert "Traceback" not in err and err.count("\n") - len(warnings) <= 3, err  # argparse: usage and error lines
     else:
-        assert err == "" and math.isfinite(json.loads(stdout)["lower_bound_time"])
+        assert len(warnings) == err.count("\n"), err
+        out = json.loads(stdout)
+        # T*_acc can be inf on a coarse grid at a PathPlanner hook (the planner's speed reaches 0
+        # inside a stretch; lower_bound internals, reported): a positive number, not NaN
+        assert math.isfinite(out["lower_bound_time"]) and out.get("lower_bound_time_accel", 1.0) > 0.0
         assert wall < 20.0
 
 

@@ -32,6 +32,8 @@ MAX_ROWS_IN_MEMORY = 50_000
 MAX_BOUND_SAMPLES = 10**8
 #: finest grid [m] of ``steerpath bound``'s T*_acc (see accel_bound_ds)
 MIN_ACCEL_DS = 1e-4
+#: the file ``--trajectory`` writes
+TRAJECTORY = "trajectory.csv"
 
 
 class _Progress:
@@ -167,10 +169,6 @@ def _output_names() -> tuple[str, ...]:
     from .plots import ACCEL_FIGURE, FIGURE_NAMES
 
     return ("log.csv", "scenario.toml", TRAJECTORY, *FIGURE_NAMES, ACCEL_FIGURE, "summary.json")
-
-
-#: the file ``--trajectory`` writes
-TRAJECTORY = "trajectory.csv"
 
 
 def _run_command(scenario, args, signals: console.Signals) -> int:
