@@ -7,7 +7,9 @@ Per scenario (the examples plus the stress cases in benchmarks/scenarios/): the
 zero-error minimum time T*, steerpath's time and T/T*, and the three baselines of
 steerpath.baselines run in the same simulator. Then, in the same run: the median cost of
 one PathFollower.update() beside robotpy-wpimath's toSwerveModuleStates +
-desaturateWheelSpeeds, and the wall time of `steerpath run` on the 50 m path.
+desaturateWheelSpeeds, and the wall time of `steerpath run` on the 50 m path. Then the
+acceleration-bounded section of benchmarks/acceleration.py (T*_acc against toppra, the closed
+loop and the trapezoid baseline, robustness, cost).
 """
 
 from __future__ import annotations
@@ -252,7 +254,9 @@ def main(argv=None) -> int:
     by_path = update_cost_by_path()
     wpi = wpimath_cost()
     wall = run_wall_time()
-    text = render(rows, upd, by_path, wpi, wall)
+    from acceleration import section
+
+    text = render(rows, upd, by_path, wpi, wall) + "\n" + section()
     Path(args.out).write_text(text)
     print(text)
     return 0
