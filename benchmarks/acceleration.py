@@ -37,9 +37,7 @@ sys.path.insert(0, str(HERE))
 from steerpath import Faults, PathFollower, simulate  # noqa: E402
 from steerpath.analysis import command_accelerations, measured_bound_ratios  # noqa: E402
 from steerpath.baselines import TrapezoidFollower  # noqa: E402
-from steerpath.constraints import ConstraintSet  # noqa: E402
-from steerpath.lower_bound import _junction_time, _pieces, lower_bound_accel  # noqa: E402
-from steerpath.manoeuvres import spot_turn_accel  # noqa: E402
+from steerpath.lower_bound import lower_bound_accel  # noqa: E402
 from steerpath.scenario import load_scenario  # noqa: E402
 
 SCENARIOS = ("bezier_spin", "corner", "six_wheel", "straight_spin", "tangent_corner", "singular_pass",
@@ -57,7 +55,7 @@ def accel_ratios(res) -> tuple[float, float]:
 
 
 def toppra_table() -> list[str]:
-    from test_planner import toppra_time
+    from test_planner import toppra_reference
 
     lines = ["| scenario | limits | T*_acc [s] | toppra [s] | relative | grid [m] | T*_acc s to compute |",
              "|---|---|---|---|---|---|---|"]
@@ -68,13 +66,7 @@ def toppra_table() -> list[str]:
             t0 = time.perf_counter()
             ours = lower_bound_accel(robot, sc.path, sc.heading, TOPPRA_DS).time
             secs = time.perf_counter() - t0
-            cs = ConstraintSet(robot.constraints, robot.n_wheels)
-            period = math.pi if robot.wheel_reversal else 2.0 * math.pi
-            ref = 0.0
-            for (_, s), after in _pieces(robot, sc.path, sc.heading, cs, TOPPRA_DS, period):
-                ref += toppra_time(robot, cs, sc.path, sc.heading, s, sc.path.segment_index(0.5 * (s[0] + s[-1])))
-                if after is not None:
-                    ref += _junction_time(robot, cs, *after, period, spot_turn_accel(robot.wheels, cs))
+            ref = toppra_reference(robot, sc.path, sc.heading, TOPPRA_DS)
             lines.append(f"| {name} | {scale:g}x | {ours:.4f} | {ref:.4f} | {ours / ref - 1:+.2e} | {TOPPRA_DS:g} | "
                          f"{secs:.2f} |")
     return lines

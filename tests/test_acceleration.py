@@ -21,7 +21,7 @@ from steerpath import (ConstantHeading, DriveSpeedBound, Faults, KinematicPlant,
 from steerpath import Path as SPath
 from steerpath.analysis import command_accelerations, measured_bound_ratios
 from steerpath.baselines import DesaturateFollower, SlewLimitedFollower
-from steerpath.constraints import DriveAccel, DriveSpeed, SteerAccel, SteerRate, YawRate
+from steerpath.constraints import DriveSpeed, SteerRate, YawRate
 from steerpath.lower_bound import lower_bound, lower_bound_accel
 from steerpath.planner import ramp_rate
 from steerpath.scenario import load_scenario, parse_scenario

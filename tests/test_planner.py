@@ -147,6 +147,19 @@ def toppra_time(robot: Robot, cs: ConstraintSet, path, heading, s: np.ndarray, i
     return float(np.sum(2.0 * np.diff(s) / (v[1:] + v[:-1])))
 
 
+def toppra_reference(robot: Robot, path, heading, ds: float) -> float:
+    """toppra's optimum of every stretch between stops (:func:`toppra_time`) plus steerpath's
+    manoeuvres between them, on the grid of ``lower_bound_accel`` with spacing ``ds`` [m]."""
+    cs = ConstraintSet(robot.constraints, robot.n_wheels)
+    period = math.pi if robot.wheel_reversal else 2.0 * math.pi
+    ref = 0.0
+    for (_, s), after in _pieces(robot, path, heading, cs, ds, period):
+        ref += toppra_time(robot, cs, path, heading, s, path.segment_index(0.5 * (s[0] + s[-1])))
+        if after is not None:
+            ref += _junction_time(robot, cs, *after, period, spot_turn_accel(robot.wheels, cs))
+    return ref
+
+
 @pytest.mark.parametrize("name", ["bezier_spin", "corner", "six_wheel", "straight_spin", "tangent_corner"])
 @pytest.mark.parametrize("scale", [1.0, 0.1])
 def test_t_acc_matches_toppra_within_a_thousandth(name, scale):
@@ -160,14 +173,7 @@ def test_t_acc_matches_toppra_within_a_thousandth(name, scale):
     robot = dataclasses.replace(sc.robot, max_drive_accel=0.05 * scale, max_steer_accel=0.5 * scale)
     ds = 1e-3
     ours = lower_bound_accel(robot, sc.path, sc.heading, ds).time
-    cs = ConstraintSet(robot.constraints, robot.n_wheels)
-    period = math.pi if robot.wheel_reversal else 2.0 * math.pi
-    ref = 0.0
-    for (_, s), after in _pieces(robot, sc.path, sc.heading, cs, ds, period):
-        ref += toppra_time(robot, cs, sc.path, sc.heading, s, sc.path.segment_index(0.5 * (s[0] + s[-1])))
-        if after is not None:
-            ref += _junction_time(robot, cs, *after, period, spot_turn_accel(robot.wheels, cs))
-    assert ours == pytest.approx(ref, rel=1e-3)
+    assert ours == pytest.approx(toppra_reference(robot, sc.path, sc.heading, ds), rel=1e-3)
 
 
 def test_t_acc_converges_through_an_exact_singular_pass():
