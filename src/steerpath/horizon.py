@@ -25,7 +25,7 @@ from typing import Sequence
 import numpy as np
 
 from .constraints import Canonical, ConstraintSet
-from .errors import check_number
+from .errors import InvalidParameter, check_number
 from .planner import controllable_ends, interpolated, plan
 from .prediction import Predictor
 
@@ -58,15 +58,12 @@ class HorizonConfig:
     def __post_init__(self) -> None:
         for name in ("replan_period", "braking_distances", "error_jump"):
             object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
-        margin = check_number(self.margin, "margin", ">= 0")
-        if margin >= 0.5:
-            from .errors import InvalidParameter
-
-            raise InvalidParameter("margin", "a number in [0, 0.5)", margin)
-        if not (isinstance(self.nodes, int) and self.nodes >= 8):
-            from .errors import InvalidParameter
-
-            raise InvalidParameter("nodes", "an integer >= 8", self.nodes)
+        if check_number(self.margin, "margin", ">= 0") >= 0.5:
+            raise InvalidParameter("margin", "a number in [0, 0.5)", self.margin)
+        for name in ("nodes", "align_periods"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < (8 if name == "nodes" else 1):
+                raise InvalidParameter(name, f"an integer >= {8 if name == 'nodes' else 1}", value)
 
 
 def step_interval(coefficients: Sequence[float], offsets: Sequence[float], previous: Sequence[float],

@@ -48,9 +48,8 @@ class SpeedConfig:
     catch_up: float = 1.5
 
     def __post_init__(self) -> None:
-        for name in ("fast_change", "rescale", "fast_rise", "rise_floor", "disagree", "catch_up"):
+        for name in ("fast_change", "rescale", "fast_rise", "rise", "rise_floor", "disagree", "catch_up"):
             object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
-        object.__setattr__(self, "rise", check_number(self.rise, "rise", "> 0"))
 
 
 def mean_weights(h: float, xa: float, xb: float | None) -> tuple[float, float]:
