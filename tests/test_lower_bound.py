@@ -130,3 +130,27 @@ def test_bad_grid_spacing_is_refused_by_name(bad):
     sc = imoro_demo()
     with pytest.raises(InvalidParameter, match=r"^ds: expected a finite number > 0"):
         lower_bound(sc.robot, sc.path, sc.heading, bad)
+
+
+def test_array_forms_match_the_scalar_frames_and_headings():
+    """The array forms T* samples with (Path.segment_frames, HeadingProfile.evaluate_array)
+    give the scalar frame and heading at every node, on lines, arcs and a Bézier, for every
+    heading type (a keyframes heading by the default loop)."""
+    from steerpath import (Arc, Bezier, ConstantHeading, KeyframesHeading, Line, LinearHeading, Path,
+                           SmoothstepHeading, TangentHeading)
+
+    path = Path([Line((0.0, 0.0), (1.0, 0.0)), Arc((1.0, 0.0), 0.0, 0.7, 1.3),
+                 Bezier([(1.0 + 0.7 * math.sin(1.3), 0.7 - 0.7 * math.cos(1.3)), (2.0, 1.5), (2.5, 2.5)])])
+    headings = [ConstantHeading(0.3), LinearHeading(0.2, 2.0, 0.6 * path.length),
+                SmoothstepHeading(-1.0, 3.0, path.length), TangentHeading(path, 0.4),
+                KeyframesHeading([(0.0, 0.0), (1.5, 1.0), (path.length, -0.5)])]
+    rng = np.random.default_rng(2)
+    for index in range(len(path.segments)):
+        a = path.segment_start(index)
+        s = np.sort(a + rng.uniform(-0.01, path.segments[index].length + 0.01, 200))
+        frames = path.segment_frames(index, s)
+        want = np.array([path.frame(v, index) for v in s])
+        np.testing.assert_allclose(frames, want, rtol=1e-12, atol=1e-12)
+        for h in headings:
+            np.testing.assert_allclose(h.evaluate_array(s, frames),
+                                       [h.evaluate(v, path.frame(v, index)) for v in s], rtol=1e-12, atol=1e-12)

@@ -44,6 +44,14 @@ class HeadingProfile:
         at s when the caller has it (only :class:`TangentHeading` needs it)."""
         raise NotImplementedError
 
+    def evaluate_array(self, s: np.ndarray, frames: np.ndarray) -> np.ndarray:
+        """:meth:`evaluate` at every arc length of the 1-D array ``s`` [m], with the path's
+        frames there (``frames``, shape (len(s), 5), as :meth:`steerpath.paths.Path.segment_frames`):
+        shape (len(s), 3). Profiles with a closed form override this with array arithmetic."""
+        return np.array([self.evaluate(v, PathFrame(*f)) for v, f in zip(np.asarray(s, dtype=float).tolist(),
+                                                                           np.asarray(frames).tolist())],
+                        dtype=float).reshape(-1, 3)
+
     def samples(self, s) -> np.ndarray:
         """Array form: shape (..., 3) of (theta_d, theta_d', theta_d'') at every arc length
         in the array ``s`` [m]."""
@@ -60,6 +68,12 @@ class ConstantHeading(HeadingProfile):
     def evaluate(self, s: float, frame: PathFrame | None = None) -> HeadingSample:
         """(value, 0, 0) at every ``s`` [m]; ``frame`` is not used."""
         return HeadingSample(self.value, 0.0, 0.0)
+
+    def evaluate_array(self, s: np.ndarray, frames: np.ndarray) -> np.ndarray:
+        """(value, 0, 0) at every arc length of ``s`` [m]; ``frames`` are not used."""
+        out = np.zeros((len(s), 3))
+        out[:, 0] = self.value
+        return out
 
     def __repr__(self) -> str:
         return f"ConstantHeading(value={self.value})"
@@ -102,6 +116,19 @@ class _Blend(HeadingProfile):
             return HeadingSample(self.start if u < 0.0 else self.end, 0.0, 0.0)
         b, db, ddb = self._blend(u)
         return _new(HeadingSample, (self.start + change * b, rate * db, acceleration * ddb))
+
+    def evaluate_array(self, s: np.ndarray, frames: np.ndarray) -> np.ndarray:
+        """:meth:`evaluate` at every arc length of ``s`` [m] (array arithmetic of the same
+        blend); ``frames`` are not used."""
+        change, rate, acceleration = self._scale
+        u = np.asarray(s, dtype=float) / self.length
+        inside = (u >= 0.0) & (u <= 1.0)
+        b, db, ddb = (np.broadcast_to(np.asarray(v, dtype=float), u.shape) for v in self._blend(np.clip(u, 0.0, 1.0)))
+        out = np.empty((len(u), 3))
+        out[:, 0] = np.where(inside, self.start + change * b, np.where(u < 0.0, self.start, self.end))
+        out[:, 1] = np.where(inside, rate * db, 0.0)
+        out[:, 2] = np.where(inside, acceleration * ddb, 0.0)
+        return out
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(start={self.start}, end={self.end}, length={self.length})"
@@ -226,6 +253,12 @@ class TangentHeading(HeadingProfile):
         must be the path's frame at s), else from the path."""
         f = self.path.frame(s) if frame is None else frame
         return _new(HeadingSample, (f.tangent_angle + self.offset, f.curvature, f.curvature_rate))
+
+    def evaluate_array(self, s: np.ndarray, frames: np.ndarray) -> np.ndarray:
+        """(psi_t + offset, Cc, Cc') from the path's ``frames`` at the arc lengths ``s`` [m]."""
+        out = np.array(frames[:, 2:5], dtype=float)
+        out[:, 0] += self.offset
+        return out
 
     def __repr__(self) -> str:
         return f"TangentHeading(offset={self.offset})"

@@ -77,32 +77,39 @@ def _constraints(robot: Robot, constraints) -> ConstraintSet:
     return ConstraintSet(robot.constraints if constraints is None else constraints, robot.n_wheels)
 
 
-def _nodes(path: Path, index: int, ds: float) -> np.ndarray:
-    """The grid of segment ``index``: n >= 2 equal intervals of at most ``ds`` [m]."""
-    seg = path.segments[index]
-    n = max(2, int(math.ceil(seg.length / ds)))
-    return path.segment_start(index) + np.linspace(0.0, seg.length, n + 1)
+def _intervals(path: Path, index: int, ds: float) -> int:
+    """The number n >= 2 of equal intervals of at most ``ds`` [m] on segment ``index``."""
+    return max(2, int(math.ceil(path.segments[index].length / ds)))
+
+
+def _chunks(path: Path, index: int, n: int):
+    """The nodes of segment ``index``'s grid of ``n`` intervals [m], CHUNK intervals at a
+    time, each chunk starting on the node the previous one ended on."""
+    start, length = path.segment_start(index), path.segments[index].length
+    for k0 in range(0, n, CHUNK):
+        k = np.arange(k0, min(k0 + CHUNK, n) + 1, dtype=float)
+        yield start + length * (k / n)
 
 
 def _samples(path: Path, heading: HeadingProfile, index: int, s: np.ndarray):
-    """Frames (m, 5) and heading samples (m, 3) at the path parameters ``s`` of segment ``index``."""
-    nodes = s.tolist()  # Python floats: cheaper than numpy scalars in the scalar code below
-    frame, evaluate = path.frame, heading.evaluate
-    frames = [frame(v, index) for v in nodes]
-    head = np.array([evaluate(v, f) for v, f in zip(nodes, frames)])
-    return np.array(frames), head
+    """Frames (m, 5) and heading samples (m, 3) at the path parameters ``s`` of segment
+    ``index`` (by the segment's and the heading's array forms)."""
+    frames = path.segment_frames(index, s)
+    return frames, heading.evaluate_array(s, frames)
 
 
-def _wheel_geometry(robot: Robot, frames: np.ndarray, head: np.ndarray):
-    """Contact points (m, n, 2), wheel directions dr_i/ds (m, n, 2) and their s-derivatives
-    (m, n, 2) at the grid nodes: dr_i/ds = t_hat + theta_d' R(theta_d) J l_i and
-    d2r_i/ds2 = Cc n_hat + theta_d'' R J l_i - theta_d'^2 R l_i."""
+def _wheel_geometry(robot: Robot, frames: np.ndarray, head: np.ndarray, second: bool = True):
+    """Contact points (m, n, 2), wheel directions dr_i/ds (m, n, 2) and (with ``second``,
+    else None) their s-derivatives (m, n, 2) at the grid nodes: dr_i/ds = t_hat + theta_d'
+    R(theta_d) J l_i and d2r_i/ds2 = Cc n_hat + theta_d'' R J l_i - theta_d'^2 R l_i."""
     th, dth, ddth = head[:, 0], head[:, 1:2], head[:, 2:3]
     r = contact_points(robot, frames[:, 0], frames[:, 1], th)       # P + R(theta_d) l_i
     bx, by = r[..., 0] - frames[:, 0:1], r[..., 1] - frames[:, 1:2]  # R(theta_d) l_i
     psi, cc = frames[:, 2:3], frames[:, 3:4]
     c, sn = np.cos(psi), np.sin(psi)
     d = np.stack([c - dth * by, sn + dth * bx], axis=-1)
+    if not second:
+        return r, d, None, th
     dd = np.stack([-cc * sn - ddth * by - dth * dth * bx, cc * c + ddth * bx - dth * dth * by], axis=-1)
     return r, d, dd, th
 
@@ -177,18 +184,18 @@ def lower_bound(robot: Robot, path: Path, heading: HeadingProfile, ds: float = 1
     junction_time = 0.0
     mids, speeds = [], []
     prev_end = None  # (angles, theta_d) at the end of the previous segment
-    for index in range(len(path.segments)):
-        nodes = _nodes(path, index, ds)
+    counts = [_intervals(path, index, ds) for index in range(len(path.segments))]
+    share = MAX_PROFILE / sum(counts)  # profile points kept per interval
+    for index, n in enumerate(counts):
         carry = np.full(robot.n_wheels, np.nan)
         start = None
-        for k0 in range(0, len(nodes) - 1, CHUNK):
-            s = nodes[k0:k0 + CHUNK + 1]
+        for s in _chunks(path, index, n):
             frames, head = _samples(path, heading, index, s)
-            r, d, _, th = _wheel_geometry(robot, frames, head)
+            r, d, _, th = _wheel_geometry(robot, frames, head, second=False)
             phi = _node_angles(d, th)
             cost = _interval_times(cs, s, r, _angle_steps(phi, period, carry), th)
             total += float(cost.sum())
-            mid, speed = _coarse(0.5 * (s[1:] + s[:-1]), np.diff(s) / cost, MAX_PROFILE)
+            mid, speed = _coarse(0.5 * (s[1:] + s[:-1]), np.diff(s) / cost, max(int(share * len(s)), 2))
             mids.append(mid)
             speeds.append(speed)
             if start is None:

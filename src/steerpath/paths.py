@@ -49,6 +49,15 @@ class Line(Segment):
         return _new(PathFrame, (self.start[0] + u * self._ux, self.start[1] + u * self._uy,
                                 self.start_direction, 0.0, 0.0))
 
+    def local_array(self, u: np.ndarray) -> np.ndarray:
+        """:meth:`local` at every arc length of the array ``u`` [m], shape (len(u), 5)."""
+        u = np.asarray(u, dtype=float)
+        out = np.zeros((len(u), 5))
+        out[:, 0] = self.start[0] + u * self._ux
+        out[:, 1] = self.start[1] + u * self._uy
+        out[:, 2] = self.start_direction
+        return out
+
     def __repr__(self) -> str:
         return f"Line(start={self.start}, end={self.end})"
 
@@ -80,6 +89,18 @@ class Arc(Segment):
         x = self.start[0] + r * (math.sin(psi) - math.sin(self.start_direction))
         y = self.start[1] - r * (math.cos(psi) - math.cos(self.start_direction))
         return _new(PathFrame, (x, y, psi, self._k, 0.0))
+
+    def local_array(self, u: np.ndarray) -> np.ndarray:
+        """:meth:`local` at every arc length of the array ``u`` [m], shape (len(u), 5)."""
+        psi = self.start_direction + self._k * np.asarray(u, dtype=float)
+        r = 1.0 / self._k
+        out = np.empty((len(psi), 5))
+        out[:, 0] = self.start[0] + r * (np.sin(psi) - math.sin(self.start_direction))
+        out[:, 1] = self.start[1] - r * (np.cos(psi) - math.cos(self.start_direction))
+        out[:, 2] = psi
+        out[:, 3] = self._k
+        out[:, 4] = 0.0
+        return out
 
     def __repr__(self) -> str:
         return (f"Arc(start={self.start}, direction={self.direction}, "
@@ -167,6 +188,15 @@ class Path:
         u = s - start
         f = local(0.0 if u < 0.0 else length if u > length else u)
         return f if off == 0.0 else _new(PathFrame, (f[0], f[1], f[2] + off, f[3], f[4]))
+
+    def segment_frames(self, index: int, s) -> np.ndarray:
+        """:meth:`frame` of segment ``index`` at every path parameter of the 1-D array ``s``
+        [m] (clamped to the segment): shape (len(s), 5), by the segment's array form."""
+        start, length, off, _ = self._pieces[index]
+        out = self.segments[index].local_array(np.clip(np.asarray(s, dtype=float) - start, 0.0, length))
+        if off != 0.0:
+            out[:, 2] += off
+        return out
 
     def segment_start(self, index: int) -> float:
         """Path parameter s [m] where segment ``index`` starts."""

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import numpy as np
+
 Point = tuple[float, float]
 
 #: shortest segment [m] accepted (a shorter one is degenerate)
@@ -40,6 +42,12 @@ class Segment:
     def local(self, u: float) -> PathFrame:  # pragma: no cover - interface
         """The frame (world frame) at arc length ``u`` [m] in [0, length] from the start."""
         raise NotImplementedError
+
+    def local_array(self, u: np.ndarray) -> np.ndarray:
+        """:meth:`local` at every arc length of the 1-D array ``u`` [m]: shape (len(u), 5)
+        of (x, y, psi_t, Cc, dCc/ds). A segment with a closed form overrides this with array
+        arithmetic (the minimum-time grids sample millions of points)."""
+        return np.array([self.local(v) for v in np.asarray(u, dtype=float).tolist()], dtype=float).reshape(-1, 5)
 
 
 __all__ = ["MIN_SEGMENT_LENGTH", "PathFrame", "Point", "Segment"]
