@@ -172,9 +172,8 @@ class HorizonPlan:
         length = v_ref * cfg.replan_period + cfg.braking_distances * braking + 2.0 * v_ref * dt
         length = max(length, 1e-3 * self.size)
         step = max(length / cfg.nodes, v_ref * dt, 1e-9)
-        cs = self.constraints
         pred = self.predictor.run(pose, s, floor, segment, stop_index, angles, length, step,
-                                  lambda q, r: cs.speed_from_peaks(q, r, max(q), max(map(abs, r))))
+                                  self.constraints.speed_from_peaks)
         canonical = self._planned(self.constraints.canonical(pred.profile))
         d = pred.profile.d
         for k, index in reversed(pred.stops):  # a jump of the rates: at most dt / jump through

@@ -23,6 +23,7 @@ hi_k+1 (:func:`controllable_ends`), so no linear program is solved:
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -87,6 +88,12 @@ def _normalised(c: Canonical) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
     return x_max, a, b, g
 
 
+@functools.lru_cache(maxsize=None)
+def _pairs(m: int) -> tuple[np.ndarray, np.ndarray]:
+    """The index pairs (j, i), j < i, of m rows."""
+    return np.triu_indices(m, 1)
+
+
 def _stage_caps(a: np.ndarray, b: np.ndarray, g: np.ndarray, steps: np.ndarray) -> np.ndarray:
     """Per node, the largest x at which the u-interval is not empty (every L_j <= U_m) and
     u >= -x / (2 D) is possible (every U_m >= -x / (2 D)); both independent of the next
@@ -99,11 +106,12 @@ def _stage_caps(a: np.ndarray, b: np.ndarray, g: np.ndarray, steps: np.ndarray) 
     with np.errstate(divide="ignore", invalid="ignore"):
         e = np.where(live, b / a, 0.0)
         f = np.where(live, g / a, math.inf)
-        # pairs: x (e_m - e_j) <= f_m + f_j
-        de = e[:, :, None] - e[:, None, :]
-        lim = np.where((de > 0.0) & live[:, :, None] & live[:, None, :],
-                       (f[:, :, None] + f[:, None, :]) / de, math.inf)
-        caps = np.minimum(caps, lim.reshape(k, -1).min(axis=1))
+        # pairs: x (e_m - e_j) <= f_m + f_j, each pair once, as x |e_m - e_j| <= f_m + f_j
+        # (half the work of both orders: controllable_ends of a horizon 1.7 -> 1.4 ms)
+        j, i = _pairs(m)
+        gap = np.abs(e[:, j] - e[:, i])
+        lim = np.where((gap > 0.0) & live[:, j] & live[:, i], (f[:, j] + f[:, i]) / gap, math.inf)
+        caps = np.minimum(caps, lim.min(axis=1, initial=math.inf))
         # x (2 D b_m - a_m) <= 2 D g_m
         two = 2.0 * steps[:, None]
         den = two * b - a
@@ -134,8 +142,6 @@ def controllable_ends(canonical: Canonical, d: np.ndarray, x_end: float = 0.0) -
     n = len(d)
     steps = np.append(np.diff(d), 0.0)
     cap = np.minimum(x_max, _stage_caps(a, b, g, steps))
-    ends = np.empty(n)
-    ends[-1] = min(cap[-1], x_end)
     live = a > 0.0
     two = 2.0 * steps
     # x (a_j - 2 D b_j) <= a_j hi + 2 D g_j: x <= alpha_j hi + beta_j where a_j - 2 D b_j > 0
@@ -144,13 +150,18 @@ def controllable_ends(canonical: Canonical, d: np.ndarray, x_end: float = 0.0) -
         use = live & (c > 0.0)
         alpha = np.where(use, a / c, 0.0)
         beta = np.where(use, two[:, None] * g / c, math.inf)
-    has_rows = use.any(axis=1)
+    # The recursion runs on Python lists: numpy calls per node cost more than its 16 rows
+    # (controllable_ends of a horizon 1.4 -> 1.0 ms). Rows not used are 0 hi + inf; from
+    # hi = inf no row binds (numpy's nan from 0 inf left top as it was too).
+    caps, alphas, betas, has_rows = cap.tolist(), alpha.tolist(), beta.tolist(), use.any(axis=1).tolist()
+    ends = [0.0] * n
+    hi = ends[-1] = min(caps[-1], x_end)
     for k in range(n - 2, -1, -1):
-        top = cap[k]
-        if has_rows[k]:  # (without such rows any x can brake to the next set at once)
-            top = min(top, float(np.min(alpha[k] * ends[k + 1] + beta[k])))
-        ends[k] = max(top, 0.0)
-    return ends
+        top = caps[k]
+        if has_rows[k] and hi < math.inf:  # (without such rows any x can brake to the next set at once)
+            top = min(top, min([p * hi + q for p, q in zip(alphas[k], betas[k])]))
+        hi = ends[k] = max(top, 0.0)
+    return np.array(ends)
 
 
 def plan(canonical: Canonical, d: np.ndarray, x_start: float = 0.0, x_end: float = 0.0) -> SpeedProfile:

@@ -56,9 +56,12 @@ class Predictor:
         self.path, self.heading, self.gains = path, heading, gains
         self.wheels, self.reversal = tuple(wheels), reversal
         self.stops, self.halts = list(stops), list(halts)
+        self._segment_end = [path.segment_start(k) + seg.length for k, seg in enumerate(path.segments)]
 
-    def _rates(self, pose: Pose2d, s: float, segment: int, floor: float):
-        """(dx, dy, dtheta, ds) per metre, and the control terms, at a state."""
+    def _rates(self, pose: tuple[float, float, float], s: float, segment: int, floor: float):
+        """(dx, dy, dtheta, ds) per metre, and the control terms, at a state: ``pose`` (x, y
+        [m], theta [rad]; a plain tuple, which control_terms reads by index), the target at ``s``
+        [m] on ``segment``, not below ``floor`` [m]."""
         frame = self.path.frame(s, segment)
         at = math.nextafter(s, math.inf) if s == floor else s
         terms = control_terms(pose, frame, self.heading.evaluate(at, frame), self.gains)
@@ -70,11 +73,12 @@ class Predictor:
         """Predict from ``pose`` (world frame) with the target at ``s`` [m] (not below
         ``floor``) on ``segment``, the next stop ``stop_index``, the wheels' set-points
         ``angles`` [rad], over ``length`` [m] of travel in steps of at most ``step`` [m]; it
-        ends early on a stop where the robot halts. With ``speed(drive, steer)`` (the speed
-        bound [m/s] at a node's rates per unit v) the step halves, down to step / 64, after one
-        over which that bound changed by more than REFINE (a wheel nearing its ICR: its
-        steering rate per unit v spikes between nodes), and grows back by half after one
-        that did not."""
+        ends early on a stop where the robot halts. With ``speed(drive, steer, peak_drive,
+        peak_steer)`` (the speed bound [m/s] at a node's rates per unit v, given with their
+        largest magnitudes, as :meth:`~steerpath.constraints.ConstraintSet.speed_from_peaks`)
+        the step halves, down to step / 64, after one over which that bound changed by more
+        than REFINE (a wheel nearing its ICR: its steering rate per unit v spikes between
+        nodes), and grows back by half after one that did not."""
         x, y, th = pose
         prev = list(angles)
         d = 0.0
@@ -82,7 +86,7 @@ class Predictor:
         nodes, drive, steer, yaw, errors, stops = [], [], [], [], [], []
         end = None
         while True:
-            rates, terms = self._rates(Pose2d(x, y, th), s, segment, floor)
+            rates, terms = self._rates((x, y, th), s, segment, floor)
             alpha = terms.velocity_direction - th
             ca, sa = math.cos(alpha), math.sin(alpha)
             dk = terms.velocity_turn - terms.yaw
@@ -93,12 +97,11 @@ class Predictor:
             drive.append([g * q for g, q in zip(wp.signs, wp.drive)])
             steer.append(wp.steer)
             yaw.append(terms.yaw)
-            e = terms.errors
-            errors.append((e.along_track_error, e.cross_track_error, e.heading_error))
+            errors.append(terms.errors[:3])  # xe, ye, theta_e
             if d >= length:
                 break
             if speed is not None:
-                v_node = speed(wp.drive, wp.steer)
+                v_node = speed(wp.drive, wp.steer, wp.peak_drive, wp.peak_steer)
                 if v_last is not None and abs(v_node - v_last) > REFINE * max(v_node, v_last):
                     h_next = max(0.5 * h_next, step / 64.0)
                 else:
@@ -123,7 +126,7 @@ class Predictor:
                 stop_index += 1
             else:
                 s = max(s2, floor)
-                if s >= self.path.segment_start(segment) + self.path.segments[segment].length:
+                if s >= self._segment_end[segment]:
                     segment = self.path.segment_index(s)
         d_arr = np.array(nodes)
         drive_arr, steer_arr, yaw_arr = np.array(drive), np.array(steer), np.array(yaw)
@@ -137,7 +140,7 @@ def _heun(p: Predictor, state, rates, h: float, segment: int, floor: float):
     """One step of Heun's method over h [m] of travel."""
     x, y, th, s = state
     x1, y1, th1, s1 = x + h * rates[0], y + h * rates[1], th + h * rates[2], max(s + h * rates[3], floor)
-    r2, _ = p._rates(Pose2d(x1, y1, th1), s1, segment, floor)
+    r2, _ = p._rates((x1, y1, th1), s1, segment, floor)
     return (x + 0.5 * h * (rates[0] + r2[0]), y + 0.5 * h * (rates[1] + r2[1]),
             th + 0.5 * h * (rates[2] + r2[2]), s + 0.5 * h * (rates[3] + r2[3]))
 
