@@ -143,12 +143,15 @@ class PathFollower:
         self.stop_at_junctions = bool(stop_at_junctions)
         self.slow_wheel = float(slow_wheel)
         self._wheels = tuple((float(lx), float(ly)) for lx, ly in robot.wheels)
+        self._reversal = robot.wheel_reversal
+        self._zeros = (0.0,) * robot.n_wheels
         self._steer_caps = self.constraints.limits("steer")
         self._steps_dt, self._steps_cache = None, ()
         self._jump_step = self.jump_factor * min(self._steer_caps)  # [rad/s]
         self._spot_rate = spot_turn_rate(self._wheels, self.constraints)
         self.speed = LookAhead(self.constraints, self._steer_caps, robot.wheel_reversal,
                                robot.max_wheel_distance, self._probe, speed_config)
+        self._near = self.speed.config.catch_up
         self._stops = plan_stops(path, heading, self.stop_at_junctions)
         self._segment_end = [path.segment_start(k + 1) for k in range(len(path.segments) - 1)] + [math.inf]
         self._drive_accels = self.constraints.limits("drive", 2)
@@ -252,11 +255,11 @@ class PathFollower:
         ca, sa = math.cos(alpha), math.sin(alpha)
         dk = kv - kb
         prev, limit, slow = self._angle_rule(terms, pose[2], dt)
-        geometry = (self._wheels, ca, sa, kb, dk * ca, dk * sa, kbp, prev, self.robot.wheel_reversal, limit, slow)
+        geometry = (self._wheels, ca, sa, kb, dk * ca, dk * sa, kbp, prev, self._reversal, limit, slow)
         look_ahead, catch_up = self.look_ahead, self.catch_up
         guess = self.speed.guess(dt) if look_ahead and catch_up else None
         steps = self._steps(dt) if catch_up and st.angles is not None else None
-        wheels = wheel_pass(*geometry, guess, steps, self.speed.config.catch_up, dt)
+        wheels = wheel_pass(*geometry, guess, steps, self._near, dt)
         if wheels.jumped:
             st.manoeuvres = [self._reorient(wheels.angles)]
             return self._manoeuvre(pose, dt)
@@ -337,14 +340,12 @@ class PathFollower:
         command under the acceleration bounds: (lowest, highest); the drive bounds alone
         where both cannot hold."""
         st = self.state
-        n = len(drive)
-        last_speeds = st.last_speeds or (0.0,) * n
-        last_rates = st.last_feedforward or (0.0,) * n
-        lo, hi = step_interval([g * q for g, q in zip(signs, drive)], (0.0,) * n, last_speeds,
+        zeros = self._zeros
+        lo, hi = step_interval([g * q for g, q in zip(signs, drive)], zeros, st.last_speeds or zeros,
                                self._drive_accels, dt)
         if lo > hi:  # no v keeps every drive: as close as the bounds allow, the set-points clamp
             return 0.0, math.inf
-        slo, shi = step_interval(steer, (0.0,) * n, last_rates, self._steer_accels, dt)
+        slo, shi = step_interval(steer, zeros, st.last_feedforward or zeros, self._steer_accels, dt)
         if slo <= shi and max(lo, slo) <= min(hi, shi):
             return max(lo, slo), min(hi, shi)
         return lo, hi
@@ -404,9 +405,8 @@ class PathFollower:
         st = self.state
         window = None
         if self.horizon is not None:
-            n = len(angles)
-            window = (st.last_speeds or (0.0,) * n, self._drive_accels, st.last_rates or (0.0,) * n,
-                      self._steer_accels)
+            zeros = self._zeros
+            window = (st.last_speeds or zeros, self._drive_accels, st.last_rates or zeros, self._steer_accels)
         return setpoints(signs, unit.drive, angles, st.angles, unit.steer, v, self._steer_caps, dt, window)
 
     def _probe(self, pose: Pose2d, terms: ControlTerms, v: float, dt: float) -> WheelRates:

@@ -73,18 +73,25 @@ def step_interval(coefficients: Sequence[float], offsets: Sequence[float], previ
     """The v [m/s] for which every quantity c_i v + o_i (``coefficients``, ``offsets``) stays
     within limit_i dt of its value ``previous`` in the last period (``limits`` per element,
     per second; ``dt`` [s]): (lowest, highest) v >= 0, lowest > highest when none does."""
-    lo, hi = 0.0, math.inf
+    inf = math.inf
+    lo, hi = 0.0, inf
     for c, o, p, lim in zip(coefficients, offsets, previous, limits):
-        if lim == math.inf:
+        if lim == inf:
             continue
         room = lim * dt
         a, b = p - o - room, p - o + room  # c v in [a, b]
         if c > 0.0:
-            lo, hi = max(lo, a / c), min(hi, b / c)
+            low, high = a / c, b / c
         elif c < 0.0:
-            lo, hi = max(lo, b / c), min(hi, a / c)
-        elif not a <= 0.0 <= b:
-            return math.inf, 0.0
+            low, high = b / c, a / c
+        elif a <= 0.0 <= b:
+            continue
+        else:
+            return inf, 0.0
+        if low > lo:  # (comparisons, not max and min: this runs twice per wheel every period)
+            lo = low
+        if high < hi:
+            hi = high
     return lo, hi
 
 
@@ -108,7 +115,7 @@ class HorizonPlan:
         """Forget the plan (after a stop, a manoeuvre or a restart)."""
         self.grid: list[float] = []
         self.ends: list[float] = []
-        self.errors: np.ndarray | None = None
+        self.errors: list | None = None  # the prediction's (xe, ye, theta_e) per node
         self.distance = 0.0   # [m] travelled since the plan's start
         self.age = 0.0        # [s] since the plan was made
         self.usable = 0.0     # [m] of the plan that can be followed before a new one is due
@@ -128,8 +135,9 @@ class HorizonPlan:
         if not self.grid or self.age >= cfg.replan_period or self.distance >= self.usable:
             return True
         k = min(bisect.bisect_right(self.grid, self.distance), len(self.grid) - 1)
-        predicted = self.errors[k]
-        return any(abs(a - b) > cfg.error_jump for a, b in zip(errors[:3], predicted))
+        xe, ye, theta_e = self.errors[k]
+        jump = cfg.error_jump
+        return abs(errors[0] - xe) > jump or abs(errors[1] - ye) > jump or abs(errors[2] - theta_e) > jump
 
     def cap(self, state, errors, v_bound: float, drive: Sequence[float], steer: Sequence[float],
             dt: float) -> float:
@@ -184,7 +192,7 @@ class HorizonPlan:
         canonical = interpolated(canonical, d)
         ends = controllable_ends(canonical, d, 0.0)  # at rest on a stop or the horizon's end
         self.grid, self.ends = d.tolist(), ends.tolist()
-        self.errors = pred.errors
+        self.errors = pred.errors.tolist()  # (read every period: floats, not numpy scalars)
         self.distance = self.age = 0.0
         # the plan is followed until the distance of one replan period at the speed bound is
         # used up, unless it reaches a stop (then to the end)

@@ -87,20 +87,29 @@ class LookAhead:
         self.rise_floor = self.config.rise_floor * size  # [m]
         self.probe = probe
         self.probes = 0  # periods whose end state was probed (a count for tests and studies)
+        cfg = self.config  # the thresholds as factors, for the period that keeps its guess
+        self._rise, self._keep, self._slack = 1.0 + cfg.fast_rise, 1.0 - cfg.fast_change, 1.0 - cfg.rescale
         self.reset()
 
     def reset(self) -> None:
         """Forget the periods before (after a stop, a manoeuvre or a restart)."""
         self.last: Period | None = None
         self.before: Period | None = None
+        self._third = None  # the period before the last in the last one's signs (see _behind)
         self.recheck = False  # probe the end state again: the extrapolation disagreed with it
 
     def record(self, drive: list, steer: list, distance: float, dt: float, signs: list) -> None:
         """Keep a tracked period's start-state rates per unit v (``drive``, ``steer``), its
         ``distance`` [m], period ``dt`` [s] and drive ``signs`` (a period without motion ends
         the record: the next one starts afresh)."""
-        self.before = self.last
+        before = self.before = self.last
         self.last = (drive, steer, distance, dt, signs) if distance > 0.0 else None
+        self._third = None
+        if self.last is not None and before is not None:  # taken once here, not every time
+            before_drive, before_steer, d2, _, before_signs = before  # it is asked for
+            if before_signs != signs:
+                before_drive = signed_drive(before_drive, before_signs, signs)
+            self._third = (before_drive, before_steer, -(distance + d2))
 
     def guess(self, dt: float) -> Ahead | None:
         """The ``ahead`` of :func:`~steerpath.wheels.wheel_pass` for the guess that a period
@@ -110,7 +119,7 @@ class LookAhead:
         if self.last is None or self.recheck:
             return None
         last_drive, last_steer, distance, last_dt, _ = self.last
-        _, _, _, before = self._behind(None)
+        before = self._third
         wa, wb = mean_weights(distance * dt / last_dt, -distance, before and before[2])
         third = before or self.last
         return last_drive, last_steer, third[0], third[1], wa, wb
@@ -138,17 +147,17 @@ class LookAhead:
         no probe is due and no wheel's drive sign changed since the last period. Otherwise
         :meth:`_corrected`."""
         if guessed and wheels.signs == self.last[4]:
-            cfg = self.config
+            rescale = self.config.rescale
             distance = self.last[2]
             v_mean = self.speed(wheels)
             v_out = v_mean if v_mean < v else v
             gap = v_out * dt - distance
-            if (v * dt <= (1.0 + cfg.fast_rise) * distance and v_mean >= (1.0 - cfg.fast_change) * v
-                    and v_out >= (1.0 - cfg.rescale) * v and -cfg.rescale * distance <= gap <= cfg.rescale * distance):
+            if (v * dt <= self._rise * distance and v_mean >= self._keep * v
+                    and v_out >= self._slack * v and -rescale * distance <= gap <= rescale * distance):
                 if wheels.catch_up < v_out:
                     v_out = wheels.catch_up
                 mean_drive = wheels.mean_drive
-                if cap < (1.0 - cfg.rescale) * v_out:
+                if cap < self._slack * v_out:
                     # landing shortens the period: its mean drive speeds are taken again over
                     # the distance it travels (as the rescale below), kept where still admissible
                     last_drive, last_steer, distance, before = self._behind(wheels.signs)
@@ -267,16 +276,11 @@ class LookAhead:
         distance [m], and (drive, steer, -distance to it [m]) of the period before it (None
         if there was none since the last stop)."""
         last_drive, last_steer, distance, _, last_signs = self.last
-        if signs is None:
-            signs = last_signs
-        elif last_signs != signs:
+        before = self._third  # (in the last period's signs: negated twice is as negated once)
+        if signs is not None and last_signs != signs:
             last_drive = signed_drive(last_drive, last_signs, signs)
-        before = self.before
-        if before is not None:
-            before_drive, before_steer, d2, _, before_signs = before
-            if before_signs != signs:
-                before_drive = signed_drive(before_drive, before_signs, signs)
-            before = (before_drive, before_steer, -(distance + d2))
+            if before is not None:
+                before = (signed_drive(before[0], last_signs, signs), before[1], before[2])
         return last_drive, last_steer, distance, before
 
 

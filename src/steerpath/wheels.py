@@ -30,6 +30,8 @@ Wheels = Sequence[tuple[float, float]]
 _QUARTER = 0.5 * math.pi
 #: the values of an input not given (no set-points, no other state, no catch-up)
 _ZEROS = itertools.repeat(0.0)
+#: the set-points' window when there is none (no acceleration bounds)
+_NO_WINDOW = (_ZEROS,) * 4
 
 
 class WheelRates(NamedTuple):
@@ -226,27 +228,29 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
     itself ramped at the steering acceleration (:func:`~steerpath.planner.ramp_rate`, from the
     last period's correction), not in one period: a one-period catch-up would ask for more
     than the bound allows, and its clamping would let the lag grow."""
-    speeds = tuple([sg * v * d for sg, d in zip(signs, mean_drive)])
-    if window is not None:
-        last_speeds, drive_accels, last_rates, steer_accels = window
-        speeds = tuple([within_step(sp, last, acc * dt) for sp, last, acc in zip(speeds, last_speeds, drive_accels)])
-    if prev is None:
-        start, rates = angles, [v * r for r in mean_steer]
-    elif window is None:
-        start, rates, inv_dt = prev, [], 1.0 / dt
-        for a, p, r, cap in zip(angles, prev, mean_steer, caps):
-            w = (a - p) * inv_dt + v * r
-            rates.append(cap if w > cap else -cap if w < -cap else w)
-    else:
-        start, rates = prev, []
-        for a, p, r, cap, last, acc in zip(angles, prev, mean_steer, caps, last_rates, steer_accels):
-            ff = v * r
-            sign = 1.0 if a >= p else -1.0
-            w = ff + sign * ramp_rate(sign * (a - p), sign * (last - ff), cap, acc, dt)
-            rates.append(cap if w > cap else -cap if w < -cap else w)
-    if window is not None:
-        rates = [within_step(w, last, acc * dt) for w, last, acc in zip(rates, last_rates, steer_accels)]
-    return tuple(start), speeds, tuple(rates)
+    # one loop over the wheels for every case, not one per quantity (4 wheels: 1.4 -> 1.3 us
+    # without a window, 4.9 -> 3.9 us with one)
+    first = prev is None
+    start = angles if first else prev
+    inv_dt = 1.0 / dt
+    speeds, rates = [], []
+    for sg, d, a, p, r, cap, last_speed, drive_accel, last, acc in zip(
+            signs, mean_drive, angles, start, mean_steer, caps, *(window or _NO_WINDOW)):
+        speed = sg * v * d
+        w = v * r
+        if not first:
+            if window is None:
+                w = (a - p) * inv_dt + w
+            else:  # the lag's correction, ramped from the last one (last - v r)
+                sign = 1.0 if a >= p else -1.0
+                w += sign * ramp_rate(sign * (a - p), sign * (last - w), cap, acc, dt)
+            w = cap if w > cap else -cap if w < -cap else w
+        if window is not None:
+            speed = within_step(speed, last_speed, drive_accel * dt)
+            w = within_step(w, last, acc * dt)
+        speeds.append(speed)
+        rates.append(w)
+    return tuple(start), tuple(speeds), tuple(rates)
 
 
 __all__ = ["SINGULAR_D", "WheelPass", "WheelRates", "first_angles", "setpoints", "signed_drive",
