@@ -24,6 +24,7 @@ over an explicit :class:`FollowerState`.
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -146,7 +147,6 @@ class PathFollower:
         self._reversal = robot.wheel_reversal
         self._zeros = (0.0,) * robot.n_wheels
         self._steer_caps = self.constraints.limits("steer")
-        self._steps_dt, self._steps_cache = None, ()
         self._jump_step = self.jump_factor * min(self._steer_caps)  # [rad/s]
         self._spot_rate = spot_turn_rate(self._wheels, self.constraints)
         self.speed = LookAhead(self.constraints, self._steer_caps, robot.wheel_reversal,
@@ -157,6 +157,8 @@ class PathFollower:
         self._drive_accels = self.constraints.limits("drive", 2)
         self._steer_accels = self.constraints.limits("steer", 2)
         self._spot_accel = spot_turn_accel(self._wheels, self.constraints)
+        self._dt = self._steps = self._track_limit = self._rooms = None  # see _set_period (all set
+        # here: attributes first set later would leave the instance's dict unshared, slower to read)
         self.horizon = self._horizon(horizon_config) if self.constraints.has_acceleration else None
         self.state = FollowerState()
 
@@ -246,6 +248,8 @@ class PathFollower:
 
     def _track(self, pose: Pose2d, dt: float) -> WheelCommands:
         st = self.state
+        if dt != self._dt:
+            self._set_period(dt)
         s = st.s
         frame = self.path.frame(s, st.segment)
         terms = control_terms(pose, frame, self.heading.evaluate(
@@ -258,7 +262,7 @@ class PathFollower:
         geometry = (self._wheels, ca, sa, kb, dk * ca, dk * sa, kbp, prev, self._reversal, limit, slow)
         look_ahead, catch_up = self.look_ahead, self.catch_up
         guess = self.speed.guess(dt) if look_ahead and catch_up else None
-        steps = self._steps(dt) if catch_up and st.angles is not None else None
+        steps = self._steps if catch_up and st.angles is not None else None
         wheels = wheel_pass(*geometry, guess, steps, self._near, dt)
         if wheels.jumped:
             st.manoeuvres = [self._reorient(wheels.angles)]
@@ -268,11 +272,12 @@ class PathFollower:
         stop, stop_segment = self._stops[st.stop_index]
         v_land = (stop - s) / (ks * dt) if ks > 0.0 else math.inf  # lands exactly on the stop
         v_bound = v
+        halts = self.horizon is not None and self.horizon.halts(st.stop_index)
         if self.horizon is not None and v > 0.0:  # the plan and the step from the last command
             v = min(v, self.horizon.cap((pose, s, st.floor, st.segment, st.stop_index, prev), errors, v,
                                         drive, steer, dt),
                     self._step_range(wheels.signs, drive, steer, dt)[1])
-            if ks > 0.0 and self.horizon.halts(st.stop_index):  # and braking to the stop itself
+            if ks > 0.0 and halts:  # and braking to the stop itself
                 v = min(v, self._braking_speed((stop - s) / ks, _new(UnitRates, (drive, steer, kb)), dt))
         if v > 0.0 and (look_ahead or catch_up):
             unit, v = self.speed.period(pose, terms, geometry, wheels, guess is not None, steps, v, dt,
@@ -286,7 +291,7 @@ class PathFollower:
             v_means = self.constraints.speed_from_peaks(unit.drive, unit.steer, max(map(abs, unit.drive)),
                                                         max(map(abs, unit.steer)), kb)
             v = min(max(min(v, hi), lo), v_bound, v_land, v_means if v_means > 0.0 else v_bound)
-            if ks > 0.0 and not self.horizon.halts(st.stop_index):
+            if ks > 0.0 and not halts:
                 v = _aligned(v, lo, (stop - s) / ks, dt, self.horizon.config.align_periods)
             elif v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
                 rest = self._rest_speed(unit, dt)  # else it lands a period later
@@ -327,11 +332,16 @@ class PathFollower:
         return self.constraints.speed_from_peaks(wheels.drive, wheels.steer, wheels.peak_drive,
                                                  wheels.peak_steer, yaw)
 
-    def _steps(self, dt: float) -> tuple[float, ...]:
-        """Each wheel's steering step [rad]: its steering-rate limit times ``dt`` [s]."""
-        if dt != self._steps_dt:
-            self._steps_dt, self._steps_cache = dt, tuple(cap * dt for cap in self._steer_caps)
-        return self._steps_cache
+    def _set_period(self, dt: float) -> None:
+        """The constants of a period of ``dt`` [s], kept while dt stays: each wheel's steering
+        step [rad] (its steering-rate limit times dt), the angle beyond which a tracking wheel
+        must stop to steer [rad] (:meth:`_angle_rule`), and each wheel's drive and steering
+        accelerations times dt [m/s, rad/s] (inf: none)."""
+        self._dt = dt
+        self._steps = tuple(cap * dt for cap in self._steer_caps)
+        step = self._jump_step * dt
+        self._track_limit = step if step > self.angle_tolerance else self.angle_tolerance
+        self._rooms = (tuple(lim * dt for lim in self._drive_accels), tuple(lim * dt for lim in self._steer_accels))
 
     def _step_range(self, signs, drive, steer, dt: float) -> tuple[float, float]:
         """The v [m/s] at which every wheel's commanded speed (signs x v x ``drive``) and
@@ -341,8 +351,8 @@ class PathFollower:
         where both cannot hold."""
         st = self.state
         zeros = self._zeros
-        lo, hi = step_interval([g * q for g, q in zip(signs, drive)], zeros, st.last_speeds or zeros,
-                               self._drive_accels, dt)
+        lo, hi = step_interval(list(map(operator.mul, signs, drive)), zeros, st.last_speeds or zeros,
+                               self._drive_accels, dt)  # (map: a comprehension costs 0.1 us more)
         if lo > hi:  # no v keeps every drive: as close as the bounds allow, the set-points clamp
             return 0.0, math.inf
         slo, shi = step_interval(steer, zeros, st.last_feedforward or zeros, self._steer_accels, dt)
@@ -368,11 +378,12 @@ class PathFollower:
     def _rest_speed(self, unit: UnitRates, dt: float) -> float:
         """The largest v [m/s] from which every wheel's speed and steering rate at the rates
         per unit v ``unit`` can stop within one period ``dt`` [s] of its accelerations."""
-        rest = math.inf
-        for values, limits in ((unit.drive, self._drive_accels), (unit.steer, self._steer_accels)):
-            for c, lim in zip(values, limits):
-                if c != 0.0 and lim * dt < rest * abs(c):
-                    rest = lim * dt / abs(c)
+        rest = math.inf  # (the rooms of _set_period: _track set them for dt)
+        drive_rooms, steer_rooms = self._rooms
+        for values, rooms in ((unit.drive, drive_rooms), (unit.steer, steer_rooms)):
+            for c, room in zip(values, rooms):
+                if c != 0.0 and room < rest * abs(c):
+                    rest = room / abs(c)
         return rest
 
     def _angle_rule(self, terms: ControlTerms, theta: float, dt: float) -> tuple[list[float], float, float]:
@@ -386,14 +397,14 @@ class PathFollower:
         st = self.state
         if st.angles is None:
             return first_angles(self._wheels, terms, theta), math.inf, self.slow_wheel
-        step = self._jump_step * dt
         if st.align:  # a slow wheel too: its angle jumps by the geometry, not by noise
             st.align = False
+            step = self._jump_step * dt
             if self.horizon is not None and self.horizon.halts(st.stop_index - 1):
                 # at rest on the stop: a wheel turns by accel dt^2 / 2 in a period from rest
                 step = min(step, 0.5 * min(self._steer_accels) * dt * dt)
             return st.angles, step, 0.0
-        return st.angles, (step if step > self.angle_tolerance else self.angle_tolerance), self.slow_wheel
+        return st.angles, self._track_limit, self.slow_wheel  # (_set_period's, for dt)
 
     def _setpoints(self, terms: ControlTerms, pose: Pose2d, angles: list[float], signs: list[float],
                    unit: UnitRates, v: float, dt: float):

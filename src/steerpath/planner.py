@@ -202,8 +202,19 @@ def ramp_rate(remaining: float, previous: float, limit: float, accel: float, dt:
     if accel == math.inf:
         return land if land < limit else limit
     step = accel * dt
-    w = min(limit, previous + step, math.sqrt(2.0 * step * step + 2.0 * accel * remaining) - step, land)
-    return max(w, previous - step)
+    # min(limit, previous + step, braking, land) and max(w, previous - step) as comparisons, in
+    # the same order: this runs per wheel every period under acceleration bounds (0.36 -> 0.16 us)
+    w = limit
+    rise = previous + step
+    if rise < w:
+        w = rise
+    braking = math.sqrt(2.0 * step * step + 2.0 * accel * remaining) - step
+    if braking < w:
+        w = braking
+    if land < w:
+        w = land
+    fall = previous - step
+    return fall if fall > w else w
 
 
 __all__ = ["SpeedProfile", "controllable_ends", "interpolated", "interval_time", "plan", "ramp_rate"]

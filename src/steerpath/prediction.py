@@ -12,6 +12,7 @@ is Heun's (second order, a step of ``step`` metres), landing exactly on the next
 from __future__ import annotations
 
 import math
+import operator
 from typing import NamedTuple, Sequence
 
 import numpy as np
@@ -94,7 +95,7 @@ class Predictor:
                             self.reversal)
             prev = wp.angles
             nodes.append(d)
-            drive.append([g * q for g, q in zip(wp.signs, wp.drive)])
+            drive.append(list(map(operator.mul, wp.signs, wp.drive)))  # signed along each wheel's axis
             steer.append(wp.steer)
             yaw.append(terms.yaw)
             errors.append(terms.errors[:3])  # xe, ye, theta_e
