@@ -276,7 +276,7 @@ class PathFollower:
         if self.horizon is not None and v > 0.0:  # the plan and the step from the last command
             v = min(v, self.horizon.cap((pose, s, st.floor, st.segment, st.stop_index, prev), errors, v,
                                         drive, steer, dt),
-                    self._step_range(wheels.signs, drive, steer, dt)[1])
+                    self._step_range(wheels.signs, drive, steer)[1])
             if ks > 0.0 and halts:  # and braking to the stop itself
                 v = min(v, self._braking_speed((stop - s) / ks, _new(UnitRates, (drive, steer, kb)), dt))
         if v > 0.0 and (look_ahead or catch_up):
@@ -285,7 +285,7 @@ class PathFollower:
         else:
             unit = _new(UnitRates, (drive, steer, kb))
         if self.horizon is not None:
-            lo, hi = self._step_range(wheels.signs, unit.drive, unit.steer, dt)
+            lo, hi = self._step_range(wheels.signs, unit.drive, unit.steer)
             # the velocity bounds (at the start and over the period) before the slowest step
             # the last command allows, that before the plan
             v_means = self.constraints.speed_from_peaks(unit.drive, unit.steer, max(map(abs, unit.drive)),
@@ -343,7 +343,7 @@ class PathFollower:
         self._track_limit = step if step > self.angle_tolerance else self.angle_tolerance
         self._rooms = (tuple(lim * dt for lim in self._drive_accels), tuple(lim * dt for lim in self._steer_accels))
 
-    def _step_range(self, signs, drive, steer, dt: float) -> tuple[float, float]:
+    def _step_range(self, signs, drive, steer) -> tuple[float, float]:
         """The v [m/s] at which every wheel's commanded speed (signs x v x ``drive``) and
         steering rate (its feed-forward v ``steer``; a lag's correction is ramped apart, see
         :func:`~steerpath.wheels.setpoints`) stay within one period's change of the last
@@ -351,11 +351,12 @@ class PathFollower:
         where both cannot hold."""
         st = self.state
         zeros = self._zeros
-        lo, hi = step_interval(list(map(operator.mul, signs, drive)), zeros, st.last_speeds or zeros,
-                               self._drive_accels, dt)  # (map: a comprehension costs 0.1 us more)
+        drive_rooms, steer_rooms = self._rooms  # (_track set them for dt)
+        # (map: a comprehension costs 0.1 us more)
+        lo, hi = step_interval(list(map(operator.mul, signs, drive)), st.last_speeds or zeros, drive_rooms)
         if lo > hi:  # no v keeps every drive: as close as the bounds allow, the set-points clamp
             return 0.0, math.inf
-        slo, shi = step_interval(steer, zeros, st.last_feedforward or zeros, self._steer_accels, dt)
+        slo, shi = step_interval(steer, st.last_feedforward or zeros, steer_rooms)
         if slo <= shi and max(lo, slo) <= min(hi, shi):
             return max(lo, slo), min(hi, shi)
         return lo, hi

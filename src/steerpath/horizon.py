@@ -68,18 +68,16 @@ class HorizonConfig:
             raise InvalidParameter("nodes", "an integer >= 8", self.nodes)
 
 
-def step_interval(coefficients: Sequence[float], offsets: Sequence[float], previous: Sequence[float],
-                  limits: Sequence[float], dt: float) -> tuple[float, float]:
-    """The v [m/s] for which every quantity c_i v + o_i (``coefficients``, ``offsets``) stays
-    within limit_i dt of its value ``previous`` in the last period (``limits`` per element,
-    per second; ``dt`` [s]): (lowest, highest) v >= 0, lowest > highest when none does."""
+def step_interval(coefficients: Sequence[float], previous: Sequence[float],
+                  rooms: Sequence[float]) -> tuple[float, float]:
+    """The v [m/s] for which every quantity c_i v (``coefficients``) stays within room_i of
+    its value ``previous`` in the last period (``rooms``: its limit times the period; inf
+    where unbounded, for a finite previous value): (lowest, highest) v >= 0, lowest >
+    highest when none does."""
     inf = math.inf
     lo, hi = 0.0, inf
-    for c, o, p, lim in zip(coefficients, offsets, previous, limits):
-        if lim == inf:
-            continue
-        room = lim * dt
-        a, b = p - o - room, p - o + room  # c v in [a, b]
+    for c, p, room in zip(coefficients, previous, rooms):
+        a, b = p - room, p + room  # c v in [a, b]
         if c > 0.0:
             low, high = a / c, b / c
         elif c < 0.0:
