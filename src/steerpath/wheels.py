@@ -142,27 +142,29 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
                 angles.append(p)
         steer.append(r)
         signs.append(sign)
-        if ahead is not None:
+        if ahead is not None:  # (without, the means are the rates now: see below)
             q += wa * (q - po) + wb * (q - pt)
             r += wa * (r - ro) + wb * (r - rt)
             if q < 0.0 and not reversal:  # (with reversal the wheel passes the ICR, reversing)
                 q = 0.0
-        mean_drive.append(q)
-        mean_steer.append(r)
-        if q > peak_mean_drive:
-            peak_mean_drive = q
-        elif -q > peak_mean_drive:
-            peak_mean_drive = -q
-        if r > peak_mean_steer:
-            peak_mean_steer = r
-        elif -r > peak_mean_steer:
-            peak_mean_steer = -r
+            mean_drive.append(q)
+            mean_steer.append(r)
+            if q > peak_mean_drive:
+                peak_mean_drive = q
+            elif -q > peak_mean_drive:
+                peak_mean_drive = -q
+            if r > peak_mean_steer:
+                peak_mean_steer = r
+            elif -r > peak_mean_steer:
+                peak_mean_steer = -r
         if lag * r > 0.0 and step > 0.0:  # a set-point lagging in the direction of its rate
             gap = lag if lag > 0.0 else -lag
             if gap <= near * step:
                 c = (step - gap) / ((r if r > 0.0 else -r) * dt)
                 if c < v_catch:
                     v_catch = c
+    if ahead is None:  # the same lists and peaks (a wheel at the ICR has r = 0, no peak)
+        mean_drive, mean_steer, peak_mean_drive, peak_mean_steer = drive, steer, peak_drive, peak_steer
     return _new(WheelPass, (dirs, drive, steer, angles, signs, jumped, peak_drive, peak_steer, mean_drive,
                             mean_steer, peak_mean_drive, peak_mean_steer, 0.0 if v_catch < 0.0 else v_catch))
 
