@@ -294,7 +294,7 @@ class PathFollower:
             if ks > 0.0 and not halts:
                 v = _aligned(v, lo, (stop - s) / ks, dt, self.horizon.config.align_periods)
             elif v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
-                rest = self._rest_speed(unit, dt)  # else it lands a period later
+                rest = self._rest_speed(unit)  # else it lands a period later
                 if v_land > rest and lo <= rest:
                     v = rest
         s_new = s + ks * v * dt
@@ -369,18 +369,19 @@ class PathFollower:
         not pass ``remaining``. The target's own distance to a stop where the robot halts,
         beside the plan, which predicts it (its condition v^2 <= 2 a (d - v dt / 2) is this one
         at multiples of delta and up to a dt^2 / 8 optimistic between them)."""
-        delta = (1.0 - self.horizon.config.margin) * self._rest_speed(unit, dt)
+        delta = (1.0 - self.horizon.config.margin) * self._rest_speed(unit)
         if delta == math.inf:
             return math.inf
         per = max(remaining, 0.0) / (dt * delta)  # in units of delta dt
         k = max(math.ceil(0.5 * (math.sqrt(1.0 + 8.0 * per) - 3.0)), 0)  # (k+1)(k+2)/2 >= per
         return delta * (per / (k + 1) + 0.5 * k)
 
-    def _rest_speed(self, unit: UnitRates, dt: float) -> float:
+    def _rest_speed(self, unit: UnitRates) -> float:
         """The largest v [m/s] from which every wheel's speed and steering rate at the rates
-        per unit v ``unit`` can stop within one period ``dt`` [s] of its accelerations."""
-        rest = math.inf  # (the rooms of _set_period: _track set them for dt)
-        drive_rooms, steer_rooms = self._rooms
+        per unit v ``unit`` can stop within one period of its accelerations (the period's
+        rooms, :meth:`_set_period`)."""
+        rest = math.inf
+        drive_rooms, steer_rooms = self._rooms  # (_track set them for its dt)
         for values, rooms in ((unit.drive, drive_rooms), (unit.steer, steer_rooms)):
             for c, room in zip(values, rooms):
                 if c != 0.0 and room < rest * abs(c):

@@ -104,9 +104,9 @@ class LookAhead:
         the record: the next one starts afresh)."""
         before = self.before = self.last
         self.last = (drive, steer, distance, dt, signs) if distance > 0.0 else None
-        self._third = None
-        if self.last is not None and before is not None:  # taken once here, not every time
-            before_drive, before_steer, d2, _, before_signs = before  # it is asked for
+        self._third = None  # the period before the last as _behind gives it, taken once here
+        if self.last is not None and before is not None:
+            before_drive, before_steer, d2, _, before_signs = before
             if before_signs != signs:
                 before_drive = signed_drive(before_drive, before_signs, signs)
             self._third = (before_drive, before_steer, -(distance + d2))
