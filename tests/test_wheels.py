@@ -72,7 +72,10 @@ def test_wheel_pass_against_numpy_and_a_brute_force_nearest_angle(n, reversal):
         w, drive, steer = numpy_rates(wheels, terms, theta)
         np.testing.assert_allclose(got.drive, drive, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(got.steer, steer, rtol=1e-9, atol=1e-9)
-        np.testing.assert_allclose(got.directions, w, rtol=1e-12, atol=1e-15)
+        assert got.directions == []  # (kept only without set-points)
+        rates = wheel_pass(wheels, math.cos(alpha), math.sin(alpha), terms.yaw, dk * math.cos(alpha),
+                           dk * math.sin(alpha), terms.yaw_change)
+        np.testing.assert_allclose(rates.directions, w, rtol=1e-12, atol=1e-15)
         jumped = False
         for i in range(n):
             if drive[i] ** 2 <= SINGULAR_D:

@@ -203,8 +203,8 @@ class LookAhead:
                 self.probes += 1
                 other = self.probe(pose, terms, v, dt)
                 other_drive, other_steer, xa = other.drive, other.steer, v * dt     # ahead
-                if self.reversal:
-                    other_drive = _signed_probe(wheels, other)
+                if self.reversal:  # (the tracking pass kept no directions: taken again)
+                    other_drive = _signed_probe(wheel_pass(*geometry[:7]).directions, other)
                 third = None if last is None else (last_drive, last_steer, -distance)
             else:
                 other_drive, other_steer, xa, third = last_drive, last_steer, -distance, before
@@ -284,12 +284,12 @@ class LookAhead:
         return last_drive, last_steer, distance, before
 
 
-def _signed_probe(wheels: WheelPass, other: WheelRates) -> list[float]:
+def _signed_probe(directions: Sequence[tuple[float, float]], other: WheelRates) -> list[float]:
     """The probed drive speeds per unit v ``other.drive``, negated for a wheel whose w_i
-    points against the one now (``wheels.directions``): it passes the ICR within the
-    period, reversing, as :func:`~steerpath.wheels.signed_drive`."""
+    points against the one now (``directions``): it passes the ICR within the period,
+    reversing, as :func:`~steerpath.wheels.signed_drive`."""
     return [-d if wx * ux + wy * uy < 0.0 else d
-            for (wx, wy), (ux, uy), d in zip(wheels.directions, other.directions, other.drive)]
+            for (wx, wy), (ux, uy), d in zip(directions, other.directions, other.drive)]
 
 
 __all__ = ["LookAhead", "SpeedConfig", "mean_weights"]

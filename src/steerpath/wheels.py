@@ -46,7 +46,9 @@ class WheelRates(NamedTuple):
 
 class WheelPass(NamedTuple):
     """One pass over the wheels (:func:`wheel_pass`): :class:`WheelRates` (``directions``,
-    ``drive``, ``steer``) with their largest magnitudes ``peak_drive``, ``peak_steer``; given
+    ``drive``, ``steer``; the directions only without set-points, else empty: a tracking pass
+    does not need them, and building them cost it about 0.4 us of 18) with their largest magnitudes
+    ``peak_drive``, ``peak_steer``; given
     the set-points, each wheel's desired ``angles`` [rad] (the direction of w_i nearest its
     set-point: modulo pi with reversal, else 2 pi; the set-point itself at the ICR), its drive
     ``signs`` (-1 when reversed) and ``jumped``: some wheel must stop to steer. Given another
@@ -118,7 +120,8 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
         wy = sa + kb * lx
         d = wx * wx + wy * wy
         q = sqrt(d)
-        dirs.append((wx, wy))
+        if not choose:
+            dirs.append((wx, wy))
         drive.append(q)
         if q > peak_drive:
             peak_drive = q
