@@ -231,3 +231,33 @@ def test_plant_executes_no_more_than_the_acceleration_bounds():
     out = plant.step(state, jump, 0.01)
     assert out.wheel_speeds == pytest.approx((0.05 * 0.01,) * 4)
     assert out.wheel_rates == pytest.approx((0.5 * 0.01,) * 4)
+
+
+def test_step_interval_against_a_grid_of_speeds():
+    """horizon.step_interval against a brute force over a fine grid of v: the speeds that keep
+    every |c_i v - p_i| <= room_i are exactly those in [lowest, highest] (to the grid's
+    spacing), with unbounded rooms (inf) and zero coefficients among the quantities; none at
+    all when a quantity with a zero coefficient must move."""
+    from steerpath.horizon import step_interval
+
+    rng = np.random.default_rng(7)
+    v = np.linspace(0.0, 5.0, 200_001)
+    spacing = v[1] - v[0]
+    empty = 0
+    for _ in range(150):
+        n = 4
+        c = rng.normal(0.0, 1.0, n)
+        c[rng.random(n) < 0.2] = 0.0
+        p = rng.normal(0.0, 1.0, n)
+        room = rng.uniform(0.05, 2.0, n)
+        room[rng.random(n) < 0.2] = math.inf
+        ok = np.all(np.abs(c[None, :] * v[:, None] - p[None, :]) <= room[None, :], axis=1)
+        lo, hi = step_interval(c.tolist(), p.tolist(), room.tolist())
+        if not ok.any():
+            empty += 1
+            assert lo > hi or lo > v[-1]
+            continue
+        assert lo == pytest.approx(v[ok][0], abs=spacing)
+        assert min(hi, v[-1]) == pytest.approx(v[ok][-1], abs=spacing)
+        assert ok.sum() == pytest.approx((min(hi, v[-1]) - lo) / spacing + 1, abs=2)  # one interval
+    assert 0 < empty < 150
