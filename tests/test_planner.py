@@ -22,7 +22,7 @@ from steerpath.constraints import (BaseAccel, BaseSpeed, Canonical, ConstraintSe
                                    SteerAccel, SteerRate)
 from steerpath.lower_bound import (_junction_time, _pieces, lower_bound, lower_bound_accel,
                                    rest_to_rest_time, zero_error_profile)
-from steerpath.manoeuvres import spot_turn_accel
+from steerpath.constraints import spot_turn_accel
 from steerpath.planner import plan
 from steerpath.scenario import load_scenario
 

@@ -359,6 +359,31 @@ def _uniform_kind(cls: type) -> str | None:
     return None
 
 
+def spot_turn_rate(wheels: Sequence[tuple[float, float]], constraints: ConstraintSet) -> float:
+    """The largest yaw rate [rad/s] of a spot turn about Q for wheels at ``wheels`` (l_i [m],
+    body frame): every wheel's ground speed |omega| |l_i| within its drive limit in
+    ``constraints`` (a :class:`~steerpath.constraints.ConstraintSet`), and its yaw-rate limit."""
+    rate = constraints.limit("yaw")
+    for (lx, ly), vmax in zip(wheels, constraints.limits("drive")):
+        r = math.hypot(lx, ly)
+        if r > 0.0:
+            rate = min(rate, vmax / r)
+    return rate
+
+
+def spot_turn_accel(wheels: Sequence[tuple[float, float]], constraints: ConstraintSet) -> float:
+    """The largest yaw acceleration [rad/s^2] of a spot turn about Q for wheels at ``wheels``
+    (l_i [m], body frame): every wheel's ground-speed change |omega_dot| |l_i| within its
+    drive-acceleration limit in ``constraints`` (and a second-order yaw limit, if any); inf
+    without such limits."""
+    accel = constraints.limit("yaw", 2)
+    for (lx, ly), limit in zip(wheels, constraints.limits("drive", 2)):
+        r = math.hypot(lx, ly)
+        if r > 0.0:
+            accel = min(accel, limit / r)
+    return accel
+
+
 def within_step(value: float, last: float, room: float) -> float:
     """``value`` clamped to [last - room, last + room]: a quantity whose rate of change is
     bounded moves at most ``room`` (limit x period) from its ``last`` value in a period."""
@@ -373,4 +398,4 @@ def admissible_speed(bounds: Sequence[object], rates: UnitRates) -> float:
 __all__ = ["ActuatorBound", "BaseAccel", "BaseSpeed", "BaseSpeedBound", "Canonical", "Constraint",
            "ConstraintSet", "DriveAccel", "DriveSpeed", "DriveSpeedBound", "RateProfile", "SteerAccel",
            "SteerRate", "SteerRateBound", "UnitRates", "YawRate", "admissible_speed", "robot_constraints",
-           "uniform_limits", "within_step"]
+           "spot_turn_accel", "spot_turn_rate", "uniform_limits", "within_step"]

@@ -29,15 +29,15 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 from .commands import Gains, Mode, TrackingErrors, WheelCommands
-from .constraints import ConstraintSet, UnitRates, within_step
+from .constraints import ConstraintSet, UnitRates, spot_turn_accel, spot_turn_rate, within_step
 from .errors import InvalidParameter
 from .feedback import ControlTerms, control_terms
 from .geometry import Pose2d, Twist2d, _new
 from .heading import HeadingProfile, HeadingSample
-from .kinematics import nearest_wheel_direction
+from .kinematics import nearest_wheel_direction, spot_turn_setup
 from .horizon import HorizonConfig, HorizonPlan, step_interval
 from .lower_bound import configuration_jumps, rate_jump, rates_continuous
-from .manoeuvres import Reorient, SpotTurn, plan_stops, spot_turn_accel, spot_turn_rate, spot_turn_setup
+from .manoeuvres import Reorient, SpotTurn, plan_stops
 from .prediction import Predictor
 from .paths import Path, PathFrame
 from .robot import Robot

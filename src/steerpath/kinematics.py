@@ -68,6 +68,14 @@ def nearest_wheel_direction(angle: float, previous: float, reversal: bool) -> tu
 _HALF_PI = 0.5 * math.pi
 
 
+def spot_turn_setup(wheels: Sequence[tuple[float, float]], turn: float, current: Sequence[float]) -> list[float]:
+    """The wheel angles [rad] of a spot turn about Q by ``turn`` [rad] (sign only): each wheel
+    at ``wheels`` (l_i [m], body frame) along sign(turn) J l_i; a wheel at Q keeps its angle
+    from ``current``."""
+    sign = 1.0 if turn > 0 else -1.0
+    return [math.atan2(sign * lx, -sign * ly) if lx or ly else c for (lx, ly), c in zip(wheels, current)]
+
+
 class ForwardKinematics:
     """Least-squares body twist from wheel states, for a fixed wheel layout ``wheels``
     (steering-axis positions l_i = (x, y) [m] in the body frame; at least 2 distinct).

@@ -30,10 +30,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .analysis import contact_points
-from .constraints import Constraint, ConstraintSet, RateProfile, UnitRates
+from .constraints import Constraint, ConstraintSet, RateProfile, UnitRates, spot_turn_accel, spot_turn_rate
 from .errors import check_number
 from .heading import HeadingProfile
-from .manoeuvres import spot_turn_accel, spot_turn_rate, spot_turn_setup
+from .kinematics import spot_turn_setup
 from .paths import Path
 from .planner import plan
 from .robot import Robot

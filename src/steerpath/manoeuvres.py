@@ -4,7 +4,8 @@ The target lands exactly on every segment boundary and every breakpoint or kink 
 heading profile (:func:`plan_stops`), so no period straddles a place where the wheel
 configuration or its rates can jump. Where the configuration jumps the robot stops and
 steers (:class:`Reorient`); where the desired heading jumps it first turns in place about Q
-(:class:`SpotTurn`, after steering to the spot-turn set-up, :func:`spot_turn_setup`).
+(:class:`SpotTurn`, after steering to the spot-turn set-up,
+:func:`steerpath.kinematics.spot_turn_setup`).
 
 A manoeuvre is a small object with ``step(angles, dt) -> (speeds, rates, yaw rate, ends,
 done)``: the wheels' commanded speeds [m/s] and steering rates [rad/s] for the coming period
@@ -19,7 +20,6 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from .constraints import ConstraintSet
 from .heading import HeadingProfile
 from .paths import Path
 from .planner import ramp_rate
@@ -38,39 +38,6 @@ def plan_stops(path: Path, heading: HeadingProfile, at_junctions: bool = True) -
             if 0.0 < s < path.length and all(abs(s - t) > 1e-12 for t, _ in stops):
                 stops.append((s, path.segment_index(s)))
     return sorted(stops) + [(path.length, None)]
-
-
-def spot_turn_setup(wheels: Sequence[tuple[float, float]], turn: float, current: Sequence[float]) -> list[float]:
-    """The wheel angles [rad] of a spot turn about Q by ``turn`` [rad] (sign only): each wheel
-    at ``wheels`` (l_i [m], body frame) along sign(turn) J l_i; a wheel at Q keeps its angle
-    from ``current``."""
-    sign = 1.0 if turn > 0 else -1.0
-    return [math.atan2(sign * lx, -sign * ly) if lx or ly else c for (lx, ly), c in zip(wheels, current)]
-
-
-def spot_turn_rate(wheels: Sequence[tuple[float, float]], constraints: ConstraintSet) -> float:
-    """The largest yaw rate [rad/s] of a spot turn about Q for wheels at ``wheels`` (l_i [m],
-    body frame): every wheel's ground speed |omega| |l_i| within its drive limit in
-    ``constraints`` (a :class:`~steerpath.constraints.ConstraintSet`), and its yaw-rate limit."""
-    rate = constraints.limit("yaw")
-    for (lx, ly), vmax in zip(wheels, constraints.limits("drive")):
-        r = math.hypot(lx, ly)
-        if r > 0.0:
-            rate = min(rate, vmax / r)
-    return rate
-
-
-def spot_turn_accel(wheels: Sequence[tuple[float, float]], constraints: ConstraintSet) -> float:
-    """The largest yaw acceleration [rad/s^2] of a spot turn about Q for wheels at ``wheels``
-    (l_i [m], body frame): every wheel's ground-speed change |omega_dot| |l_i| within its
-    drive-acceleration limit in ``constraints`` (and a second-order yaw limit, if any); inf
-    without such limits."""
-    accel = constraints.limit("yaw", 2)
-    for (lx, ly), limit in zip(wheels, constraints.limits("drive", 2)):
-        r = math.hypot(lx, ly)
-        if r > 0.0:
-            accel = min(accel, limit / r)
-    return accel
 
 
 class Reorient:
@@ -106,7 +73,7 @@ class SpotTurn:
     """Turn in place about Q by ``remaining`` [rad] at up to the yaw rate ``rate`` [rad/s]
     (signed like the turn) and, with ``accel`` [rad/s^2] (default none), ramped from and to
     rest at that yaw acceleration, the wheels held at the spot-turn set-up
-    (:func:`spot_turn_setup`)."""
+    (:func:`steerpath.kinematics.spot_turn_setup`)."""
 
     kind = "spot_turn"
 
@@ -142,4 +109,4 @@ class SpotTurn:
         return speeds, (0.0,) * len(angles), omega, list(angles), done
 
 
-__all__ = ["Reorient", "SpotTurn", "plan_stops", "spot_turn_accel", "spot_turn_rate", "spot_turn_setup"]
+__all__ = ["Reorient", "SpotTurn", "plan_stops"]
