@@ -24,19 +24,20 @@ over an explicit :class:`FollowerState`.
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass, field
 from typing import Sequence
 
 from .commands import Gains, Mode, TrackingErrors, WheelCommands
-from .constraints import ConstraintSet, UnitRates, within_step
+from .constraints import ConstraintSet, UnitRates, spot_turn_accel, spot_turn_rate, within_step
 from .errors import InvalidParameter
 from .feedback import ControlTerms, control_terms
 from .geometry import Pose2d, Twist2d, _new
 from .heading import HeadingProfile, HeadingSample
-from .kinematics import nearest_wheel_direction
+from .kinematics import nearest_wheel_direction, spot_turn_setup
 from .horizon import HorizonConfig, HorizonPlan, step_interval
 from .lower_bound import configuration_jumps, rate_jump, rates_continuous
-from .manoeuvres import Reorient, SpotTurn, plan_stops, spot_turn_accel, spot_turn_rate, spot_turn_setup
+from .manoeuvres import Reorient, SpotTurn, plan_stops
 from .prediction import Predictor
 from .paths import Path, PathFrame
 from .robot import Robot
@@ -153,23 +154,27 @@ class PathFollower:
         self.stop_at_junctions = bool(stop_at_junctions)
         self.slow_wheel = float(slow_wheel)
         self._wheels = tuple((float(lx), float(ly)) for lx, ly in robot.wheels)
+        self._reversal = robot.wheel_reversal
+        self._zeros = (0.0,) * robot.n_wheels
         self._steer_caps = self.constraints.limits("steer")
-        self._steps_dt, self._steps_cache = None, ()
         self._jump_step = self.jump_factor * min(self._steer_caps)  # [rad/s]
         self._spot_rate = spot_turn_rate(self._wheels, self.constraints)
         self.speed = LookAhead(self.constraints, self._steer_caps, robot.wheel_reversal,
                                robot.max_wheel_distance, self._probe, speed_config)
+        self._near = self.speed.config.catch_up
         self._stops = plan_stops(path, heading, self.stop_at_junctions)
         self._segment_end = [path.segment_start(k + 1) for k in range(len(path.segments) - 1)] + [math.inf]
         self._drive_accels = self.constraints.limits("drive", 2)
         self._steer_accels = self.constraints.limits("steer", 2)
         self._spot_accel = spot_turn_accel(self._wheels, self.constraints)
+        self._dt = self._steps = self._track_limit = self._rooms = None  # see _set_period (all set
+        # here: attributes first set later would leave the instance's dict unshared, slower to read)
+        self._last_v = 0.0
+        self._coefficients = (None, None)  # the drive rates per unit v of the last two periods
         self.horizon = None
         if self.constraints.has_acceleration:
             self._stops = self._real_stops()
             self.horizon = self._horizon(horizon_config)
-        self._last_v = 0.0
-        self._coefficients = (None, None)  # the drive rates per unit v of the last two periods
         self.state = FollowerState()
 
     def _real_stops(self) -> list[tuple[float, int | None]]:
@@ -274,6 +279,8 @@ class PathFollower:
 
     def _track(self, pose: Pose2d, dt: float) -> WheelCommands:
         st = self.state
+        if dt != self._dt:
+            self._set_period(dt)
         s = st.s
         frame = self.path.frame(s, st.segment)
         terms = control_terms(pose, frame, self.heading.evaluate(
@@ -283,11 +290,11 @@ class PathFollower:
         ca, sa = math.cos(alpha), math.sin(alpha)
         dk = kv - kb
         prev, limit, slow = self._angle_rule(terms, pose[2], dt)
-        geometry = (self._wheels, ca, sa, kb, dk * ca, dk * sa, kbp, prev, self.robot.wheel_reversal, limit, slow)
+        geometry = (self._wheels, ca, sa, kb, dk * ca, dk * sa, kbp, prev, self._reversal, limit, slow)
         look_ahead, catch_up = self.look_ahead, self.catch_up
         guess = self.speed.guess(dt) if look_ahead and catch_up else None
-        steps = self._steps(dt) if catch_up and st.angles is not None else None
-        wheels = wheel_pass(*geometry, guess, steps, self.speed.config.catch_up, dt)
+        steps = self._steps if catch_up and st.angles is not None else None
+        wheels = wheel_pass(*geometry, guess, steps, self._near, dt)
         if wheels.jumped:
             st.manoeuvres = [self._reorient(wheels.angles)]
             return self._manoeuvre(pose, dt)
@@ -296,13 +303,14 @@ class PathFollower:
         stop, stop_segment = self._stops[st.stop_index]
         v_land = (stop - s) / (ks * dt) if ks > 0.0 else math.inf  # lands exactly on the stop
         v_bound = v
+        halts = self.horizon is not None and self.horizon.halts(st.stop_index)
         if self.horizon is not None:
             self._track_jitter(wheels.signs, drive, dt)
         if self.horizon is not None and v > 0.0:  # the plan and the step from the last command
             v = min(v, self.horizon.cap((pose, s, st.floor, st.segment, st.stop_index, prev), errors, v,
                                         drive, steer, dt),
-                    self._step_range(wheels.signs, drive, steer, dt)[1])
-            if ks > 0.0 and self.horizon.halts(st.stop_index):  # and braking to the stop itself
+                    self._step_range(wheels.signs, drive, steer)[1])
+            if ks > 0.0 and halts:  # and braking to the stop itself
                 v = min(v, self._braking_speed((stop - s) / ks, _new(UnitRates, (drive, steer, kb)), dt))
         if v > 0.0 and (look_ahead or catch_up):
             unit, v = self.speed.period(pose, terms, geometry, wheels, guess is not None, steps, v, dt,
@@ -310,16 +318,16 @@ class PathFollower:
         else:
             unit = _new(UnitRates, (drive, steer, kb))
         if self.horizon is not None:
-            lo, hi = self._step_range(wheels.signs, unit.drive, unit.steer, dt)
+            lo, hi = self._step_range(wheels.signs, unit.drive, unit.steer)
             # the velocity bounds (at the start and over the period) before the slowest step
             # the last command allows, that before the plan
             v_means = self.constraints.speed_from_peaks(unit.drive, unit.steer, max(map(abs, unit.drive)),
                                                         max(map(abs, unit.steer)), kb)
             v = min(max(min(v, hi), lo), v_bound, v_land, v_means if v_means > 0.0 else v_bound)
-            if ks > 0.0 and not self.horizon.halts(st.stop_index):
+            if ks > 0.0 and not halts:
                 v = _aligned(v, lo, (stop - s) / ks, dt, ALIGN_WINDOW * self.horizon.config.align_periods)
             elif v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
-                rest = self._rest_speed(unit, dt)  # else it lands a period later
+                rest = self._rest_speed(unit)  # else it lands a period later
                 if v_land > rest and lo <= rest:
                     v = rest
         s_new = s + ks * v * dt
@@ -358,27 +366,31 @@ class PathFollower:
         return self.constraints.speed_from_peaks(wheels.drive, wheels.steer, wheels.peak_drive,
                                                  wheels.peak_steer, yaw)
 
-    def _steps(self, dt: float) -> tuple[float, ...]:
-        """Each wheel's steering step [rad]: its steering-rate limit times ``dt`` [s]."""
-        if dt != self._steps_dt:
-            self._steps_dt, self._steps_cache = dt, tuple(cap * dt for cap in self._steer_caps)
-        return self._steps_cache
+    def _set_period(self, dt: float) -> None:
+        """The constants of a period of ``dt`` [s], kept while dt stays: each wheel's steering
+        step [rad] (its steering-rate limit times dt), the angle beyond which a tracking wheel
+        must stop to steer [rad] (:meth:`_angle_rule`), and each wheel's drive and steering
+        accelerations times dt [m/s, rad/s] (inf: none)."""
+        self._dt = dt
+        self._steps = tuple(cap * dt for cap in self._steer_caps)
+        step = self._jump_step * dt
+        self._track_limit = step if step > self.angle_tolerance else self.angle_tolerance
+        self._rooms = (tuple(lim * dt for lim in self._drive_accels), tuple(lim * dt for lim in self._steer_accels))
 
-    def _step_range(self, signs, drive, steer, dt: float) -> tuple[float, float]:
+    def _step_range(self, signs, drive, steer) -> tuple[float, float]:
         """The v [m/s] at which every wheel's commanded speed (signs x v x ``drive``) and
         steering rate (its feed-forward v ``steer``; a lag's correction is ramped apart, see
         :func:`~steerpath.wheels.setpoints`) stay within one period's change of the last
         command under the acceleration bounds: (lowest, highest); the drive bounds alone
         where both cannot hold."""
         st = self.state
-        n = len(drive)
-        last_speeds = st.last_speeds or (0.0,) * n
-        last_rates = st.last_feedforward or (0.0,) * n
-        lo, hi = step_interval([g * q for g, q in zip(signs, drive)], (0.0,) * n, last_speeds,
-                               self._drive_accels, dt)
+        zeros = self._zeros
+        drive_rooms, steer_rooms = self._rooms  # (_track set them for dt)
+        # (map: a comprehension costs 0.1 us more)
+        lo, hi = step_interval(list(map(operator.mul, signs, drive)), st.last_speeds or zeros, drive_rooms)
         if lo > hi:  # no v keeps every drive: as close as the bounds allow, the set-points clamp
             return 0.0, math.inf
-        slo, shi = step_interval(steer, (0.0,) * n, last_rates, self._steer_accels, dt)
+        slo, shi = step_interval(steer, st.last_feedforward or zeros, steer_rooms)
         if slo <= shi and max(lo, slo) <= min(hi, shi):
             return max(lo, slo), min(hi, shi)
         return lo, hi
@@ -410,21 +422,23 @@ class PathFollower:
         not pass ``remaining``. The target's own distance to a stop where the robot halts,
         beside the plan, which predicts it (its condition v^2 <= 2 a (d - v dt / 2) is this one
         at multiples of delta and up to a dt^2 / 8 optimistic between them)."""
-        delta = self.horizon.room * self._rest_speed(unit, dt)
+        delta = self.horizon.room * self._rest_speed(unit)
         if delta == math.inf:
             return math.inf
         per = max(remaining, 0.0) / (dt * delta)  # in units of delta dt
         k = max(math.ceil(0.5 * (math.sqrt(1.0 + 8.0 * per) - 3.0)), 0)  # (k+1)(k+2)/2 >= per
         return delta * (per / (k + 1) + 0.5 * k)
 
-    def _rest_speed(self, unit: UnitRates, dt: float) -> float:
+    def _rest_speed(self, unit: UnitRates) -> float:
         """The largest v [m/s] from which every wheel's speed and steering rate at the rates
-        per unit v ``unit`` can stop within one period ``dt`` [s] of its accelerations."""
+        per unit v ``unit`` can stop within one period of its accelerations (the period's
+        rooms, :meth:`_set_period`)."""
         rest = math.inf
-        for values, limits in ((unit.drive, self._drive_accels), (unit.steer, self._steer_accels)):
-            for c, lim in zip(values, limits):
-                if c != 0.0 and lim * dt < rest * abs(c):
-                    rest = lim * dt / abs(c)
+        drive_rooms, steer_rooms = self._rooms  # (_track set them for its dt)
+        for values, rooms in ((unit.drive, drive_rooms), (unit.steer, steer_rooms)):
+            for c, room in zip(values, rooms):
+                if c != 0.0 and room < rest * abs(c):
+                    rest = room / abs(c)
         return rest
 
     def _angle_rule(self, terms: ControlTerms, theta: float, dt: float) -> tuple[list[float], float, float]:
@@ -438,14 +452,14 @@ class PathFollower:
         st = self.state
         if st.angles is None:
             return first_angles(self._wheels, terms, theta), math.inf, self.slow_wheel
-        step = self._jump_step * dt
         if st.align:  # a slow wheel too: its angle jumps by the geometry, not by noise
             st.align = False
+            step = self._jump_step * dt
             if self.horizon is not None and self.horizon.halts(st.stop_index - 1):
                 # at rest on the stop: a wheel turns by accel dt^2 / 2 in a period from rest
                 step = min(step, 0.5 * min(self._steer_accels) * dt * dt)
             return st.angles, step, 0.0
-        return st.angles, (step if step > self.angle_tolerance else self.angle_tolerance), self.slow_wheel
+        return st.angles, self._track_limit, self.slow_wheel  # (_set_period's, for dt)
 
     def _setpoints(self, terms: ControlTerms, pose: Pose2d, angles: list[float], signs: list[float],
                    unit: UnitRates, v: float, dt: float):
@@ -457,9 +471,8 @@ class PathFollower:
         st = self.state
         window = None
         if self.horizon is not None:
-            n = len(angles)
-            window = (st.last_speeds or (0.0,) * n, self._drive_accels, st.last_rates or (0.0,) * n,
-                      self._steer_accels)
+            zeros = self._zeros
+            window = (st.last_speeds or zeros, self._drive_accels, st.last_rates or zeros, self._steer_accels)
         return setpoints(signs, unit.drive, angles, st.angles, unit.steer, v, self._steer_caps, dt, window)
 
     def _probe(self, pose: Pose2d, terms: ControlTerms, v: float, dt: float) -> WheelRates:

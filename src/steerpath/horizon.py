@@ -25,7 +25,7 @@ from typing import Sequence
 import numpy as np
 
 from .constraints import Canonical, ConstraintSet
-from .errors import check_number
+from .errors import InvalidParameter, check_number
 from .planner import controllable_ends, interpolated, plan
 from .prediction import Predictor
 
@@ -58,34 +58,36 @@ class HorizonConfig:
     def __post_init__(self) -> None:
         for name in ("replan_period", "braking_distances", "error_jump"):
             object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
-        margin = check_number(self.margin, "margin", ">= 0")
-        if margin >= 0.5:
-            from .errors import InvalidParameter
-
-            raise InvalidParameter("margin", "a number in [0, 0.5)", margin)
-        if not (isinstance(self.nodes, int) and self.nodes >= 8):
-            from .errors import InvalidParameter
-
-            raise InvalidParameter("nodes", "an integer >= 8", self.nodes)
+        if check_number(self.margin, "margin", ">= 0") >= 0.5:
+            raise InvalidParameter("margin", "a number in [0, 0.5)", self.margin)
+        for name in ("nodes", "align_periods"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < (8 if name == "nodes" else 1):
+                raise InvalidParameter(name, f"an integer >= {8 if name == 'nodes' else 1}", value)
 
 
-def step_interval(coefficients: Sequence[float], offsets: Sequence[float], previous: Sequence[float],
-                  limits: Sequence[float], dt: float) -> tuple[float, float]:
-    """The v [m/s] for which every quantity c_i v + o_i (``coefficients``, ``offsets``) stays
-    within limit_i dt of its value ``previous`` in the last period (``limits`` per element,
-    per second; ``dt`` [s]): (lowest, highest) v >= 0, lowest > highest when none does."""
-    lo, hi = 0.0, math.inf
-    for c, o, p, lim in zip(coefficients, offsets, previous, limits):
-        if lim == math.inf:
-            continue
-        room = lim * dt
-        a, b = p - o - room, p - o + room  # c v in [a, b]
+def step_interval(coefficients: Sequence[float], previous: Sequence[float],
+                  rooms: Sequence[float]) -> tuple[float, float]:
+    """The v [m/s] for which every quantity c_i v (``coefficients``) stays within room_i of
+    its value ``previous`` in the last period (``rooms``: its limit times the period; inf
+    where unbounded, for a finite previous value): (lowest, highest) v >= 0, lowest >
+    highest when none does."""
+    inf = math.inf
+    lo, hi = 0.0, inf
+    for c, p, room in zip(coefficients, previous, rooms):
+        a, b = p - room, p + room  # c v in [a, b]
         if c > 0.0:
-            lo, hi = max(lo, a / c), min(hi, b / c)
+            low, high = a / c, b / c
         elif c < 0.0:
-            lo, hi = max(lo, b / c), min(hi, a / c)
-        elif not a <= 0.0 <= b:
-            return math.inf, 0.0
+            low, high = b / c, a / c
+        elif a <= 0.0 <= b:
+            continue
+        else:
+            return inf, 0.0
+        if low > lo:  # (comparisons, not max and min: this runs twice per wheel every period)
+            lo = low
+        if high < hi:
+            hi = high
     return lo, hi
 
 
@@ -113,7 +115,7 @@ class HorizonPlan:
         """Forget the plan (after a stop, a manoeuvre or a restart)."""
         self.grid: list[float] = []
         self.ends: list[float] = []
-        self.errors: np.ndarray | None = None
+        self.errors: list | None = None  # the prediction's (xe, ye, theta_e) per node
         self.distance = 0.0   # [m] travelled since the plan's start
         self.age = 0.0        # [s] since the plan was made
         self.usable = 0.0     # [m] of the plan that can be followed before a new one is due
@@ -133,8 +135,9 @@ class HorizonPlan:
         if not self.grid or self.age >= cfg.replan_period or self.distance >= self.usable:
             return True
         k = min(bisect.bisect_right(self.grid, self.distance), len(self.grid) - 1)
-        predicted = self.errors[k]
-        return any(abs(a - b) > cfg.error_jump for a, b in zip(errors[:3], predicted))
+        xe, ye, theta_e = self.errors[k]
+        jump = cfg.error_jump
+        return abs(errors[0] - xe) > jump or abs(errors[1] - ye) > jump or abs(errors[2] - theta_e) > jump
 
     def cap(self, state, errors, v_bound: float, drive: Sequence[float], steer: Sequence[float],
             dt: float) -> float:
@@ -177,9 +180,8 @@ class HorizonPlan:
         length = v_ref * cfg.replan_period + cfg.braking_distances * braking + 2.0 * v_ref * dt
         length = max(length, 1e-3 * self.size)
         step = max(length / cfg.nodes, v_ref * dt, 1e-9)
-        cs = self.constraints
         pred = self.predictor.run(pose, s, floor, segment, stop_index, angles, length, step,
-                                  lambda q, r: cs.speed_from_peaks(q, r, max(q), max(map(abs, r))))
+                                  self.constraints.speed_from_peaks)
         canonical = self._planned(self.constraints.canonical(pred.profile))
         d = pred.profile.d
         for k, index in reversed(pred.stops):  # a jump of the rates: at most dt / jump through
@@ -190,7 +192,7 @@ class HorizonPlan:
         canonical = interpolated(canonical, d)
         ends = controllable_ends(canonical, d, 0.0)  # at rest on a stop or the horizon's end
         self.grid, self.ends = d.tolist(), ends.tolist()
-        self.errors = pred.errors
+        self.errors = pred.errors.tolist()  # (read every period: floats, not numpy scalars)
         self.distance = self.age = 0.0
         # the plan is followed until the distance of one replan period at the speed bound is
         # used up, unless it reaches a stop (then to the end)
