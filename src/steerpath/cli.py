@@ -287,7 +287,7 @@ def accel_bound_ds(length: float, ds: float) -> float:
     """The grid spacing [m] of ``steerpath bound``'s T*_acc on a path of ``length`` [m] for
     ``--ds`` = ``ds``: ``ds``, but no finer than MIN_ACCEL_DS and than length /
     sim.MAX_LOWER_BOUND_SAMPLES, as a run's (the planner holds its whole grid in memory,
-    about 2.5 kB per node: 200,000 nodes take about 500 MB and 4.5 s)."""
+    about 2 kB per node: 200,000 nodes take about 360 MB and 3 s)."""
     from .sim import MAX_LOWER_BOUND_SAMPLES
 
     return max(ds, MIN_ACCEL_DS, length / MAX_LOWER_BOUND_SAMPLES)

@@ -120,7 +120,7 @@ MAX_CURVE_POINTS = 4000
 #: in memory: at most about 300 MB)
 MAX_TABLE_INTERVALS = 2**18
 #: most segments of a path ([[path]] tables, a PathPlanner file's cubics): with acceleration
-#: bounds the controller and T*_acc look at every junction once, about 1.2 ms each
+#: bounds the controller and T*_acc look at every junction once, about 1 ms each
 MAX_SEGMENTS = 5000
 #: most keyframes of a heading (a PathPlanner file's: its rotation targets and two more);
 #: with acceleration bounds each one is looked at like a junction
