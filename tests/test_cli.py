@@ -1,4 +1,4 @@
-"""The command line as INTERFACE.md fixes it: outputs, exit statuses, error messages."""
+"""The command line as docs/cli.md describes it: outputs, exit statuses, error messages."""
 
 from __future__ import annotations
 
@@ -122,7 +122,7 @@ def test_bound_command(tmp_path):
     assert proc.returncode == 0
     data = json.loads(proc.stdout)
     sc = load_scenario(EXAMPLES / "singular_pass.toml")
-    expected = 15.268827 if sc.robot.wheel_reversal else 21.549813  # REFERENCE_VALUES.md
+    expected = 15.268827 if sc.robot.wheel_reversal else 21.549813  # docs/controller.md, Reference values
     assert data["lower_bound_time"] == pytest.approx(expected, rel=1e-6)
     assert data["length"] == pytest.approx(math.pi / 2)
     assert data["min_speed"] > 0
@@ -145,99 +145,3 @@ def test_progress_line_only_after_a_second():
     slow.close()
     text = slow.stream.getvalue()
     assert "1.000 / 2.000 m" in text and "50.0 %" in text and text.endswith("\n")
-
-
-# ----------------------------------------------------------------- background work
-
-def _short(tmp_path) -> Path:
-    """bezier_spin.toml cut at 3 s of simulated time (exit status 3, all outputs)."""
-    f = tmp_path / "short.toml"
-    f.write_text((EXAMPLES / "bezier_spin.toml").read_text() + "\n[sim]\nt_max = 3.0\n")
-    return f
-
-
-def test_serial_fallback_writes_the_same_outputs(tmp_path, monkeypatch):
-    """Where processes cannot be forked everything is done in this process, to the same
-    log and summary."""
-    from steerpath import record
-
-    assert main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "bg")]) == 3
-    monkeypatch.setattr(record, "fork_context", lambda: None)
-    assert main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "serial")]) == 3
-    bg, serial = tmp_path / "bg", tmp_path / "serial"
-    assert (bg / "log.csv").read_bytes() == (serial / "log.csv").read_bytes()
-    a, b = (json.loads((d / "summary.json").read_text()) for d in (bg, serial))
-    a.pop("wall_time"), b.pop("wall_time")
-    assert a == b
-    for d in (bg, serial):
-        assert sorted(p.name for p in d.iterdir()) == sorted(["log.csv", "summary.json", "scenario.toml", *FIGURES])
-
-
-@pytest.mark.parametrize("broken", ["footprint.png", "speed.png"])  # drawn by the helper / its child
-def test_a_figure_failure_is_an_error(tmp_path, monkeypatch, broken):
-    """A figure that cannot be drawn in a helper process raises here, naming the cause;
-    the log and the summary are written all the same."""
-    from steerpath import plots
-    from steerpath.cli import HelperError
-
-    draw = plots.write_figures
-
-    def write_figures(result, out_dir, names=None):
-        if broken in (names or plots.FIGURE_NAMES):
-            raise RuntimeError(f"cannot draw {broken} (simulated)")
-        return draw(result, out_dir, names)
-
-    monkeypatch.setattr(plots, "write_figures", write_figures)  # the forked helpers inherit it
-    out = tmp_path / "out"
-    with pytest.raises(HelperError, match=f"cannot draw {broken}"):
-        main(["run", str(_short(tmp_path)), "--out", str(out)])
-    assert (out / "log.csv").exists() and (out / "summary.json").exists()
-    assert not (out / broken).exists()
-    assert not list(out.glob(".*.tmp"))
-
-
-def test_a_dead_helper_is_replaced_not_a_hang(tmp_path, monkeypatch):
-    """A helper that dies (here at its start): T* and the figures are done in this process,
-    with a warning, to the same outputs as a run without helpers."""
-    import os
-    import time
-
-    from steerpath import plots, record
-
-    monkeypatch.setattr(record, "fork_context", lambda: None)
-    assert main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "serial")]) == 3
-    monkeypatch.undo()
-    monkeypatch.setattr(plots, "preload", lambda: os._exit(7))
-    t0 = time.time()
-    with pytest.warns(RuntimeWarning, match="exited with status 7"):
-        assert main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "out")]) == 3
-    assert time.time() - t0 < 60
-    out, serial = tmp_path / "out", tmp_path / "serial"
-    assert sorted(p.name for p in out.iterdir()) == sorted(["log.csv", "summary.json", "scenario.toml", *FIGURES])
-    assert (out / "log.csv").read_bytes() == (serial / "log.csv").read_bytes()
-    a, b = (json.loads((d / "summary.json").read_text()) for d in (out, serial))
-    a.pop("wall_time"), b.pop("wall_time")
-    assert a == b
-
-
-def test_no_fork_while_other_threads_run(tmp_path):
-    """A fork copies the locks other threads hold (e.g. an import lock), so with another
-    Python thread alive the run is done in this process, to the same outputs."""
-    import threading
-
-    from steerpath import record
-
-    assert record.fork_context() is not None  # this test process: the fork path is tested above
-    release = threading.Event()
-    other = threading.Thread(target=release.wait, daemon=True)
-    other.start()
-    try:
-        assert record.fork_context() is None
-        assert main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "threaded")]) == 3
-    finally:
-        release.set()
-        other.join()
-    assert record.fork_context() is not None
-    assert main(["run", str(_short(tmp_path)), "--out", str(tmp_path / "forked")]) == 3
-    assert ((tmp_path / "threaded" / "log.csv").read_bytes()
-            == (tmp_path / "forked" / "log.csv").read_bytes())

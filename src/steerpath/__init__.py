@@ -3,30 +3,47 @@ heading profile as fast as their wheel actuators allow.
 
 Units are SI (m, rad, s); frames follow REP-103 (x forward, y left, angles
 counter-clockwise).
+
+The names below are imported on first use (``from steerpath import Robot`` imports
+:mod:`steerpath.robot`, and numpy with it), so ``import steerpath`` alone, and the command
+line's ``--help`` and ``--version``, stay light.
 """
 
-from .commands import Gains, Mode, TrackingErrors, WheelCommands
-from .constraints import (ActuatorBound, BaseAccel, BaseSpeed, ConstraintSet, DriveAccel, DriveSpeed,
-                          DriveSpeedBound, SteerAccel, SteerRate, SteerRateBound, UnitRates, YawRate)
-from .errors import InvalidParameter
-from .faults import Faults
-from .follower import PathFollower
-from .geometry import Pose2d, Twist2d, WheelState
-from .heading import ConstantHeading, KeyframesHeading, LinearHeading, SmoothstepHeading, TangentHeading
-from .kinematics import ForwardKinematics, inverse_kinematics
-from .paths import Arc, Bezier, Line, Path, Spline
-from .plant import KinematicPlant, PlantState
-from .robot import Robot
-from .sim import SimulationResult, simulate
-from .trajectory import ModuleState, module_states
+from __future__ import annotations
+
+import importlib
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "ActuatorBound", "Arc", "BaseAccel", "BaseSpeed", "Bezier", "ConstantHeading", "ConstraintSet", "DriveAccel",
-    "DriveSpeed", "DriveSpeedBound", "Faults", "ForwardKinematics", "Gains", "InvalidParameter",
-    "KeyframesHeading", "KinematicPlant", "Line", "LinearHeading", "Mode", "ModuleState", "Path",
-    "PathFollower", "PlantState", "Pose2d", "Robot", "SimulationResult", "SmoothstepHeading", "Spline",
-    "SteerAccel", "SteerRate", "SteerRateBound", "TangentHeading", "TrackingErrors", "Twist2d", "UnitRates",
-    "WheelCommands", "WheelState", "YawRate", "inverse_kinematics", "module_states", "simulate",
-]
+#: public name -> the module that defines it
+_EXPORTS = {
+    "Gains": "commands", "Mode": "commands", "TrackingErrors": "commands", "WheelCommands": "commands",
+    "ActuatorBound": "constraints", "BaseAccel": "constraints", "BaseSpeed": "constraints",
+    "ConstraintSet": "constraints", "DriveAccel": "constraints", "DriveSpeed": "constraints",
+    "DriveSpeedBound": "constraints", "SteerAccel": "constraints", "SteerRate": "constraints",
+    "SteerRateBound": "constraints", "UnitRates": "constraints", "YawRate": "constraints",
+    "InvalidParameter": "errors", "Faults": "faults", "PathFollower": "follower",
+    "Pose2d": "geometry", "Twist2d": "geometry", "WheelState": "geometry",
+    "ConstantHeading": "heading", "KeyframesHeading": "heading", "LinearHeading": "heading",
+    "SmoothstepHeading": "heading", "TangentHeading": "heading",
+    "ForwardKinematics": "kinematics", "inverse_kinematics": "kinematics",
+    "Arc": "paths", "Bezier": "paths", "Line": "paths", "Path": "paths", "Spline": "paths",
+    "KinematicPlant": "plant", "PlantState": "plant", "Robot": "robot",
+    "SimulationResult": "sim", "simulate": "sim",
+    "ModuleState": "trajectory", "module_states": "trajectory",
+}
+
+__all__ = sorted(_EXPORTS, key=str.lower)
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

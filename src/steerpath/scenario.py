@@ -1,4 +1,4 @@
-"""Scenario files: TOML -> validated objects, and back (INTERFACE.md "Scenario file").
+"""Scenario files: TOML -> validated objects, and back (docs/scenario.md).
 
 A scenario names a robot, a path of one or more segments, a desired heading profile
 theta_d(s), an optional start pose, controller gains, simulation settings and optional
@@ -57,12 +57,15 @@ from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 from typing import Any, Callable
 
-from .errors import POINT, InvalidParameter, check_number, check_numbers, check_point, describe
+from . import ranges
+from .errors import POINT, InvalidParameter, check_number, check_numbers, check_point, check_points, describe
 from .faults import Faults
+from .files import MAX_FILE_BYTES, FileRefused, read_regular_file  # (MAX_FILE_BYTES: the largest file read)
 from .commands import Gains
 from .geometry import Pose2d, wrap_angle
 from .heading import (ConstantHeading, HeadingProfile, KeyframesHeading, LinearHeading, SmoothstepHeading,
                       TangentHeading)
+from .arclength import TabulatedCurve
 from .paths import Arc, Bezier, Line, Path, Segment, Spline
 from .pathplanner import FIELD_SIZE, PathPlannerError, PathPlannerPath, load_pathplanner
 from .robot import Robot
@@ -76,8 +79,8 @@ _MISSING_TEXT = "no value (required key missing)"
 _TOP_KEYS = ("name", "robot", "path", "heading", "start", "controller", "sim", "faults")
 _ROBOT_KEYS = ("wheels", "wheel_radius", "max_drive_speed", "max_steer_rate", "wheel_reversal",
                "max_drive_accel", "max_steer_accel")
-#: optional robot keys, in the spec only when given
-_ROBOT_OPTIONAL = ("max_drive_accel", "max_steer_accel")
+#: optional robot keys (in the spec only when given) and their ranges
+_ROBOT_OPTIONAL = {"max_drive_accel": ranges.DRIVE_ACCEL, "max_steer_accel": ranges.STEER_ACCEL}
 _SEGMENT_KEYS = {
     "line": ("type", "from", "to"),
     "arc": ("type", "from", "direction", "direction_deg", "radius", "angle", "angle_deg"),
@@ -99,6 +102,8 @@ _SIM_DEFAULTS = {"dt": 0.01, "t_max": 600.0}
 _FAULT_KEYS = ("position_noise", "heading_noise", "actuator_lag", "dt_min", "dt_max",
                "pose_jumps", "invalid_poses", "seed")
 _POSE = "[x, y, theta] (three finite numbers)"
+_POINT_RANGES = (ranges.COORDINATE, ranges.COORDINATE)
+_POINT_IN_RANGE = f"a pair of numbers [x, y] in {ranges.COORDINATE.bounds}"
 
 
 # -- errors -------------------------------------------------------------------
@@ -172,6 +177,24 @@ class _Context:
                                     message=f"unknown key ({hint})")
         return value
 
+    def limit(self, value: object, key: str, rng: ranges.Range) -> None:
+        """Refuse ``value`` (at the key path ``key``) outside ``rng`` (see ranges.Range)."""
+        try:
+            rng.check(value, key)
+        except InvalidParameter as err:
+            raise self.wrap(err, None) from None
+
+    def limit_items(self, value: object, key: str, rngs: tuple[ranges.Range, ...], expected: str) -> None:
+        """Refuse the array ``value`` with an item outside its range (ranges.check_items)."""
+        try:
+            ranges.check_items(value, key, rngs, expected)
+        except InvalidParameter as err:
+            raise self.wrap(err, None) from None
+
+    def limit_point(self, value: object, key: str) -> None:
+        """Refuse a point [x, y] with a coordinate outside ranges.COORDINATE."""
+        self.limit_items(value, key, _POINT_RANGES, _POINT_IN_RANGE)
+
     def require(self, table: dict, key: str, path: str, expected: str) -> Any:
         """``table[key]``, refused as missing when absent."""
         if key not in table:
@@ -182,16 +205,16 @@ class _Context:
 # -- parsing ------------------------------------------------------------------
 
 def load_scenario(path) -> Scenario:
-    """Read and validate the scenario file at ``path``; ``name`` defaults to the file stem."""
+    """Read and validate the scenario file at ``path``; ``name`` defaults to the file stem.
+    Only a regular file of at most :data:`MAX_FILE_BYTES` is read (a FIFO or a device is
+    refused without waiting on it), as UTF-8 (a leading byte order mark is skipped)."""
     source = str(path)
     try:
-        raw = FilePath(path).read_bytes()
-    except FileNotFoundError:
-        raise ScenarioError(source, "", message="no such file") from None
-    except IsADirectoryError:
-        raise ScenarioError(source, "", message="is a directory, not a scenario file") from None
-    except OSError as exc:
-        raise ScenarioError(source, "", message=f"cannot read ({exc.strerror or exc})") from None
+        raw = read_regular_file(path, "scenario file", MAX_FILE_BYTES)
+    except FileRefused as exc:
+        raise ScenarioError(source, "", message=str(exc)) from None
+    if raw.startswith(b"\xef\xbb\xbf"):  # a UTF-8 byte order mark, as some editors write
+        raw = raw[3:]
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -216,6 +239,10 @@ def parse_scenario(text: str, source: str = "<string>", *, default_name: str = "
         else:
             line, detail = max(len(text.splitlines()), 1), msg
         raise ScenarioError(source, f"line {line}", message=detail) from None
+    except RecursionError:
+        raise ScenarioError(source, "", message="arrays or inline tables nested too deeply") from None
+    except ValueError:  # the only other error tomllib raises: an integer of over 4300 digits
+        raise ScenarioError(source, "", message="an integer too long to read (more than 4300 digits)") from None
     return scenario_from_dict(data, source, default_name=default_name, base_dir=base_dir)
 
 
@@ -230,6 +257,9 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
     name = data.get("name", default_name)
     if not isinstance(name, str):
         raise ctx.error("name", "a string", name)
+    if len(name) > ranges.MAX_NAME_LENGTH:
+        raise ScenarioError(source, "name", f"a string of at most {ranges.MAX_NAME_LENGTH} characters",
+                            f"one of {len(name)} characters")
 
     robot, robot_spec = _robot(ctx, ctx.require(data, "robot", "robot", "a table [robot]"))
     path, path_spec, imports = _path(ctx, ctx.require(data, "path", "path", "one or more [[path]] tables"))
@@ -240,8 +270,10 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
     start = None
     if "start" in data:
         t = ctx.table(data["start"], "start", ("pose",), "[start]")
-        pose = ctx.build("start", lambda: check_numbers(ctx.require(t, "pose", "start.pose", _POSE),
-                                                        "pose", 3, _POSE))
+        raw = ctx.require(t, "pose", "start.pose", _POSE)
+        ctx.limit_items(raw, "start.pose", (ranges.COORDINATE, ranges.COORDINATE, ranges.ANGLE),
+                        f"[x, y, theta] with x, y in {ranges.COORDINATE.bounds} and theta in {ranges.ANGLE.bounds}")
+        pose = ctx.build("start", lambda: check_numbers(raw, "pose", 3, _POSE))
         start = Pose2d(*pose)
         spec["start"] = {"pose": pose}
     elif imports and imports[0].first == 0:  # the PathPlanner file's ideal starting state
@@ -250,31 +282,59 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
 
     t = ctx.table(data.get("controller", {}), "controller", tuple(_CONTROLLER_DEFAULTS), "[controller]")
     k = {key: t.get(key, d) for key, d in _CONTROLLER_DEFAULTS.items()}
+    for key, rng in (("k1", ranges.GAIN), ("k3", ranges.GAIN), ("epsilon", ranges.BOUNDARY_LAYER)):
+        ctx.limit(k[key], f"controller.{key}", rng)
     gains = ctx.build("controller", lambda: Gains(along_track=k["k1"], approach_sine=k["k2"],
                                                   heading=k["k3"], boundary_layer=k["epsilon"]))
     spec["controller"] = {"k1": gains.along_track, "k2": gains.approach_sine, "k3": gains.heading,
                           "epsilon": gains.boundary_layer}
 
     t = ctx.table(data.get("sim", {}), "sim", tuple(_SIM_DEFAULTS), "[sim]")
+    for key, rng in (("dt", ranges.PERIOD), ("t_max", ranges.T_MAX)):
+        ctx.limit(t.get(key, _SIM_DEFAULTS[key]), f"sim.{key}", rng)
     dt, t_max = (ctx.build("sim", lambda key=key, d=d: check_number(t.get(key, d), key, "> 0"))
                  for key, d in _SIM_DEFAULTS.items())
+    _limit_steps(ctx, t_max, dt, "sim.dt")
     spec["sim"] = {"dt": dt, "t_max": t_max}
 
     faults = None
     if "faults" in data:
         faults, spec["faults"] = _faults(ctx, data["faults"])
+        if faults.dt_min is not None:
+            _limit_steps(ctx, t_max, faults.dt_min, "faults.dt_min")
 
     return Scenario(name, robot, path, heading, gains, start, dt, t_max, spec, faults, tuple(ctx.warnings))
+
+
+def _limit_steps(ctx: _Context, t_max: float, dt: float, key: str) -> None:
+    """Refuse a run of more than ranges.MAX_STEPS control periods of ``dt`` (``key``)."""
+    if t_max / dt > ranges.MAX_STEPS:
+        raise ScenarioError(ctx.source, "sim.t_max", f"at most {ranges.MAX_STEPS:.0e} control periods "
+                            f"(t_max <= {ranges.MAX_STEPS * dt:g} s at {key} = {dt!r} s)",
+                            f"{t_max!r} ({t_max / dt:.3g} periods)")
+
+
+_WHEEL_IN_RANGE = f"a pair of numbers [x, y] in {ranges.WHEEL_COORDINATE.bounds}"
 
 
 def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
     t = ctx.table(value, "robot", _ROBOT_KEYS, "[robot]")
     args = {"wheels": ctx.require(t, "wheels", "robot.wheels", "an array of [x, y] pairs")}
-    for key in ("wheel_radius", "max_drive_speed", "max_steer_rate"):
+    if isinstance(args["wheels"], list):
+        if len(args["wheels"]) > ranges.MAX_WHEELS:
+            raise ScenarioError(ctx.source, "robot.wheels", f"at most {ranges.MAX_WHEELS} wheels",
+                                f"{len(args['wheels'])} wheels")
+        for i, w in enumerate(args["wheels"]):
+            ctx.limit_items(w, f"robot.wheels[{i}]", (ranges.WHEEL_COORDINATE,) * 2, _WHEEL_IN_RANGE)
+    limits = {"wheel_radius": ranges.WHEEL_RADIUS, "max_drive_speed": ranges.DRIVE_SPEED,
+              "max_steer_rate": ranges.STEER_RATE}
+    for key, rng in limits.items():
         args[key] = ctx.require(t, key, f"robot.{key}", "a finite number > 0")
-    for key in _ROBOT_OPTIONAL:
+        ctx.limit(args[key], f"robot.{key}", rng)
+    for key, rng in _ROBOT_OPTIONAL.items():
         if key in t:
             args[key] = t[key]
+            ctx.limit(args[key], f"robot.{key}", rng)
     robot = ctx.build("robot", lambda: Robot(wheel_reversal=t.get("wheel_reversal", True), **args))
     spec = {"wheels": [list(w) for w in robot.wheels], "wheel_radius": robot.wheel_radius,
             "max_drive_speed": robot.max_drive_speed, "max_steer_rate": robot.max_steer_rate,
@@ -302,6 +362,7 @@ def _path(ctx: _Context, value: object) -> tuple[Path, list[dict], list[_Import]
     specs: list[dict] = []
     owner: list[int] = []  # the [[path]] table of each segment
     imports: list[_Import] = []
+    budget = _PathBudget(ctx.source)
     for i, item in enumerate(value):
         key = f"path[{i}]"
         if not isinstance(item, dict):
@@ -311,12 +372,15 @@ def _path(ctx: _Context, value: object) -> tuple[Path, list[dict], list[_Import]
             raise ctx.error(f"{key}.type", 'one of "line", "arc", "bezier", "spline", "pathplanner"', kind)
         ctx.table(item, key, _SEGMENT_KEYS[kind], f"[[path]] of type {kind}")
         if kind == "pathplanner":
-            imported = _pathplanner(ctx, item, key)
+            imported = _pathplanner(ctx, item, key, budget)
             imports.append(_Import(i, imported, len(segments)))
             new = [(seg, {"type": "bezier", "points": [list(p) for p in seg.points]}) for seg in imported.segments]
         else:
+            if kind in ("bezier", "spline") and isinstance(item.get("points"), list):
+                budget.spend_points(len(item["points"]), f"{key}.points")  # before the curve is built
             new = [_segment(ctx, kind, item, key, segments[-1] if segments else None)]
         for seg, spec in new:
+            budget.spend_table(seg, key)
             segments.append(seg)
             specs.append(spec)
             owner.append(i)
@@ -337,36 +401,100 @@ def _path(ctx: _Context, value: object) -> tuple[Path, list[dict], list[_Import]
         path = Path(segments, CONTINUITY_TOLERANCE)
     except InvalidParameter as err:
         raise ctx.wrap(rename(err), "path") from None
+    if path.length > ranges.MAX_PATH_LENGTH:
+        raise ScenarioError(ctx.source, "path", f"a path of at most {ranges.MAX_PATH_LENGTH:g} m",
+                            f"one of {path.length:.6g} m")
     return path, specs, imports
 
 
-def _pathplanner(ctx: _Context, item: dict, key: str) -> PathPlannerPath:
-    """A [[path]] table of type pathplanner -> the file's contents; its warnings go to the
-    context, each prefixed with the key and the file name."""
+class _PathBudget:
+    """What one path (of the scenario ``source``) has used so far of ranges.MAX_SEGMENTS,
+    and what its curves have used of ranges.MAX_CURVE_POINTS and ranges.MAX_TABLE_INTERVALS;
+    a segment beyond any of them is refused."""
+
+    def __init__(self, source: str):
+        self.source = source
+        self.segments = 0
+        self.points = 0
+        self.intervals = 0
+
+    @property
+    def cubics_left(self) -> int:
+        """How many more cubic Beziers the path can take."""
+        return min((ranges.MAX_CURVE_POINTS - self.points) // 4, ranges.MAX_SEGMENTS - self.segments)
+
+    def spend_points(self, count: int, key: str) -> None:
+        """Count the ``count`` points of the curve at ``key``, refused beyond the limit."""
+        if count > ranges.MAX_CURVE_POINTS - self.points:
+            raise ScenarioError(self.source, key, f"at most {ranges.MAX_CURVE_POINTS} points over all the curves "
+                                f"of the path (Bezier, spline, 4 per PathPlanner cubic; {self.points} before this "
+                                "one): split the scenario", f"{count} points")
+        self.points += count
+
+    def spend_table(self, segment: Segment, key: str) -> None:
+        """Count ``segment`` (built for ``key``) and its arc-length table's intervals."""
+        self.segments += 1
+        if self.segments > ranges.MAX_SEGMENTS:
+            raise ScenarioError(self.source, key, f"a path of at most {ranges.MAX_SEGMENTS} segments ([[path]] "
+                                "tables and the cubics of PathPlanner files)", f"segment {self.segments}")
+        if isinstance(segment, TabulatedCurve):
+            self.intervals += len(segment.table_nodes) - 1
+        if self.intervals > ranges.MAX_TABLE_INTERVALS:
+            raise ScenarioError(self.source, key, f"curves whose arc-length tables hold at most "
+                                f"{ranges.MAX_TABLE_INTERVALS} intervals in all (simpler or fewer curves: "
+                                "split the scenario)", f"{self.intervals} with this one")
+
+
+def _pathplanner(ctx: _Context, item: dict, key: str, budget: _PathBudget) -> PathPlannerPath:
+    """A [[path]] table of type pathplanner -> the file's contents (at most as many cubics as
+    the path's ``budget`` has room for, coordinates in ranges.COORDINATE, at most
+    ranges.MAX_KEYFRAMES keyframes); its warnings go to the context, each prefixed with the
+    key and the file name."""
     name = ctx.require(item, "file", f"{key}.file", "a PathPlanner .path file name (a string)")
     if not isinstance(name, str):
         raise ctx.error(f"{key}.file", "a PathPlanner .path file name (a string)", name)
     file = ctx.base_dir / name
     options = {"alliance": item.get("alliance", "blue"), "symmetry": item.get("symmetry", "rotational"),
                "field_size": item.get("field_size", list(FIELD_SIZE))}
+    ctx.limit_items(options["field_size"], f"{key}.field_size", (ranges.FIELD_SIZE,) * 2,
+                    f"[length, width] in {ranges.FIELD_SIZE.bounds}")
     try:
-        imported = load_pathplanner(file, **options)
+        imported = load_pathplanner(file, **options, max_segments=budget.cubics_left)
+        _check_import(imported)
     except PathPlannerError as err:
         raise ScenarioError(ctx.source, f"{key}.file", message=f"{name}: {err}") from None
     except InvalidParameter as err:
         raise ctx.wrap(err, key) from None
+    budget.spend_points(4 * len(imported.segments), f"{key}.file")
     ctx.warnings += [f"{key}.file {name}: {w}" for w in imported.warnings]
     return imported
 
 
-def _angle(ctx: _Context, table: dict, name: str, prefix: str, default: object = _MISSING) -> tuple[object, str]:
+def _check_import(imported: PathPlannerPath) -> None:
+    """Refuse (PathPlannerError) a PathPlanner path with a control point outside
+    ranges.COORDINATE (once flipped) or more than ranges.MAX_KEYFRAMES keyframes."""
+    for i, seg in enumerate(imported.segments):
+        for p in seg.points:
+            if any(ranges.COORDINATE.refuses(c) for c in p):
+                raise PathPlannerError(f"waypoints[{i}..{i + 1}]", f"control points in {ranges.COORDINATE.bounds} "
+                                       "(on the alliance's side of the field)", describe(list(p)))
+    if len(imported.keyframes) > ranges.MAX_KEYFRAMES:
+        raise PathPlannerError("rotationTargets", f"at most {ranges.MAX_KEYFRAMES - 2} rotation targets (a heading "
+                               f"has at most {ranges.MAX_KEYFRAMES} keyframes)", f"{len(imported.keyframes) - 2}")
+
+
+def _angle(ctx: _Context, table: dict, name: str, prefix: str, default: object = _MISSING,
+           rng: ranges.Range = ranges.ANGLE) -> tuple[object, str]:
     """The angle [rad] at ``table[name]``, or at ``table[name + "_deg"]`` in degrees
-    (converted; not both), or ``default`` when neither is given; and the key it came from."""
+    (converted; not both), or ``default`` when neither is given; and the key it came from.
+    A value outside ``rng`` (in degrees: ranges.DEGREES[rng]) is refused."""
     deg = f"{name}_deg"
     if name in table and deg in table:
         raise ScenarioError(ctx.source, f"{prefix}.{deg}", f"either {name} (rad) or {deg} (degrees)", "both")
     if deg in table:
+        ctx.limit(table[deg], f"{prefix}.{deg}", ranges.DEGREES[rng])
         return math.radians(ctx.build(prefix, lambda: check_number(table[deg], deg))), deg
+    ctx.limit(table.get(name), f"{prefix}.{name}", rng)
     return table.get(name, default), name
 
 
@@ -375,13 +503,16 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
     their errors are re-raised under ``key`` with their parameter names as file keys."""
     rename = {"start": "from", "end": "to"}
     if kind == "bezier":
-        points = ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs")
+        points = _curve_points(ctx, ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs"), key,
+                               ranges.MAX_BEZIER_POINTS)
         seg = ctx.build(key, lambda: Bezier(points), rename)
         return seg, {"type": "bezier", "points": [list(p) for p in seg.points]}
     if kind == "spline":
         return _spline(ctx, item, key, prev)
 
     start: object = [0.0, 0.0]
+    ctx.limit_point(item.get("from"), f"{key}.from")
+    ctx.limit_point(item.get("to"), f"{key}.to")
     if prev is None:
         start = item.get("from", start)
     else:
@@ -403,7 +534,8 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
 
     # arc
     radius = ctx.require(item, "radius", f"{key}.radius", "a finite number > 0")
-    angle, angle_key = _angle(ctx, item, "angle", key)
+    ctx.limit(radius, f"{key}.radius", ranges.ARC_RADIUS)
+    angle, angle_key = _angle(ctx, item, "angle", key, rng=ranges.ARC_ANGLE)
     if angle is _MISSING:
         raise ctx.error(f"{key}.angle", "a finite number != 0", _MISSING)
     given, direction_key = _angle(ctx, item, "direction", key, None)
@@ -427,10 +559,24 @@ def _segment(ctx: _Context, kind: str, item: dict, key: str, prev: Segment | Non
     return seg, spec
 
 
+def _curve_points(ctx: _Context, value: object, key: str, most: int | None = None) -> list[tuple[float, float]]:
+    """The points of a Bezier or spline at ``key``, refused beyond the ranges: at most
+    ``most`` of them (None: no limit of its own), coordinates in ranges.COORDINATE. Near-cusps
+    and curves too sharp for their arc-length table are refused by the constructors, within
+    milliseconds."""
+    points = ctx.build(key, lambda: check_points(value, "points"))
+    if most is not None and len(points) > most:
+        raise ScenarioError(ctx.source, f"{key}.points", f"at most {most} control points "
+                            f"(degree {most - 1}; split the curve)", f"{len(points)} points")
+    for i, p in enumerate(points):
+        ctx.limit_point(list(p), f"{key}.points[{i}]")
+    return points
+
+
 def _spline(ctx: _Context, item: dict, key: str, prev: Segment | None) -> tuple[Segment, dict]:
     """A [[path]] table of type spline: a later one starts along the previous end direction
     unless it gives ``start_direction``."""
-    points = ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs")
+    points = _curve_points(ctx, ctx.require(item, "points", f"{key}.points", "an array of [x, y] pairs"), key)
     start, start_key = _angle(ctx, item, "start_direction", key, None)
     end, end_key = _angle(ctx, item, "end_direction", key, None)
     if start is None and prev is not None:
@@ -450,6 +596,9 @@ def _keyframes(ctx: _Context, value: dict, length: float) -> list[tuple[float, o
     items = ctx.require(value, "keyframes", "heading.keyframes", "an array of keyframe tables")
     if not isinstance(items, list):
         raise ctx.error("heading.keyframes", "an array of keyframe tables ({s = ..., angle = ...})", items)
+    if len(items) > ranges.MAX_KEYFRAMES:
+        raise ScenarioError(ctx.source, "heading.keyframes", f"at most {ranges.MAX_KEYFRAMES} keyframes",
+                            f"{len(items)} keyframes")
     pairs = []
     for i, item in enumerate(items):
         key = f"heading.keyframes[{i}]"
@@ -469,10 +618,13 @@ def _keyframes(ctx: _Context, value: dict, length: float) -> list[tuple[float, o
                 raise ScenarioError(ctx.source, f"{key}.fraction", "a fraction in [0, 1] of the path length",
                                     describe(t["fraction"]))
             s = f * length
+        given = f"s = {s!r}" + (f" (fraction {t['fraction']!r})" if where[0] == "fraction" else "")
         if pairs and s <= pairs[-1][0]:
-            given = f"s = {s!r}" + (f" (fraction {t['fraction']!r})" if where[0] == "fraction" else "")
             raise ScenarioError(ctx.source, key, f"an arc length s > {pairs[-1][0]!r} (keyframes in increasing s)",
                                 given)
+        if pairs and s - pairs[-1][0] < ranges.MIN_KEYFRAME_GAP:
+            raise ScenarioError(ctx.source, key, f"an arc length s >= {pairs[-1][0] + ranges.MIN_KEYFRAME_GAP!r} "
+                                f"(keyframes at least {ranges.MIN_KEYFRAME_GAP:g} m apart)", given)
         angle, angle_key = _angle(ctx, t, "angle", key)
         if angle is _MISSING:
             raise ctx.error(f"{key}.angle", "a finite number (rad), or angle_deg", _MISSING)
@@ -529,6 +681,7 @@ def _faults(ctx: _Context, value: object) -> tuple[Faults, dict]:
     """The optional [faults] table -> Faults and its spec (defaults filled in; dt_min and
     dt_max only when given)."""
     t = ctx.table(value, "faults", _FAULT_KEYS, "[faults]")
+    _limit_faults(ctx, t)
     faults = ctx.build("faults", lambda: Faults(**t))
     spec: dict[str, Any] = {"position_noise": faults.position_noise, "heading_noise": faults.heading_noise,
                             "actuator_lag": faults.actuator_lag}
@@ -538,6 +691,28 @@ def _faults(ctx: _Context, value: object) -> tuple[Faults, dict]:
     spec["invalid_poses"] = [[float(v) for v in span] for span in faults.invalid_poses]
     spec["seed"] = faults.seed
     return faults, spec
+
+
+_FAULT_RANGES = {"position_noise": ranges.POSITION_NOISE, "heading_noise": ranges.HEADING_NOISE,
+                 "actuator_lag": ranges.ACTUATOR_LAG, "dt_min": ranges.PERIOD, "dt_max": ranges.PERIOD}
+_JUMP_RANGES = (ranges.EVENT_TIME, ranges.COORDINATE, ranges.COORDINATE, ranges.ANGLE)
+_JUMP_IN_RANGE = (f"[t, dx, dy, dtheta] with t in {ranges.EVENT_TIME.bounds}, dx, dy in "
+                  f"{ranges.COORDINATE.bounds} and dtheta in {ranges.ANGLE.bounds}")
+_SPAN_IN_RANGE = f"[t_start, t_end] in {ranges.EVENT_TIME.bounds}"
+
+
+def _limit_faults(ctx: _Context, t: dict) -> None:
+    """Refuse the [faults] values beyond the ranges (the Faults constructor checks the rest)."""
+    for key, rng in _FAULT_RANGES.items():
+        ctx.limit(t.get(key), f"faults.{key}", rng)
+    for key, rngs, expected in (("pose_jumps", _JUMP_RANGES, _JUMP_IN_RANGE),
+                                ("invalid_poses", (ranges.EVENT_TIME,) * 2, _SPAN_IN_RANGE)):
+        items = t.get(key)
+        for i, item in enumerate(items if isinstance(items, list) else ()):
+            ctx.limit_items(item, f"faults.{key}[{i}]", rngs, expected)
+    seed, (lo, hi) = t.get("seed"), ranges.SEED_RANGE
+    if isinstance(seed, int) and not isinstance(seed, bool) and not lo <= seed <= hi:
+        raise ctx.error("faults.seed", "an integer in [-2**63, 2**63 - 1] (a TOML integer)", seed)
 
 
 # -- the scenario ---------------------------------------------------------------
@@ -634,7 +809,7 @@ def _toml_table(header: str, table: dict) -> list[str]:
 
 
 def spec_to_toml(spec: dict) -> str:
-    """TOML text for a normalised scenario spec (the schema of INTERFACE.md)."""
+    """TOML text for a normalised scenario spec (the schema of docs/scenario.md)."""
     lines = [f"name = {_toml_value(spec['name'])}", ""]
     lines += _toml_table("[robot]", spec["robot"]) + [""]
     for seg in spec["path"]:
