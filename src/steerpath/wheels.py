@@ -18,7 +18,6 @@ from typing import NamedTuple, Sequence
 from .constraints import within_step
 from .feedback import ControlTerms
 from .geometry import _new
-from .kinematics import nearest_wheel_direction
 from .planner import ramp_rate
 
 #: below this |w_i|^2 a wheel is treated as exactly singular (ICR on its axis): it keeps its
@@ -28,10 +27,9 @@ SINGULAR_D = 1e-24
 Wheels = Sequence[tuple[float, float]]
 
 _QUARTER = 0.5 * math.pi
+_PI, _TWO_PI = math.pi, 2.0 * math.pi
 #: the values of an input not given (no set-points, no other state, no catch-up)
 _ZEROS = itertools.repeat(0.0)
-#: the set-points' window when there is none (no acceleration bounds)
-_NO_WINDOW = (_ZEROS,) * 4
 
 
 class WheelRates(NamedTuple):
@@ -113,15 +111,13 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
         wa = wb = 0.0
     else:
         other_drive, other_steer, third_drive, third_steer, wa, wb = ahead
-    sqrt, atan2, nearest = math.sqrt, math.atan2, nearest_wheel_direction
+    sqrt, atan2 = math.sqrt, math.atan2
     for (lx, ly), p, po, ro, pt, rt, step in zip(wheels, prev if choose else _ZEROS, other_drive,
                                                  other_steer, third_drive, third_steer, steps or _ZEROS):
         wx = ca - kb * ly
         wy = sa + kb * lx
         d = wx * wx + wy * wy
         q = sqrt(d)
-        if not choose:
-            dirs.append((wx, wy))
         drive.append(q)
         if q > peak_drive:
             peak_drive = q
@@ -133,16 +129,26 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
                 peak_steer = r
             elif -r > peak_steer:
                 peak_steer = -r
-            if choose:
-                a, sign = nearest(atan2(wy, wx), p, reversal)
+            if choose:  # kinematics.nearest_wheel_direction, written out (a call per wheel
+                # cost 0.5 us of 4 per pass; tests/test_wheels.py checks it by brute force)
+                a = p + ((atan2(wy, wx) - p + _PI) % _TWO_PI - _PI)
+                if reversal:
+                    if a - p > _QUARTER:
+                        a, sign = a - _PI, -1.0
+                    elif a - p < -_QUARTER:
+                        a, sign = a + _PI, -1.0
                 lag = a - p
                 if (lag > limit or -lag > limit) and (q >= slow or lag > _QUARTER or -lag > _QUARTER):
                     jumped = True
                 angles.append(a)
+            else:
+                dirs.append((wx, wy))
         else:
             r = 0.0
             if choose:
                 angles.append(p)
+            else:
+                dirs.append((wx, wy))
         steer.append(r)
         signs.append(sign)
         if ahead is not None:  # (without, the means are the rates now: see below)
@@ -239,20 +245,25 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
     start = angles if first else prev
     inv_dt = 1.0 / dt
     speeds, rates = [], []
+    if window is None:  # the same loop without the window's four inputs (1.4 -> 1.0 us)
+        for sg, d, a, p, r, cap in zip(signs, mean_drive, angles, start, mean_steer, caps):
+            w = v * r
+            if not first:
+                w = (a - p) * inv_dt + w
+                w = cap if w > cap else -cap if w < -cap else w
+            speeds.append(sg * v * d)
+            rates.append(w)
+        return tuple(start), tuple(speeds), tuple(rates)
     for sg, d, a, p, r, cap, last_speed, drive_accel, last, acc in zip(
-            signs, mean_drive, angles, start, mean_steer, caps, *(window or _NO_WINDOW)):
+            signs, mean_drive, angles, start, mean_steer, caps, *window):
         speed = sg * v * d
         w = v * r
         if not first:
-            if window is None:
-                w = (a - p) * inv_dt + w
-            else:  # the lag's correction, ramped from the last one (last - v r)
-                sign = 1.0 if a >= p else -1.0
-                w += sign * ramp_rate(sign * (a - p), sign * (last - w), cap, acc, dt)
+            sign = 1.0 if a >= p else -1.0  # the lag's correction, ramped from the last one (last - v r)
+            w += sign * ramp_rate(sign * (a - p), sign * (last - w), cap, acc, dt)
             w = cap if w > cap else -cap if w < -cap else w
-        if window is not None:
-            speed = within_step(speed, last_speed, drive_accel * dt)
-            w = within_step(w, last, acc * dt)
+        speed = within_step(speed, last_speed, drive_accel * dt)
+        w = within_step(w, last, acc * dt)
         speeds.append(speed)
         rates.append(w)
     return tuple(start), tuple(speeds), tuple(rates)
