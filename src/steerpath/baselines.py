@@ -141,7 +141,7 @@ class ConstantSpeedFollower(PathFollower):
 
     def __init__(self, robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
                  speed: float = 0.0):
-        super().__init__(robot, path, heading, gains, look_ahead=False, catch_up=False)
+        super().__init__(robot, path, heading, gains, look_ahead=False, catch_up=False, arrival=False)
         self.base_speed = float(speed)
 
     def _admissible_speed(self, wheels, yaw: float) -> float:
@@ -169,7 +169,8 @@ class DesaturateFollower(PathFollower):
         self.nominal_speed = self.max_speed if nominal_speed is None else float(nominal_speed)
         super().__init__(robot, path, heading, gains,
                          bounds=[BaseSpeed(self.nominal_speed), DriveSpeed(self.limits.limits("drive"))],
-                         jump_factor=math.inf, look_ahead=False, catch_up=False, stop_at_junctions=False)
+                         jump_factor=math.inf, look_ahead=False, catch_up=False, stop_at_junctions=False,
+                         arrival=False)
         self.backend = swerve_backend(robot.wheels, prefer_wpimath)
 
     def _module_states(self, terms: ControlTerms, pose: Pose2d):

@@ -53,6 +53,13 @@ class TrackingErrors(NamedTuple):
     velocity_direction_error: float
 
 
+#: the default tolerances of the arrival at the path end (and at a stop where the robot
+#: halts): position [m] and heading [rad]; the scenario's [sim] position_tolerance and
+#: heading_tolerance
+POSITION_TOLERANCE = 0.01
+HEADING_TOLERANCE = 0.02
+
+
 class Mode(enum.StrEnum):
     """What a command is doing; a string enum, so ``Mode.TRACK == "track"``."""
 
@@ -97,4 +104,4 @@ class WheelCommands(NamedTuple):
         return Twist2d(self.base_speed * math.cos(a), self.base_speed * math.sin(a), self.yaw_rate)
 
 
-__all__ = ["Gains", "Mode", "TrackingErrors", "WheelCommands"]
+__all__ = ["HEADING_TOLERANCE", "POSITION_TOLERANCE", "Gains", "Mode", "TrackingErrors", "WheelCommands"]

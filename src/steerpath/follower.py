@@ -28,18 +28,18 @@ import operator
 from dataclasses import dataclass, field
 from typing import Sequence
 
-from .commands import Gains, Mode, TrackingErrors, WheelCommands
+from .commands import HEADING_TOLERANCE, POSITION_TOLERANCE, Gains, Mode, TrackingErrors, WheelCommands
 from .constraints import ConstraintSet, UnitRates, spot_turn_accel, spot_turn_rate, within_step
-from .errors import InvalidParameter
+from .errors import InvalidParameter, check_number
 from .feedback import ControlTerms, control_terms
-from .geometry import Pose2d, Twist2d, _new
-from .heading import HeadingProfile, HeadingSample
+from .geometry import Pose2d, Twist2d, _new, wrap_angle
+from .heading import HeadingProfile, HeadingSample, SmoothstepHeading
 from .kinematics import nearest_wheel_direction, spot_turn_setup
 from .horizon import HorizonConfig, HorizonPlan, step_interval
 from .lower_bound import configuration_jumps, rate_jump, rates_continuous
 from .manoeuvres import Reorient, SpotTurn, plan_stops
 from .prediction import Predictor
-from .paths import Path, PathFrame
+from .paths import Line, Path, PathFrame
 from .robot import Robot
 from .speed import LookAhead, SpeedConfig
 from .wheels import WheelPass, WheelRates, first_angles, setpoints, wheel_pass, wheel_rates
@@ -60,7 +60,10 @@ class FollowerState:
     first command).  manoeuvres: the pending ones (:mod:`steerpath.manoeuvres`).
     at_junction: the target stands on a stop, to be entered next period; align: just past a
     junction, every rolling wheel is steered to the new configuration first.
-    finished: the target reached the path end.
+    at_end: the target stands on the path end.  approach: the follower of the straight
+    approach the robot is on to the stop the target stands on (None: none).
+    finished: the target reached the path end and the robot is within the tolerances of
+    the end pose.
     last_speeds, last_rates: the wheels' commanded speeds [m/s] and steering rates [rad/s] of
     the last period (None: at rest), which acceleration bounds are kept against;
     last_feedforward: the part v phi_dot_i / v of those steering rates (a lag's correction
@@ -76,6 +79,8 @@ class FollowerState:
     manoeuvres: list = field(default_factory=list)
     at_junction: bool = False
     align: bool = False
+    at_end: bool = False
+    approach: "PathFollower | None" = None
     finished: bool = False
     last_speeds: tuple[float, ...] | None = None
     last_rates: tuple[float, ...] | None = None
@@ -133,6 +138,16 @@ class PathFollower:
     speed_config: the look-ahead's thresholds (:class:`~steerpath.speed.SpeedConfig`).
     horizon_config: the settings of the speed plan that keeps acceleration bounds, when the
         constraints have any (:class:`~steerpath.horizon.HorizonConfig`).
+    position_tolerance [m], heading_tolerance [rad]: the robot has arrived at a stop where
+        it halts (the path end, a junction) when its measured position is this close to the
+        stop's point, and at the end also its heading this close to theta_d(L). The target
+        waits on such a stop until then; the robot drives there on a straight approach
+        (from rest, at the bounds, its heading blended by smoothstep to theta_d there, the
+        commands' ``path_parameter`` and errors those of the target on the stop) or, with
+        only the heading off at the end, turns on the spot. :attr:`finished` is True only
+        once the robot has arrived at the end.
+    arrival: False: the end counts as reached once the target is there (the approaches
+        themselves are followed so).
 
     Call :meth:`update` once per control period with the measured pose.
     """
@@ -141,7 +156,9 @@ class PathFollower:
                  gains: Gains | None = None, bounds: Sequence[object] | None = None,
                  jump_factor: float = 1.5, angle_tolerance: float = 0.5, look_ahead: bool = True,
                  catch_up: bool = True, stop_at_junctions: bool = True, slow_wheel: float = SLOW_WHEEL,
-                 speed_config: SpeedConfig | None = None, horizon_config: HorizonConfig | None = None):
+                 speed_config: SpeedConfig | None = None, horizon_config: HorizonConfig | None = None,
+                 position_tolerance: float = POSITION_TOLERANCE, heading_tolerance: float = HEADING_TOLERANCE,
+                 arrival: bool = True):
         self.robot = robot
         self.path = path
         self.heading = heading
@@ -153,6 +170,9 @@ class PathFollower:
         self.catch_up = bool(catch_up)
         self.stop_at_junctions = bool(stop_at_junctions)
         self.slow_wheel = float(slow_wheel)
+        self.position_tolerance = check_number(position_tolerance, "position_tolerance", "> 0")
+        self.heading_tolerance = check_number(heading_tolerance, "heading_tolerance", "> 0")
+        self.arrival = bool(arrival)
         self._wheels = tuple((float(lx), float(ly)) for lx, ly in robot.wheels)
         self._reversal = robot.wheel_reversal
         self._zeros = (0.0,) * robot.n_wheels
@@ -174,6 +194,8 @@ class PathFollower:
         self.horizon = None
         if self.constraints.has_acceleration:
             self._stops = self._real_stops()
+        self._halts = [self._halts_at(s, right) for s, right in self._stops]
+        if self.constraints.has_acceleration:
             self.horizon = self._horizon(horizon_config)
         self.state = FollowerState()
 
@@ -193,21 +215,26 @@ class PathFollower:
             out.append((s, right))
         return out
 
+    def _halts_at(self, s: float, right: int | None) -> bool:
+        """Whether the robot halts on the stop at ``s`` [m] (``right``: the segment after it,
+        None at the end), from the zero-error geometry: the path end, or its wheel
+        configuration jumps there (a corner, a jump of theta_d)."""
+        if right is None:
+            return True
+        left = right - 1 if right > 0 and s == self.path.segment_start(right) else right
+        return configuration_jumps(self.robot, self.path, self.heading, left, right, s)
+
     def _horizon(self, config: HorizonConfig | None) -> HorizonPlan:
-        """The speed plan for acceleration bounds, with each stop's kind from the zero-error
-        geometry: whether the robot halts there (its wheel configuration jumps; the path end),
-        and the jump of the rates per unit v over their limits where it passes."""
-        halts, jumps = [], []
+        """The speed plan for acceleration bounds, with each stop's kind: whether the robot
+        halts there (:meth:`_halts_at`), and the jump of the rates per unit v over their
+        limits where it passes."""
+        jumps = []
         for s, right in self._stops:
-            if right is None:
-                halts.append(True)
-                jumps.append(0.0)
-                continue
-            left = right - 1 if right > 0 and s == self.path.segment_start(right) else right
-            halts.append(configuration_jumps(self.robot, self.path, self.heading, left, right, s))
-            jumps.append(rate_jump(self.robot, self.path, self.heading, self.constraints, left, right, s))
+            left = None if right is None else right - 1 if right > 0 and s == self.path.segment_start(right) else right
+            jumps.append(0.0 if right is None else
+                         rate_jump(self.robot, self.path, self.heading, self.constraints, left, right, s))
         predictor = Predictor(self.path, self.heading, self.gains, self._wheels, self.robot.wheel_reversal,
-                              self._stops, halts)
+                              self._stops, self._halts)
         return HorizonPlan(self.constraints, predictor, jumps, self.robot.max_wheel_distance, config)
 
     @property
@@ -223,7 +250,8 @@ class PathFollower:
 
     @property
     def finished(self) -> bool:
-        """True once the virtual target has reached the end of the path."""
+        """True once the virtual target has reached the end of the path and the robot is
+        within the tolerances of the end pose (``arrival`` off: the target alone)."""
         return self.state.finished
 
     @property
@@ -240,7 +268,7 @@ class PathFollower:
         st = self.state = FollowerState(s=float(s), floor=float(s), segment=self.path.segment_index(s))
         st.stop_index = next(i for i, (t, _) in enumerate(self._stops) if t > s or t == self.path.length)
         st.angles = None if wheel_angles is None else [float(a) for a in wheel_angles]
-        st.finished = s >= self.path.length
+        st.at_end = s >= self.path.length
         self._forget()
 
     # -- the control step -------------------------------------------------
@@ -271,10 +299,23 @@ class PathFollower:
         st = self.state
         if st.finished:
             return self._hold(pose, Mode.DONE, dt)
-        if st.at_junction:
-            self._enter_junction()
+        if st.approach is not None:
+            command = self._approaching(pose, dt)
+            if command is not None:
+                return command
         if st.manoeuvres:
             return self._manoeuvre(pose, dt)
+        if st.at_end:
+            if not self.arrival or self._arrived(pose, True):
+                st.finished = True
+                return self._hold(pose, Mode.DONE, dt)
+            return self._approach(pose, dt, True)
+        if st.at_junction:
+            if self.arrival and self._halted() and not self._arrived(pose, False):
+                return self._approach(pose, dt, False)
+            self._enter_junction()
+            if st.manoeuvres:
+                return self._manoeuvre(pose, dt)
         return self._track(pose, dt)
 
     def _track(self, pose: Pose2d, dt: float) -> WheelCommands:
@@ -352,7 +393,7 @@ class PathFollower:
             st.stop_index += 1
             st.next_segment = stop_segment
             if stop_segment is None:
-                st.finished = True
+                st.at_end = True
             else:
                 st.at_junction = True
         elif s_new >= self._segment_end[st.segment]:
@@ -488,7 +529,76 @@ class PathFollower:
         later = control_terms(ahead, frame, self.heading.evaluate(s, frame), self.gains)
         return wheel_rates(self._wheels, later, ahead.theta)
 
+    # -- arrival at the stops where the robot halts ----------------------
+    def _halted(self) -> bool:
+        """Whether the robot halts on the stop the target just landed on (:meth:`_halts_at`)."""
+        return self._halts[self.state.stop_index - 1]
+
+    def _stop_pose(self, end: bool) -> tuple[PathFrame, float]:
+        """The frame of the stop the target stands on (the current segment's side) and the
+        desired heading [rad] there (at the end: theta_d(L))."""
+        st = self.state
+        frame = self.path.frame(st.s, st.segment)
+        return frame, self.heading.evaluate(st.s, frame).theta
+
+    def _arrived(self, pose: Pose2d, end: bool) -> bool:
+        """Whether the measured ``pose`` is within the tolerances of the stop's point (and, at
+        the ``end``, of its heading)."""
+        frame, theta = self._stop_pose(end)
+        if math.hypot(pose[0] - frame.x, pose[1] - frame.y) > self.position_tolerance:
+            return False
+        return not end or abs(wrap_angle(theta - pose[2])) <= self.heading_tolerance
+
+    def _approach(self, pose: Pose2d, dt: float, end: bool) -> WheelCommands:
+        """Start the robot's way to the stop the target stands on: a straight approach from
+        the measured ``pose`` (followed by a follower of its own, from rest, at this one's
+        constraints and settings), or at the end with only the heading off, a spot turn."""
+        st = self.state
+        frame, theta = self._stop_pose(end)
+        distance = math.hypot(frame.x - pose[0], frame.y - pose[1])
+        goal = pose[2] + wrap_angle(theta - pose[2])
+        if distance <= self.position_tolerance:  # (at the end: the heading is off)
+            self._forget()
+            st.manoeuvres = self._spot_turn(goal - pose[2], st.angles)
+            return self._manoeuvre(pose, dt)
+        line = Path([Line((pose[0], pose[1]), (frame.x, frame.y))])
+        approach = PathFollower(
+            self.robot, line, SmoothstepHeading(pose[2], goal, distance), self.gains, self.bounds,
+            self.jump_factor, self.angle_tolerance, self.look_ahead, self.catch_up, True, self.slow_wheel,
+            self.speed.config, None if self.horizon is None else self.horizon.config,
+            self.position_tolerance, self.heading_tolerance, arrival=False)
+        approach.reset(0.0, st.angles)
+        inner = approach.state
+        inner.last_speeds, inner.last_rates = st.last_speeds, st.last_rates
+        inner.last_feedforward = st.last_feedforward
+        st.approach = approach
+        command = self._approaching(pose, dt)
+        return command if command is not None else self.update(pose, dt)
+
+    def _approaching(self, pose: Pose2d, dt: float) -> WheelCommands | None:
+        """The approach's command for the period (its target and errors this follower's);
+        None once the approach has ended (the robot is then checked again)."""
+        st = self.state
+        approach = st.approach
+        command = approach.update(pose, dt)
+        inner = approach.state
+        st.angles = inner.angles
+        st.last_speeds, st.last_rates, st.last_feedforward = inner.last_speeds, inner.last_rates, inner.last_feedforward
+        if approach.finished:
+            st.approach = None
+            return None
+        _, _, terms = self.target(pose)
+        return command._replace(path_parameter=st.s, errors=terms.errors)
+
     # -- junctions and manoeuvres ---------------------------------------
+    def _spot_turn(self, jump: float, angles: Sequence[float] | None) -> list:
+        """The manoeuvres of a spot turn by ``jump`` [rad] from the set-points ``angles``:
+        steer the wheels to the turn's configuration, then turn about Q at the bounds."""
+        current = angles or [0.0] * self.robot.n_wheels
+        setup = self._nearest(spot_turn_setup(self._wheels, jump, current))
+        return [self._reorient(setup), SpotTurn(self._wheels, jump, math.copysign(self._spot_rate, jump),
+                                                self._spot_accel)]
+
     def _enter_junction(self) -> None:
         """At a stop: switch to the segment that follows, and plan a spot turn if the desired
         heading jumps there. Re-orientation to the new wheel configuration follows from the
@@ -502,10 +612,7 @@ class PathFollower:
         right = self.path.frame(st.s, st.segment)
         jump = self.heading.evaluate(self._heading_s(), right).theta - self.heading.evaluate(st.s, left).theta
         if abs(jump) > 1e-9:
-            current = st.angles or [0.0] * self.robot.n_wheels
-            setup = self._nearest(spot_turn_setup(self._wheels, jump, current))
-            st.manoeuvres = [self._reorient(setup),
-                             SpotTurn(self._wheels, jump, math.copysign(self._spot_rate, jump), self._spot_accel)]
+            st.manoeuvres = self._spot_turn(jump, st.angles)
 
     def _reorient(self, targets: Sequence[float]) -> Reorient:
         """Steer to ``targets`` [rad] at the steering limits, ramped from the last rates."""

@@ -97,6 +97,9 @@ BOUNDARY_LAYER = Range(1e-9, 1e6, "m", "> 0")
 #: control periods: sim.dt, faults.dt_min, faults.dt_max [s]
 PERIOD = Range(1e-6, 10.0, "s", "> 0")
 T_MAX = Range(1e-6, 1e7, "s", "> 0")
+#: the arrival tolerances at the path end: sim.position_tolerance [m], sim.heading_tolerance [rad]
+POSITION_TOLERANCE = Range(1e-9, 1e3, "m", "> 0")
+HEADING_TOLERANCE = Range(1e-9, 3.2, "rad", "> 0")
 #: times of fault events (pose jumps, invalid-pose spans) [s]
 EVENT_TIME = Range(0.0, 1e7, "s", ">= 0")
 POSITION_NOISE = Range(0.0, 1e3, "m", ">= 0")
@@ -138,5 +141,5 @@ MAX_NAME_LENGTH = 256
 __all__ = ["ACTUATOR_LAG", "ANGLE", "ANGLE_DEG", "ARC_ANGLE", "ARC_ANGLE_DEG", "ARC_RADIUS", "BOUNDARY_LAYER",
            "COORDINATE", "DEGREES", "DRIVE_ACCEL", "DRIVE_SPEED", "EVENT_TIME", "FIELD_SIZE", "GAIN", "HEADING_NOISE",
            "MAX_BEZIER_POINTS", "MAX_CURVE_POINTS", "MAX_KEYFRAMES", "MAX_NAME_LENGTH", "MAX_PATH_LENGTH",
-           "MAX_SEGMENTS", "MAX_STEPS", "MAX_TABLE_INTERVALS", "MAX_WHEELS", "MIN_KEYFRAME_GAP", "PERIOD", "POSITION_NOISE", "Range",
+           "HEADING_TOLERANCE", "MAX_SEGMENTS", "MAX_STEPS", "MAX_TABLE_INTERVALS", "MAX_WHEELS", "MIN_KEYFRAME_GAP", "PERIOD", "POSITION_NOISE", "POSITION_TOLERANCE", "Range",
            "SEED_RANGE", "STEER_ACCEL", "STEER_RATE", "T_MAX", "WHEEL_COORDINATE", "WHEEL_RADIUS", "check_items"]

@@ -61,7 +61,7 @@ from . import ranges
 from .errors import POINT, InvalidParameter, check_number, check_numbers, check_point, check_points, describe
 from .faults import Faults
 from .files import MAX_FILE_BYTES, FileRefused, read_regular_file  # (MAX_FILE_BYTES: the largest file read)
-from .commands import Gains
+from .commands import HEADING_TOLERANCE, POSITION_TOLERANCE, Gains
 from .geometry import Pose2d, wrap_angle
 from .heading import (ConstantHeading, HeadingProfile, KeyframesHeading, LinearHeading, SmoothstepHeading,
                       TangentHeading)
@@ -99,6 +99,9 @@ _HEADING_KEYS = {
 _KEYFRAME_KEYS = ("s", "fraction", "angle", "angle_deg")
 _CONTROLLER_DEFAULTS = {"k1": 1.0, "k2": 0.5, "k3": 1.0, "epsilon": 0.05}
 _SIM_DEFAULTS = {"dt": 0.01, "t_max": 600.0}
+#: [sim]'s arrival tolerances: default and range
+_TOLERANCES = {"position_tolerance": (POSITION_TOLERANCE, ranges.POSITION_TOLERANCE),
+               "heading_tolerance": (HEADING_TOLERANCE, ranges.HEADING_TOLERANCE)}
 _FAULT_KEYS = ("position_noise", "heading_noise", "actuator_lag", "dt_min", "dt_max",
                "pose_jumps", "invalid_poses", "seed")
 _POSE = "[x, y, theta] (three finite numbers)"
@@ -289,13 +292,18 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
     spec["controller"] = {"k1": gains.along_track, "k2": gains.approach_sine, "k3": gains.heading,
                           "epsilon": gains.boundary_layer}
 
-    t = ctx.table(data.get("sim", {}), "sim", tuple(_SIM_DEFAULTS), "[sim]")
+    t = ctx.table(data.get("sim", {}), "sim", tuple(_SIM_DEFAULTS) + tuple(_TOLERANCES), "[sim]")
     for key, rng in (("dt", ranges.PERIOD), ("t_max", ranges.T_MAX)):
         ctx.limit(t.get(key, _SIM_DEFAULTS[key]), f"sim.{key}", rng)
     dt, t_max = (ctx.build("sim", lambda key=key, d=d: check_number(t.get(key, d), key, "> 0"))
                  for key, d in _SIM_DEFAULTS.items())
     _limit_steps(ctx, t_max, dt, "sim.dt")
     spec["sim"] = {"dt": dt, "t_max": t_max}
+    tolerances = {}
+    for key, (default, rng) in _TOLERANCES.items():  # (in the spec only when given)
+        if key in t:
+            ctx.limit(t[key], f"sim.{key}", rng)
+            tolerances[key] = spec["sim"][key] = ctx.build("sim", lambda key=key: check_number(t[key], key, "> 0"))
 
     faults = None
     if "faults" in data:
@@ -303,7 +311,8 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
         if faults.dt_min is not None:
             _limit_steps(ctx, t_max, faults.dt_min, "faults.dt_min")
 
-    return Scenario(name, robot, path, heading, gains, start, dt, t_max, spec, faults, tuple(ctx.warnings))
+    return Scenario(name, robot, path, heading, gains, start, dt, t_max, spec, faults, tuple(ctx.warnings),
+                    **tolerances)
 
 
 def _limit_steps(ctx: _Context, t_max: float, dt: float, key: str) -> None:
@@ -728,7 +737,9 @@ class Scenario:
     gains.  dt: control period [s]; t_max: simulated time limit [s]; start: pose of Q in the
     world frame, or None for the path start with theta_d(0); faults: the ``[faults]``
     table, or None when the file has none; warnings: what the file asks that is not applied
-    (e.g. a PathPlanner file's velocity limits and event markers), one sentence each.
+    (e.g. a PathPlanner file's velocity limits and event markers), one sentence each;
+    position_tolerance [m], heading_tolerance [rad]: how close to the end pose the robot must
+    be for the end to count as reached (:func:`steerpath.sim.simulate`).
     """
 
     name: str
@@ -742,6 +753,8 @@ class Scenario:
     spec: dict = field(repr=False)
     faults: Faults | None = field(default=None, compare=False)
     warnings: tuple[str, ...] = field(default=(), compare=False)
+    position_tolerance: float = field(default=POSITION_TOLERANCE, compare=False)
+    heading_tolerance: float = field(default=HEADING_TOLERANCE, compare=False)
 
     def __hash__(self) -> int:
         return hash(self.to_toml())
@@ -761,7 +774,8 @@ class Scenario:
 
         return simulate(self.robot, self.path, self.heading, self.gains, self.start,
                         self.dt, self.t_max, self.name, progress, recorder=recorder,
-                        faults=self.faults, should_stop=should_stop)
+                        faults=self.faults, should_stop=should_stop,
+                        position_tolerance=self.position_tolerance, heading_tolerance=self.heading_tolerance)
 
 
 # -- writing --------------------------------------------------------------------

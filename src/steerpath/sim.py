@@ -12,7 +12,8 @@ from typing import Callable
 import numpy as np
 
 from .faults import FaultInjector, Faults
-from .commands import Gains, Mode
+from .commands import HEADING_TOLERANCE, POSITION_TOLERANCE, Gains, Mode
+from .errors import check_number
 from .follower import PathFollower
 from .geometry import Pose2d, wrap_angle
 from .heading import HeadingProfile
@@ -185,7 +186,8 @@ class SimulationResult:
     always computed from every row. ``complete`` is False for an interrupted run.
 
     robot, path, heading: what was run.  dt: the nominal control period [s].
-    reached_end: whether the virtual target reached the path end.  name: the run's name
+    reached_end: whether the controller finished with the robot within the tolerances of
+    the end pose (:func:`simulate`).  name: the run's name
     (summary, figure titles).  wall_time: the run's computing time [s].  rows: the number
     of rows recorded (all of them, also those ``data`` skips).  extra: further summary.json
     entries, added after the standard ones.
@@ -299,7 +301,9 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
              progress: Callable[[float, float], None] | None = None,
              controller: PathFollower | None = None, faults: Faults | None = None,
              recorder: Recorder | None = None,
-             should_stop: Callable[[], bool] | None = None) -> SimulationResult:
+             should_stop: Callable[[], bool] | None = None,
+             position_tolerance: float = POSITION_TOLERANCE,
+             heading_tolerance: float = HEADING_TOLERANCE) -> SimulationResult:
     """Run the closed loop from ``start`` (default: on the path start with theta_d(0))
     until the virtual target reaches the path end or ``t_max`` [s] runs out.
 
@@ -318,9 +322,15 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         :func:`result_from` can still build the result of the steps done.
     should_stop: polled once per period, after its row is recorded; when it returns True the
         run ends there and the result is marked incomplete (e.g. on a signal).
+    position_tolerance [m], heading_tolerance [rad]: the end is reached (``reached_end``)
+        only when the controller has finished and the robot's true final pose is this close
+        to the end pose (P(L), theta_d(L)); the default follower waits for that too.
     """
     wall0 = time.perf_counter()
-    follower = controller if controller is not None else PathFollower(robot, path, heading, gains)
+    position_tolerance = check_number(position_tolerance, "position_tolerance", "> 0")
+    heading_tolerance = check_number(heading_tolerance, "heading_tolerance", "> 0")
+    follower = controller if controller is not None else PathFollower(
+        robot, path, heading, gains, position_tolerance=position_tolerance, heading_tolerance=heading_tolerance)
     faults = faults or Faults()
     plant = KinematicPlant(robot, lag=faults.actuator_lag)
     injector = FaultInjector(faults, dt)
@@ -368,8 +378,11 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         t = t + period if jitter else k * dt
         if progress is not None and k % 1000 == 0:
             progress(follower.path_parameter, path.length)
-    return result_from(rec, robot, path, heading, dt, follower.finished, name, time.perf_counter() - wall0,
-                       complete)
+    end = path.frame(path.length)
+    arrived = (math.hypot(pose.x - end.x, pose.y - end.y) <= position_tolerance and
+               abs(wrap_angle(heading.evaluate(path.length, end).theta - pose.theta)) <= heading_tolerance)
+    return result_from(rec, robot, path, heading, dt, follower.finished and arrived, name,
+                       time.perf_counter() - wall0, complete)
 
 
 def result_from(rec: Recorder, robot: Robot, path: Path, heading: HeadingProfile, dt: float,
