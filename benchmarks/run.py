@@ -9,7 +9,8 @@ steerpath.baselines run in the same simulator. Then, in the same run: the median
 one PathFollower.update() beside robotpy-wpimath's toSwerveModuleStates +
 desaturateWheelSpeeds, and the wall time of `steerpath run` on the 50 m path. Then the
 acceleration-bounded section of benchmarks/acceleration.py (T*_acc against toppra, the closed
-loop and the trapezoid baseline, robustness, cost).
+loop and the trapezoid baseline, robustness, cost) and of benchmarks/short_runs.py (short runs
+and `steerpath bound` on a 1 km line).
 """
 
 from __future__ import annotations
@@ -254,9 +255,10 @@ def main(argv=None) -> int:
     by_path = update_cost_by_path()
     wpi = wpimath_cost()
     wall = run_wall_time()
-    from acceleration import section
+    import acceleration
+    import short_runs
 
-    text = render(rows, upd, by_path, wpi, wall) + "\n" + section()
+    text = render(rows, upd, by_path, wpi, wall) + "\n" + acceleration.section() + "\n" + short_runs.section()
     Path(args.out).write_text(text)
     print(text)
     return 0
