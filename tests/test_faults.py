@@ -23,9 +23,9 @@ def setup():
     return robot, path, SmoothstepHeading(0.0, 2 * math.pi, path.length)
 
 
-def run(faults, t_max=400.0):
+def run(faults, t_max=400.0, **tolerances):
     robot, path, heading = setup()
-    return simulate(robot, path, heading, GAINS, faults=faults, t_max=t_max)
+    return simulate(robot, path, heading, GAINS, faults=faults, t_max=t_max, **tolerances)
 
 
 def assert_commands_within_bounds(res):
@@ -87,8 +87,10 @@ def test_pose_jump_within_bounds_and_reconverges(jump):
 @pytest.mark.parametrize("lag", [0.0, 0.05])
 def test_noise_and_lag_bounded_error(lag):
     """Gaussian pose noise (5 mm, 0.01 rad), with and without 50 ms actuator lag: the
-    commands keep every bound, the tracking error stays bounded, the end is reached."""
-    res = run(Faults(position_noise=0.005, heading_noise=0.01, actuator_lag=lag, seed=11))
+    commands keep every bound, the tracking error stays bounded, the end is reached (the
+    arrival tolerances at 4 sigma of the noise: the follower checks the measured pose)."""
+    res = run(Faults(position_noise=0.005, heading_noise=0.01, actuator_lag=lag, seed=11),
+              position_tolerance=0.02, heading_tolerance=0.04)
     assert res.reached_end
     assert_commands_within_bounds(res)
     late = res.column("s") > 0.2 * res.path.length

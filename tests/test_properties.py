@@ -207,6 +207,15 @@ def simulate_case(case: dict, check_steps: bool = True):
     return res, t_star
 
 
+def path_spot_turns(res) -> int:
+    """The spot turns the robot made on the way, before the target stood on the path end (at
+    the end, with the robot's heading still off, it turns on the spot to arrive)."""
+    modes, s = res.modes, res.column("s")
+    on_the_way = s < res.path.length - 1e-9
+    return sum(m == Mode.SPOT_TURN and on_the_way[k] and (k == 0 or modes[k - 1] != Mode.SPOT_TURN)
+               for k, m in enumerate(modes))
+
+
 def check_run(res, t_star: float) -> None:
     """Commanded bounds, finite log, and the end reached within t_max."""
     robot, path = res.robot, res.path
@@ -283,7 +292,7 @@ def test_bezier_paths(case):
     """Smooth single-segment paths, every heading type, any robot."""
     res, t_star = simulate_case(case)
     check_run(res, t_star)
-    assert Mode.SPOT_TURN not in res.modes
+    assert not path_spot_turns(res)
     record("bezier", res)
 
 
@@ -295,7 +304,7 @@ def test_chains_with_corners(case):
     than a steering step."""
     res, t_star = simulate_case(case)
     check_run(res, t_star)
-    assert Mode.SPOT_TURN not in res.modes
+    assert not path_spot_turns(res)
     if case["start"] is None and max_junction_jump(res) > 1.2 * steer_step(res):
         assert Mode.REORIENT in res.modes
     record("chains", res)
@@ -309,10 +318,7 @@ def test_tangent_headings_with_spot_turns(case):
     res, t_star = simulate_case(case)
     check_run(res, t_star)
     corners = sum(abs(j.turn) > 1e-9 for j in res.path.junctions)
-    modes = res.modes
-    turns = sum(m == Mode.SPOT_TURN and (k == 0 or modes[k - 1] != Mode.SPOT_TURN)
-                for k, m in enumerate(modes))
-    assert turns == corners
+    assert path_spot_turns(res) == corners
     record("tangent", res)
 
 

@@ -569,6 +569,7 @@ class PathFollower:
             self.position_tolerance, self.heading_tolerance, arrival=False)
         approach.reset(0.0, st.angles)
         inner = approach.state
+        inner.align = True  # every wheel steered to the approach's configuration first, as past a junction
         inner.last_speeds, inner.last_rates = st.last_speeds, st.last_rates
         inner.last_feedforward = st.last_feedforward
         st.approach = approach
@@ -581,12 +582,12 @@ class PathFollower:
         st = self.state
         approach = st.approach
         command = approach.update(pose, dt)
+        if approach.finished:  # (its DONE command is not sent: this follower goes on from the last one)
+            st.approach = None
+            return None
         inner = approach.state
         st.angles = inner.angles
         st.last_speeds, st.last_rates, st.last_feedforward = inner.last_speeds, inner.last_rates, inner.last_feedforward
-        if approach.finished:
-            st.approach = None
-            return None
         _, _, terms = self.target(pose)
         return command._replace(path_parameter=st.s, errors=terms.errors)
 
