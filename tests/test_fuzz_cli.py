@@ -21,7 +21,6 @@ import re
 import time
 from pathlib import Path
 
-import pytest
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
