@@ -295,6 +295,7 @@ def test_the_documented_table_is_the_codes():
     uses (read from the tables, compared with steerpath.ranges)."""
     values, limits = _doc_tables()
     by_key = {"sim.dt, faults.dt_min, faults.dt_max": ranges.PERIOD, "sim.t_max": ranges.T_MAX,
+              "sim.position_tolerance": ranges.POSITION_TOLERANCE, "sim.heading_tolerance": ranges.HEADING_TOLERANCE,
               "robot.wheel_radius": ranges.WHEEL_RADIUS, "robot.max_drive_speed": ranges.DRIVE_SPEED,
               "robot.max_steer_rate": ranges.STEER_RATE, "robot.wheels (each coordinate)": ranges.WHEEL_COORDINATE,
               "path coordinates, start.pose x and y, faults.pose_jumps dx and dy": ranges.COORDINATE,
