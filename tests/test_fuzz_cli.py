@@ -239,13 +239,18 @@ def headings(draw, pathplanner: bool = False) -> dict:
 
 @st.composite
 def sims(draw) -> dict:
-    """[sim]: a dt, and a t_max of at most MAX_PERIODS periods, or one that is refused."""
+    """[sim]: a dt, and a t_max of at most MAX_PERIODS periods, or one that is refused;
+    sometimes the arrival tolerances."""
     dt = draw(number(ranges.PERIOD, (0.005, 0.05)))
     sim = {"dt": dt}
     if isinstance(dt, float) and math.isfinite(dt) and dt > 0:
         sim["t_max"] = draw(rarely(st.integers(1, MAX_PERIODS).map(lambda k: k * dt), st.one_of(
             st.sampled_from([ranges.MAX_STEPS * dt * 1.01, 1e308, -dt, 0.0, math.nan, math.inf]),
             odd_value())))
+    for key, rng, typical in (("position_tolerance", ranges.POSITION_TOLERANCE, (0.001, 0.1)),
+                              ("heading_tolerance", ranges.HEADING_TOLERANCE, (0.001, 0.2))):
+        if draw(st.integers(0, 3)) == 0:  # a quarter of the scenarios set each
+            sim[key] = draw(number(rng, typical))
     return sim
 
 
