@@ -197,13 +197,15 @@ def render(rows: list[dict], upd: dict, by_path: dict, wpi: dict | None, wall: d
              "poses follows in brackets (> 1 means the wheels slip: the plant's least-squares motion "
              "turns a wheel's ground track faster than the wheel can steer). Cross-track error: max |ye| "
              "once the target is past the first 10 % of the path. Scenarios marked * start with an offset "
-             "(T < T* is then possible, MATH §11).", "",
+             "(T < T* is then possible: T* is from the path start). \"(not arrived)\": the run ended "
+             "(t_max, or a baseline's target at the end) with the robot outside the end tolerances "
+             "(0.01 m, 0.02 rad); the baselines end when their target does.", "",
              "| scenario | T* [s] | steerpath T [s] | T/T* | constant-speed T [s] | desaturate T [s] | "
              "desat. steer ratio | desat. max ye [mm] | slew-limit T [s] | slew max ye [mm] |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         sp, cs, de, sl = r["steerpath"], r["constant_speed"], r["desaturate"], r["slew_limit"]
-        end = lambda m: "" if m["reached_end"] else " (t_max)"  # noqa: E731
+        end = lambda m: "" if m["reached_end"] else " (not arrived)"  # noqa: E731
         lines.append(
             f"| {r['name']}{'' if r['zero_error'] else ' *'} | {_f(r['lower_bound'], 3)} | {_f(sp['time'])}{end(sp)} | "
             f"{sp['time'] / r['lower_bound']:.4f} | {_f(cs['time'])}{end(cs)} | {_f(de['time'])}{end(de)} | "

@@ -15,6 +15,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -240,3 +241,23 @@ def test_far_start_on_the_command_line_is_honest(tmp_path):
     assert proc.returncode == 3 and summary["reached_end"] is False
     assert summary["final_position_error"] > 10.0
     assert math.isfinite(summary["final_position_error"])
+
+
+def test_an_arrival_under_pose_noise_keeps_the_acceleration_bounds():
+    """bezier_spin with acceleration bounds and 2 mm / 2 mrad of pose noise: the target lands
+    on the end with the robot 36 mm and 0.11 rad off and the wheels still rolling; they come
+    to rest at their bounds before the approach starts (it had stopped them in a period,
+    5.9x the drive bound), and the robot arrives."""
+    from steerpath import Faults
+    from steerpath.scenario import load_scenario
+
+    sc = load_scenario(Path(__file__).resolve().parents[1] / "examples" / "bezier_spin.toml")
+    robot = dataclasses.replace(sc.robot, max_drive_accel=0.05, max_steer_accel=0.5)
+    res = simulate(robot, sc.path, sc.heading, sc.gains, faults=Faults(position_noise=0.002, heading_noise=0.002, seed=5),
+                   t_max=600.0)
+    drive, steer = command_accelerations(res)
+    assert drive.max() <= robot.max_drive_accel * (1 + 1e-9)
+    assert steer.max() <= robot.max_steer_accel * (1 + 1e-9)
+    landed = int(np.argmax(res.column("s") >= sc.path.length))
+    assert np.hypot(*res.data[landed, 7:9]) > 0.02            # it landed with the robot off
+    assert res.reached_end and res.summary()["final_position_error"] <= 0.01

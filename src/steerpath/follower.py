@@ -552,8 +552,13 @@ class PathFollower:
     def _approach(self, pose: Pose2d, dt: float, end: bool) -> WheelCommands:
         """Start the robot's way to the stop the target stands on: a straight approach from
         the measured ``pose`` (followed by a follower of its own, from rest, at this one's
-        constraints and settings), or at the end with only the heading off, a spot turn."""
+        constraints and settings), or at the end with only the heading off, a spot turn; with
+        acceleration bounds, the wheels first come to rest at their bounds."""
         st = self.state
+        if self.horizon is not None and st.last_speeds is not None:  # (None: at rest)
+            # come to rest first, by one period's change at a time (a landing under pose noise
+            # can leave the wheels rolling)
+            return self._hold(pose, Mode.TRACK, dt)
         frame, theta = self._stop_pose(end)
         distance = math.hypot(frame.x - pose[0], frame.y - pose[1])
         goal = pose[2] + wrap_angle(theta - pose[2])
