@@ -67,7 +67,7 @@ class Mode(enum.StrEnum):
     REORIENT = "reorient"    #: stopped, steering the wheels to a new configuration
     SPOT_TURN = "spot_turn"  #: turning in place about Q at a heading jump
     DONE = "done"            #: the virtual target has reached the path end; stopped
-    FAULT = "fault"          #: invalid input (non-finite pose or dt); stopped, wheels held
+    FAULT = "fault"          #: unusable input (a pose or dt non-finite or out of range); stopped, wheels held
 
 
 class WheelCommands(NamedTuple):

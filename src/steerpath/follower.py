@@ -28,6 +28,7 @@ import operator
 from dataclasses import dataclass, field
 from typing import Sequence
 
+from . import ranges
 from .commands import HEADING_TOLERANCE, POSITION_TOLERANCE, Gains, Mode, TrackingErrors, WheelCommands
 from .constraints import ConstraintSet, UnitRates, spot_turn_accel, spot_turn_rate, within_step
 from .errors import InvalidParameter, check_number
@@ -86,6 +87,10 @@ class FollowerState:
     last_rates: tuple[float, ...] | None = None
     last_feedforward: list[float] | None = None
 
+
+#: the poses and periods update() acts on (others: a FAULT hold): |x|, |y| <= 1e6 m, |theta|
+#: <= 1e6 rad, dt in [1e-6, 10] s, the scenario's ranges of coordinates, angles and periods
+_POSITION_LIMIT, _ANGLE_LIMIT, _PERIODS = ranges.COORDINATE.hi, ranges.ANGLE.hi, ranges.PERIOD
 
 #: the jitter of the drive rates is smoothed over about this many periods (see _track_jitter)
 JITTER_PERIODS = 50
@@ -267,7 +272,14 @@ class PathFollower:
             raise InvalidParameter("s", f"a number in [0, {self.path.length}]", s)
         st = self.state = FollowerState(s=float(s), floor=float(s), segment=self.path.segment_index(s))
         st.stop_index = next(i for i, (t, _) in enumerate(self._stops) if t > s or t == self.path.length)
-        st.angles = None if wheel_angles is None else [float(a) for a in wheel_angles]
+        if wheel_angles is not None:
+            wheel_angles = [check_number(a, f"wheel_angles[{i}]") for i, a in enumerate(wheel_angles)]
+            if len(wheel_angles) != self.robot.n_wheels:
+                raise InvalidParameter("wheel_angles", f"{self.robot.n_wheels} angles [rad], one per wheel",
+                                       f"{len(wheel_angles)} angles")
+            for i, a in enumerate(wheel_angles):
+                ranges.ANGLE.check(a, f"wheel_angles[{i}]")
+        st.angles = wheel_angles
         st.at_end = s >= self.path.length
         self._forget()
 
@@ -293,8 +305,12 @@ class PathFollower:
             if not (isinstance(pose, tuple) and len(pose) == 3):
                 raise InvalidParameter("pose", "a Pose2d (x, y, theta)", pose)
             pose = Pose2d(*pose)
-        if not (math.isfinite(pose[0]) and math.isfinite(pose[1]) and math.isfinite(pose[2])
-                and math.isfinite(dt) and dt > 0.0):
+        try:  # (NaN fails every comparison)
+            usable = (-_POSITION_LIMIT <= pose[0] <= _POSITION_LIMIT and -_POSITION_LIMIT <= pose[1] <= _POSITION_LIMIT
+                      and -_ANGLE_LIMIT <= pose[2] <= _ANGLE_LIMIT and _PERIODS.lo <= dt <= _PERIODS.hi)
+        except TypeError:
+            raise InvalidParameter("pose, dt", "numbers (m, m, rad; s)", (pose, dt)) from None
+        if not usable:
             return self._hold(pose, Mode.FAULT, dt)
         st = self.state
         if st.finished:
@@ -657,7 +673,7 @@ class PathFollower:
         st = self.state
         n = self.robot.n_wheels
         angles = st.angles or [0.0] * n
-        if pose.is_finite():
+        if pose.is_finite() and max(abs(pose[0]), abs(pose[1])) <= _POSITION_LIMIT and abs(pose[2]) <= _ANGLE_LIMIT:
             _, _, terms = self.target(pose)
             errors, direction = terms.errors, terms.velocity_direction
         else:

@@ -13,7 +13,8 @@ import numpy as np
 
 from .faults import FaultInjector, Faults
 from .commands import HEADING_TOLERANCE, POSITION_TOLERANCE, Gains, Mode
-from .errors import check_number
+from . import ranges
+from .errors import InvalidParameter, check_number
 from .follower import PathFollower
 from .geometry import Pose2d, wrap_angle
 from .heading import HeadingProfile
@@ -327,6 +328,10 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         to the end pose (P(L), theta_d(L)); the default follower waits for that too.
     """
     wall0 = time.perf_counter()
+    for value, key, rng in ((dt, "dt", ranges.PERIOD), (t_max, "t_max", ranges.T_MAX)):
+        rng.check(check_number(value, key, "> 0"), key)
+    if t_max / dt > ranges.MAX_STEPS:
+        raise InvalidParameter("t_max", f"at most {ranges.MAX_STEPS:.0e} periods of dt = {dt!r} s", t_max)
     position_tolerance = check_number(position_tolerance, "position_tolerance", "> 0")
     heading_tolerance = check_number(heading_tolerance, "heading_tolerance", "> 0")
     follower = controller if controller is not None else PathFollower(

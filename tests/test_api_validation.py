@@ -1,0 +1,91 @@
+"""The public entry points with extreme and wrong arguments (issue 10, item 10): a clear
+InvalidParameter naming the argument, or a FAULT hold for a pose or period out of range;
+never another exception, never a non-finite command."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from steerpath import ConstantHeading, InvalidParameter, Line, Mode, PathFollower, Pose2d, Robot, simulate
+from steerpath import Path as SPath
+
+ROBOT = Robot([[0.3275, 0.1675], [-0.3275, 0.1675], [-0.3275, -0.1675], [0.3275, -0.1675]], 0.105, 0.05, 0.4)
+PATH = SPath([Line((0.0, 0.0), (1.0, 0.0))])
+EXTREMES = [0.0, -0.0, 5e-324, -5e-324, 1e-300, 1e-9, 1e-6, 0.01, 10.0, 10.5, 1e6, 1.5e6, 1e300, -1e300,
+            1.7976931348623157e308, -1.7976931348623157e308, math.inf, -math.inf, math.nan]
+numbers = st.one_of(st.sampled_from(EXTREMES), st.floats(allow_nan=True, allow_infinity=True))
+
+
+def finite_command(c) -> bool:
+    return all(math.isfinite(v) for v in (*c.angles, *c.speeds, *c.steer_rates, c.base_speed, c.yaw_rate,
+                                          c.velocity_direction, c.path_parameter))
+
+
+def follower(accel: bool, warm: int) -> PathFollower:
+    """A follower after ``warm`` periods on the path (its set-points and, with acceleration
+    bounds, the last command's speeds in place)."""
+    robot = dataclasses.replace(ROBOT, max_drive_accel=0.05, max_steer_accel=0.5) if accel else ROBOT
+    f = PathFollower(robot, PATH, ConstantHeading(0.0))
+    for k in range(warm):
+        f.update(Pose2d(0.0005 * k, 0.0, 0.0), 0.01)
+    return f
+
+
+@settings(max_examples=300, deadline=None)
+@given(x=numbers, y=numbers, theta=numbers, dt=numbers, accel=st.booleans(), warm=st.sampled_from([0, 30]))
+def test_update_with_any_floats_holds_or_commands_finitely(x, y, theta, dt, accel, warm):
+    f = follower(accel, warm)
+    command = f.update(Pose2d(x, y, theta), dt)
+    assert finite_command(command)
+    usable = (max(abs(x), abs(y)) <= 1e6 and abs(theta) <= 1e6 and 1e-6 <= dt <= 10.0)
+    if not usable:
+        assert command.mode == Mode.FAULT
+        assert command.speeds == (0.0,) * 4 or accel  # (with acceleration bounds: ramped to rest)
+    after = f.update(Pose2d(0.01, 0.0, 0.0), 0.01)  # and the next good period runs on
+    assert finite_command(after) and after.mode != Mode.FAULT
+
+
+@pytest.mark.parametrize("pose, dt", [(("a", 0.0, 0.0), 0.01), ((0.0, 0.0, 0.0), "0.01"), ((0.0, None, 0.0), 0.01)])
+def test_update_with_wrong_kinds_names_them(pose, dt):
+    with pytest.raises(InvalidParameter, match="pose, dt"):
+        PathFollower(ROBOT, PATH, ConstantHeading(0.0)).update(Pose2d(*pose), dt)
+
+
+@pytest.mark.parametrize("angles, key", [([math.nan] * 4, "wheel_angles[0]"), ([0.0, math.inf, 0.0, 0.0], "wheel_angles[1]"),
+                                         ([0.0] * 3, "wheel_angles"), ([0.0, 0.0, 0.0, 2e6], "wheel_angles[3]"),
+                                         ([0.0, "x", 0.0, 0.0], "wheel_angles[1]")])
+def test_reset_refuses_unusable_wheel_angles(angles, key):
+    f = PathFollower(ROBOT, PATH, ConstantHeading(0.0))
+    with pytest.raises(InvalidParameter) as err:
+        f.reset(0.0, angles)
+    assert err.value.key == key
+    f.reset(0.0, [0.1, 0.2, 0.3, 0.4])  # a good one is taken, and steers from there
+    assert f.wheel_angles == (0.1, 0.2, 0.3, 0.4)
+    assert finite_command(f.update(Pose2d(0.0, 0.0, 0.0), 0.01))
+
+
+@pytest.mark.parametrize("kwargs, key", [({"dt": -1.0}, "dt"), ({"dt": 0.0}, "dt"), ({"dt": 1e300}, "dt"),
+                                         ({"dt": math.nan}, "dt"), ({"t_max": math.nan}, "t_max"),
+                                         ({"t_max": -1.0}, "t_max"), ({"t_max": 1e9, "dt": 1e-6}, "t_max"),
+                                         ({"position_tolerance": 0.0}, "position_tolerance"),
+                                         ({"heading_tolerance": math.inf}, "heading_tolerance")])
+def test_simulate_refuses_unusable_periods_and_times(kwargs, key):
+    with pytest.raises(InvalidParameter) as err:
+        simulate(ROBOT, PATH, ConstantHeading(0.0), **kwargs)
+    assert err.value.key == key
+
+
+def test_a_fault_hold_is_at_rest_and_keeps_the_set_points():
+    """A NaN pose mid-run: the wheels hold their set-points at zero speed (no acceleration
+    bounds), and the next good pose continues from them."""
+    f = follower(False, 30)
+    before = f.wheel_angles
+    hold = f.update(Pose2d(math.nan, 0.0, 0.0), 0.01)
+    assert hold.mode == Mode.FAULT and hold.speeds == (0.0,) * 4 and hold.angles == before
+    assert np.all(np.isnan([hold.errors.cross_track_error]))
