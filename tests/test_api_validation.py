@@ -89,3 +89,24 @@ def test_a_fault_hold_is_at_rest_and_keeps_the_set_points():
     hold = f.update(Pose2d(math.nan, 0.0, 0.0), 0.01)
     assert hold.mode == Mode.FAULT and hold.speeds == (0.0,) * 4 and hold.angles == before
     assert np.all(np.isnan([hold.errors.cross_track_error]))
+
+
+@pytest.mark.parametrize("accel", [False, True])
+def test_a_period_ends_where_the_next_command_starts(accel):
+    """Command timing: each steering set-point moves at its rate over the period, so
+    wheels_at(dt) of one command is the next command's start (wheels) in every tracking
+    period of a run through a corner; wheels_at(0) is wheels."""
+    robot = dataclasses.replace(ROBOT, max_drive_accel=0.05, max_steer_accel=0.5) if accel else ROBOT
+    path = SPath([Line((0.0, 0.0), (0.3, 0.0)), Line((0.3, 0.0), (0.3, 0.3))])
+    res = simulate(robot, path, ConstantHeading(0.0), dt=0.02, t_max=100.0)
+    assert res.reached_end
+    dt = res.dt
+    phi, rates = res.wheel_columns("phi"), res.wheel_columns("steer_rate")
+    ends = phi[:-1] + rates[:-1] * dt
+    assert np.max(np.abs(ends - phi[1:])) < 1e-12
+    f = follower(accel, 20)
+    c = f.update(Pose2d(0.0, 0.0, 0.0), 0.02)
+    assert c.wheels_at(0.0) == c.wheels
+    assert [w.angle for w in c.wheels_at(0.02)] == [a + r * 0.02 for a, r in zip(c.angles, c.steer_rates)]
+    assert [w.angle for w in f.update(Pose2d(0.0, 0.0, 0.0), 0.02).wheels] == pytest.approx(
+        [w.angle for w in c.wheels_at(0.02)], abs=1e-15)

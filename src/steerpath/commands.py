@@ -73,7 +73,14 @@ class Mode(enum.StrEnum):
 class WheelCommands(NamedTuple):
     """The command for one control period, in force from now to the next update.
 
-    angles: per wheel, steering angle [rad] (body frame, unwrapped).
+    Timing: over the period, each wheel's steering set-point moves at its constant rate from
+    ``angles`` (at the period's start) to ``angles + steer_rates * dt`` (at its end, where
+    the next command's ``angles`` start), and its speed is constant. A steering servo that
+    takes a position should get the end of the period (:meth:`wheels_at` with t = dt), or
+    the start with the rate as velocity feed-forward; ``wheels`` (the start) is a period late.
+
+    angles: per wheel, steering angle set-point [rad] at the period's start (body frame,
+        unwrapped).
     speeds: per wheel, signed ground speed [m/s] (< 0: driving backwards).
     steer_rates: per wheel, steering rate [rad/s] over the period.
     base_speed: v [m/s] >= 0, speed of Q.  velocity_direction: psi_v [rad], world frame.
@@ -95,8 +102,13 @@ class WheelCommands(NamedTuple):
 
     @property
     def wheels(self) -> tuple[WheelState, ...]:
-        """Per wheel, the (angle, signed speed) set-point."""
+        """Per wheel, the (angle, signed speed) set-point at the period's start."""
         return tuple(map(WheelState, self.angles, self.speeds))
+
+    def wheels_at(self, t: float) -> tuple[WheelState, ...]:
+        """Per wheel, the (angle, signed speed) set-point ``t`` [s] into the period: the angle
+        ``angle + steer_rate * t`` (t = dt: where the wheel is to be at the next update)."""
+        return tuple(WheelState(a + r * t, v) for a, r, v in zip(self.angles, self.steer_rates, self.speeds))
 
     def body_twist(self, theta: float) -> Twist2d:
         """The commanded body twist when the body heading is ``theta`` [rad]."""
