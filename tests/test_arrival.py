@@ -261,3 +261,33 @@ def test_an_arrival_under_pose_noise_keeps_the_acceleration_bounds():
     landed = int(np.argmax(res.column("s") >= sc.path.length))
     assert np.hypot(*res.data[landed, 7:9]) > 0.02            # it landed with the robot off
     assert res.reached_end and res.summary()["final_position_error"] <= 0.01
+
+
+def test_simulate_drives_a_plant_of_ones_own():
+    """simulate(plant=...): a plant whose wheels roll 20 % slower than commanded (worn
+    tyres): the log's poses are its steps (recomputed here from the logged commands), the
+    run takes longer than on the kinematic plant, and the robot still arrives."""
+
+    class Slipping:
+        def __init__(self, robot):
+            self.inner = KinematicPlant(robot)
+
+        def step(self, state, command, dt):
+            return self.inner.step(state, command._replace(speeds=tuple(0.8 * v for v in command.speeds)), dt)
+
+    path = SPath([Line((0.0, 0.0), (0.5, 0.0))])
+    plant = Slipping(ROBOT)
+    res = simulate(ROBOT, path, ConstantHeading(0.0), t_max=200.0, plant=plant)
+    clean = simulate(ROBOT, path, ConstantHeading(0.0), t_max=200.0)
+    assert res.reached_end and res.traversal_time > 1.1 * clean.traversal_time
+    d, n = res.data, ROBOT.n_wheels
+    state = PlantState(Pose2d(*d[0, 1:4]), tuple(d[0, 11:11 + n]), (0.0,) * n)
+    from steerpath import WheelCommands
+    for k in range(5):
+        row = d[k]
+        cmd = WheelCommands(tuple(row[11:11 + n]), tuple(row[11 + n:11 + 2 * n]), tuple(row[11 + 2 * n:]), row[5],
+                            0.0, row[6], row[4], None, res.modes[k])
+        state = plant.step(state, cmd, res.dt)
+        assert tuple(state.pose) == pytest.approx(tuple(d[k + 1, 1:4]), abs=1e-12)
+    with pytest.raises(Exception, match="plant"):
+        simulate(ROBOT, path, ConstantHeading(0.0), plant=object())

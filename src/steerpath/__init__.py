@@ -28,7 +28,7 @@ _EXPORTS = {
     "SmoothstepHeading": "heading", "TangentHeading": "heading",
     "ForwardKinematics": "kinematics", "inverse_kinematics": "kinematics",
     "Arc": "paths", "Bezier": "paths", "Line": "paths", "Path": "paths", "Spline": "paths",
-    "KinematicPlant": "plant", "PlantState": "plant", "Robot": "robot",
+    "KinematicPlant": "plant", "Plant": "plant", "PlantState": "plant", "Robot": "robot",
     "SimulationResult": "sim", "simulate": "sim",
     "ModuleState": "trajectory", "module_states": "trajectory",
 }

@@ -8,7 +8,7 @@ than being executed.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 from .commands import WheelCommands
 from .constraints import ConstraintSet, within_step
@@ -35,6 +35,17 @@ class PlantState(NamedTuple):
     wheel_angles: tuple[float, ...]
     wheel_speeds: tuple[float, ...] | None = None
     wheel_rates: tuple[float, ...] | None = None
+
+
+class Plant(Protocol):
+    """What :func:`steerpath.sim.simulate` drives (``plant=``): ``step(state, command, dt)``
+    returns the :class:`PlantState` ``dt`` [s] after ``state`` under ``command`` (a
+    :class:`~steerpath.commands.WheelCommands`, in force over the whole period). The run
+    starts from ``PlantState(start pose, first command's angles, zero wheel speeds)``; the
+    log records ``state.pose`` (world frame, REP-103) at every period start.
+    :class:`KinematicPlant` is the default."""
+
+    def step(self, state: PlantState, command, dt: float) -> PlantState: ...
 
 
 class KinematicPlant:

@@ -19,7 +19,7 @@ from .follower import PathFollower
 from .geometry import Pose2d, wrap_angle
 from .heading import HeadingProfile
 from .paths import Path
-from .plant import KinematicPlant, PlantState
+from .plant import KinematicPlant, Plant, PlantState
 from .robot import Robot
 
 #: grid spacing [m] of the lower bound T* reported with every run (on paths up to 200 m)
@@ -304,7 +304,7 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
              recorder: Recorder | None = None,
              should_stop: Callable[[], bool] | None = None,
              position_tolerance: float = POSITION_TOLERANCE,
-             heading_tolerance: float = HEADING_TOLERANCE) -> SimulationResult:
+             heading_tolerance: float = HEADING_TOLERANCE, plant: Plant | None = None) -> SimulationResult:
     """Run the closed loop from ``start`` (default: on the path start with theta_d(0))
     until the virtual target reaches the path end or ``t_max`` [s] runs out.
 
@@ -323,6 +323,9 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         :func:`result_from` can still build the result of the steps done.
     should_stop: polled once per period, after its row is recorded; when it returns True the
         run ends there and the result is marked incomplete (e.g. on a signal).
+    plant: what the commands drive (:class:`~steerpath.plant.Plant`: ``step(state, command,
+        dt) -> PlantState``); default a :class:`~steerpath.plant.KinematicPlant` of ``robot``
+        with the faults' actuator lag (a plant given has its own lag, if any).
     position_tolerance [m], heading_tolerance [rad]: the end is reached (``reached_end``)
         only when the controller has finished and the robot's true final pose is this close
         to the end pose (P(L), theta_d(L)); the default follower waits for that too.
@@ -337,7 +340,10 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
     follower = controller if controller is not None else PathFollower(
         robot, path, heading, gains, position_tolerance=position_tolerance, heading_tolerance=heading_tolerance)
     faults = faults or Faults()
-    plant = KinematicPlant(robot, lag=faults.actuator_lag)
+    if plant is None:
+        plant = KinematicPlant(robot, lag=faults.actuator_lag)
+    elif not callable(getattr(plant, "step", None)):
+        raise InvalidParameter("plant", "an object with step(state, command, dt) -> PlantState", type(plant).__name__)
     injector = FaultInjector(faults, dt)
     # without pose faults or jitter the injector is the identity: skip its calls
     clean = (not faults.pose_jumps and not faults.invalid_poses and faults.position_noise == 0.0
