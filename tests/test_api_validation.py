@@ -110,3 +110,54 @@ def test_a_period_ends_where_the_next_command_starts(accel):
     assert [w.angle for w in c.wheels_at(0.02)] == [a + r * 0.02 for a, r in zip(c.angles, c.steer_rates)]
     assert [w.angle for w in f.update(Pose2d(0.0, 0.0, 0.0), 0.02).wheels] == pytest.approx(
         [w.angle for w in c.wheels_at(0.02)], abs=1e-15)
+
+
+def test_measured_wheel_angles_are_the_set_points_to_go_on_from():
+    """update(pose, dt, wheels=...): the command's start angles are the measured ones (as
+    the equivalents nearest the set-points: an encoder wrapped by 2 pi gives the same
+    command), with speeds; a wrong count or a NaN names the argument."""
+    f, g = follower(False, 30), follower(False, 30)
+    measured = [a + 0.05 for a in f.wheel_angles]
+    c = f.update(Pose2d(0.015, 0.0, 0.0), 0.01, wheels=measured)
+    assert c.angles == pytest.approx(measured, abs=1e-12)
+    wrapped = [(a + math.pi) % (2 * math.pi) - math.pi + 2 * math.pi * k for a, k in zip(measured, (1, -1, 2, 0))]
+    c2 = g.update(Pose2d(0.015, 0.0, 0.0), 0.01, wheels=[(a, 0.01) for a in wrapped])
+    assert c2.angles == pytest.approx(c.angles, abs=1e-12) and c2.speeds == pytest.approx(c.speeds, abs=1e-12)
+    for bad, key in (([0.0] * 3, "wheels"), ([math.nan, 0.0, 0.0, 0.0], "wheels[0] angle"),
+                     ([(0.0, math.inf)] * 4, "wheels[0] speed"), ("abcd", "wheels")):
+        with pytest.raises(InvalidParameter) as err:
+            f.update(Pose2d(0.015, 0.0, 0.0), 0.01, wheels=bad)
+        assert err.value.key == key
+
+
+@pytest.mark.parametrize("accel", [False, True])
+def test_a_loop_fed_the_wheels_measured_state_arrives_within_the_bounds(accel):
+    """Steering and drives lagging their commands by 0.1 s (a first-order lag): fed back the
+    wheels' real angles and speeds every period, the follower steers each wheel on from
+    where it is (the start of each command is the measured angle), keeps every commanded
+    bound, and the robot arrives."""
+    from steerpath import KinematicPlant, PlantState
+    from steerpath.analysis import command_steps
+
+    robot = dataclasses.replace(ROBOT, max_drive_accel=0.05, max_steer_accel=0.5) if accel else ROBOT
+    path = SPath([Line((0.0, 0.0), (0.3, 0.0)), Line((0.3, 0.0), (0.3, 0.3))])
+    f, plant = PathFollower(robot, path, ConstantHeading(0.0)), KinematicPlant(robot, lag=0.1)
+    pose, state, commands = Pose2d(0.0, 0.0, 0.0), None, []
+    for _ in range(20000):
+        wheels = None if state is None else list(zip(state.wheel_angles, state.wheel_speeds or (0.0,) * 4))
+        cmd = f.update(pose, 0.01, wheels=wheels)
+        if wheels is not None:
+            assert cmd.angles == pytest.approx([a for a, _ in wheels], abs=1e-9)
+        commands.append(cmd)
+        if f.finished:
+            break
+        state = plant.step(state or PlantState(pose, cmd.angles, (0.0,) * 4), cmd, 0.01)
+        pose = state.pose
+    assert f.finished and math.hypot(pose.x - 0.3, pose.y - 0.3) <= f.position_tolerance
+    speeds = np.array([c.speeds for c in commands])
+    rates = np.array([c.steer_rates for c in commands])
+    assert np.abs(speeds).max() <= robot.max_drive_speed * (1 + 1e-9)
+    assert np.abs(rates).max() <= robot.max_steer_rate * (1 + 1e-9)
+    if accel:  # from what the wheels did (the measured speeds) to each command
+        t = 0.01 * np.arange(len(commands))
+        assert command_steps(t, rates).max() <= robot.max_steer_accel * (1 + 1e-9)

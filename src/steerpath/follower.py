@@ -299,8 +299,13 @@ class PathFollower:
         s = self.state.s
         return math.nextafter(s, math.inf) if s == self.state.floor else s
 
-    def update(self, pose: Pose2d, dt: float) -> WheelCommands:
-        """The wheel commands for the next ``dt`` seconds, given the measured ``pose``."""
+    def update(self, pose: Pose2d, dt: float, wheels: Sequence | None = None) -> WheelCommands:
+        """The wheel commands for the next ``dt`` seconds, given the measured ``pose``, and
+        optionally the wheels' measured state ``wheels``: per wheel its steering angle [rad]
+        (body frame; wrapped or not), or (angle, signed speed [m/s]), e.g. a
+        :class:`~steerpath.geometry.WheelState`. The steering set-points (and, with
+        acceleration bounds, the speeds the next command ramps from) then continue from
+        what the wheels really did instead of from the last command."""
         if type(pose) is not Pose2d:
             if not (isinstance(pose, tuple) and len(pose) == 3):
                 raise InvalidParameter("pose", "a Pose2d (x, y, theta)", pose)
@@ -313,6 +318,8 @@ class PathFollower:
         if not usable:
             return self._hold(pose, Mode.FAULT, dt)
         st = self.state
+        if wheels is not None:
+            self._measured(wheels)
         if st.finished:
             return self._hold(pose, Mode.DONE, dt)
         if st.approach is not None:
@@ -333,6 +340,27 @@ class PathFollower:
             if st.manoeuvres:
                 return self._manoeuvre(pose, dt)
         return self._track(pose, dt)
+
+    def _measured(self, wheels: Sequence) -> None:
+        """Take the wheels' measured state (see :meth:`update`) as the set-points to go on
+        from: each angle as its equivalent (mod 2 pi) nearest the set-point it replaces."""
+        n = self.robot.n_wheels
+        if isinstance(wheels, (str, bytes)) or not hasattr(wheels, "__len__") or len(wheels) != n:
+            raise InvalidParameter("wheels", f"{n} measured wheel states, one per wheel: angle or (angle, speed)",
+                                   wheels)
+        angles, speeds = [], []
+        for i, w in enumerate(wheels):
+            angle, speed = (w, None) if not isinstance(w, Sequence) else (tuple(w) + (None,))[:2]
+            angle = check_number(angle, f"wheels[{i}] angle")
+            ranges.ANGLE.check(angle, f"wheels[{i}] angle")
+            angles.append(angle)
+            speeds.append(None if speed is None else check_number(speed, f"wheels[{i}] speed"))
+        st = self.state
+        if st.angles is not None:
+            angles = [nearest_wheel_direction(a, p, False)[0] for a, p in zip(angles, st.angles)]
+        st.angles = angles
+        if self.horizon is not None and None not in speeds:
+            st.last_speeds = tuple(speeds) if any(speeds) else None  # (None: at rest)
 
     def _track(self, pose: Pose2d, dt: float) -> WheelCommands:
         st = self.state
