@@ -291,3 +291,62 @@ def test_simulate_drives_a_plant_of_ones_own():
         assert tuple(state.pose) == pytest.approx(tuple(d[k + 1, 1:4]), abs=1e-12)
     with pytest.raises(Exception, match="plant"):
         simulate(ROBOT, path, ConstantHeading(0.0), plant=object())
+
+
+def run_with_stop(robot, stop_at: float, resume_at: float, immediate: bool, dt: float = 0.01):
+    """A loop on a 2 m line with a corner: stop() at ``stop_at`` s, resume() at ``resume_at``."""
+    path = SPath([Line((0.0, 0.0), (1.0, 0.0)), Line((1.0, 0.0), (1.0, 1.0))])
+    f = PathFollower(robot, path, ConstantHeading(0.0))
+    plant, state, pose = KinematicPlant(robot), None, Pose2d(0.0, 0.0, 0.0)
+    poses, commands = [], []
+    for k in range(40000):
+        t = k * dt
+        if abs(t - stop_at) < dt / 2:
+            f.stop(immediate)
+        if abs(t - resume_at) < dt / 2:
+            f.resume()
+        poses.append(pose)
+        commands.append(f.update(pose, dt))
+        if f.finished:
+            break
+        state = plant.step(state or PlantState(pose, commands[-1].angles, (0.0,) * robot.n_wheels), commands[-1], dt)
+        pose = state.pose
+    return f, poses, commands
+
+
+@pytest.mark.parametrize("accel, immediate", [(True, False), (True, True), (False, False)])
+def test_stop_holds_the_robot_and_resume_goes_on_to_the_end(accel, immediate):
+    """stop() at 8 s (0.4 m along), resume() at 14 s. With acceleration bounds the robot
+    brakes at them (every command within the drive and steering accelerations), else at
+    once; stop(immediate=True), an e-stop, zeroes every speed and rate in the next command
+    (the plant's wheels, bounded like the robot's, then run down). Held, the robot does not
+    move and stays on the path; after resume() it arrives."""
+    from steerpath.analysis import command_steps
+
+    robot = dataclasses.replace(ROBOT, max_drive_accel=0.05, max_steer_accel=0.5) if accel else ROBOT
+    f, poses, commands = run_with_stop(robot, 8.0, 14.0, immediate)
+    modes = [c.mode for c in commands]
+    first = modes.index(Mode.STOPPED)
+    if immediate or not accel:
+        assert first == 800 and commands[800].speeds == (0.0,) * 4 and commands[800].steer_rates == (0.0,) * 4
+    else:
+        assert 800 < first < 800 + 200  # braked within 2 s (0.05 m/s at 0.05 m/s^2: about 1 s)
+    held = [k for k, m in enumerate(modes) if m == Mode.STOPPED]
+    assert held[-1] == 1399 and held == list(range(first, 1400))
+    xy = np.array([(p.x, p.y) for p in poses])
+    # at rest: at once without acceleration bounds; with them the plant's wheels (which keep
+    # the same bounds) run down after the last moving command, within 1.5 s
+    settle = first + 1 if not accel else first + 150
+    assert np.ptp(xy[settle:1400], axis=0).max() < 1e-12
+    assert np.abs(xy[800:1400, 1]).max() < 1e-3  # on the path (y = 0) while braking and held
+    assert f.finished and math.hypot(poses[-1].x - 1.0, poses[-1].y - 1.0) <= f.position_tolerance
+    if accel:
+        t = 0.01 * np.arange(len(commands))
+        speeds = np.array([c.speeds for c in commands])
+        rates = np.array([c.steer_rates for c in commands])
+        steps_drive, steps_steer = command_steps(t, speeds), command_steps(t, rates)
+        skip = np.zeros(len(t), dtype=bool)
+        if immediate:
+            skip[800] = True  # the e-stop period itself ignores the bounds, by design
+        assert steps_drive[~skip].max() <= robot.max_drive_accel * (1 + 1e-9)
+        assert steps_steer[~skip].max() <= robot.max_steer_accel * (1 + 1e-9)

@@ -67,6 +67,7 @@ class Mode(enum.StrEnum):
     REORIENT = "reorient"    #: stopped, steering the wheels to a new configuration
     SPOT_TURN = "spot_turn"  #: turning in place about Q at a heading jump
     DONE = "done"            #: the virtual target has reached the path end; stopped
+    STOPPED = "stopped"      #: at rest on request (:meth:`~steerpath.follower.PathFollower.stop`)
     FAULT = "fault"          #: unusable input (a pose or dt non-finite or out of range); stopped, wheels held
 
 

@@ -64,7 +64,8 @@ class FollowerState:
     at_end: the target stands on the path end.  approach: the follower of the straight
     approach the robot is on to the stop the target stands on (None: none).
     finished: the target reached the path end and the robot is within the tolerances of
-    the end pose.
+    the end pose.  stop_requested: :meth:`PathFollower.stop` was called (and no resume
+    since); stopped: the robot is held at rest on that request.
     last_speeds, last_rates: the wheels' commanded speeds [m/s] and steering rates [rad/s] of
     the last period (None: at rest), which acceleration bounds are kept against;
     last_feedforward: the part v phi_dot_i / v of those steering rates (a lag's correction
@@ -83,6 +84,8 @@ class FollowerState:
     at_end: bool = False
     approach: "PathFollower | None" = None
     finished: bool = False
+    stop_requested: bool = False
+    stopped: bool = False
     last_speeds: tuple[float, ...] | None = None
     last_rates: tuple[float, ...] | None = None
     last_feedforward: list[float] | None = None
@@ -283,6 +286,36 @@ class PathFollower:
         st.at_end = s >= self.path.length
         self._forget()
 
+    # -- stop, resume, e-stop -----------------------------------------------
+    def stop(self, immediate: bool = False) -> None:
+        """Stop on the path and hold. The robot brakes along the path at its bounds (with
+        acceleration bounds, by the largest speed change each period allows; without, at
+        once), then every command holds it at rest (mode ``stopped``) until :meth:`resume`.
+        A re-orientation or spot turn under way is finished first. ``immediate`` (an
+        e-stop): the next command has every speed and steering rate 0 at once, whatever
+        the acceleration bounds; the target stays where it is."""
+        st = self.state
+        if st.approach is not None:
+            st.approach.stop(immediate)
+        st.stop_requested = True
+        if immediate or self.horizon is None:
+            st.stopped = True
+            if immediate:
+                st.last_speeds = st.last_rates = st.last_feedforward = None
+
+    def resume(self) -> None:
+        """Go on after :meth:`stop`, from where the robot is, from rest."""
+        st = self.state
+        if st.approach is not None:
+            st.approach.resume()
+        st.stop_requested = st.stopped = False
+        self._forget()
+
+    @property
+    def stopped(self) -> bool:
+        """True while the robot is held at rest after :meth:`stop`."""
+        return self.state.stopped
+
     # -- the control step -------------------------------------------------
     def target(self, pose: Pose2d, segment: int | None = None) -> tuple[PathFrame, HeadingSample, ControlTerms]:
         """Path frame, desired heading and control terms at the current target for ``pose``;
@@ -322,6 +355,8 @@ class PathFollower:
             self._measured(wheels)
         if st.finished:
             return self._hold(pose, Mode.DONE, dt)
+        if st.stopped and st.approach is None:
+            return self._hold(pose, Mode.STOPPED, dt)
         if st.approach is not None:
             command = self._approaching(pose, dt)
             if command is not None:
@@ -415,6 +450,8 @@ class PathFollower:
                 rest = self._rest_speed(unit)  # else it lands a period later
                 if v_land > rest and lo <= rest:
                     v = rest
+            if st.stop_requested:  # braking on request: the slowest the last command allows
+                v = lo if lo < v else v
         s_new = s + ks * v * dt
         landed = ks > 0.0 and (v >= v_land or s_new >= stop)
         if landed:
@@ -432,6 +469,8 @@ class PathFollower:
         self.speed.record(drive, steer, v * dt, dt, wheels.signs)
         if self.horizon is not None:
             self.horizon.advance(v * dt, dt)
+            if st.stop_requested and v == 0.0:
+                st.stopped = True
         if landed:
             st.floor = stop
             st.stop_index += 1
@@ -695,7 +734,7 @@ class PathFollower:
                              omega, st.s, terms.errors, mode)
 
     def _hold(self, pose: Pose2d, mode: Mode, dt: float = 0.0) -> WheelCommands:
-        """Stopped (``mode`` DONE or FAULT): every wheel held where it is; with acceleration
+        """Stopped (``mode`` DONE, STOPPED or FAULT): every wheel held where it is; with acceleration
         bounds, a wheel still moving or steering comes to rest by one period's change ``dt``
         [s] at a time (its set-point following its rate)."""
         st = self.state

@@ -41,7 +41,8 @@ MAX_POINTS = 5000
 
 #: modes shaded on the time plots: (mode, colour, legend label)
 _STOP_MODES = ((Mode.REORIENT, "tab:orange", "re-orienting (stopped)"),
-               (Mode.SPOT_TURN, "tab:purple", "spot turn"))
+               (Mode.SPOT_TURN, "tab:purple", "spot turn"),
+               (Mode.STOPPED, "tab:red", "stopped on request"))
 
 
 # --------------------------------------------------------------------------- helpers
