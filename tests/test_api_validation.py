@@ -17,7 +17,7 @@ from steerpath import Path as SPath
 
 ROBOT = Robot([[0.3275, 0.1675], [-0.3275, 0.1675], [-0.3275, -0.1675], [0.3275, -0.1675]], 0.105, 0.05, 0.4)
 PATH = SPath([Line((0.0, 0.0), (1.0, 0.0))])
-EXTREMES = [0.0, -0.0, 5e-324, -5e-324, 1e-300, 1e-9, 1e-6, 0.01, 10.0, 10.5, 1e6, 1.5e6, 1e300, -1e300,
+EXTREMES = [0.0, -0.0, 5e-324, -5e-324, 1e-300, 1e-9, 1e-6, 0.01, 10.0, 10.5, 1e6, 1e9, 1.5e9, 1e300, -1e300,
             1.7976931348623157e308, -1.7976931348623157e308, math.inf, -math.inf, math.nan]
 numbers = st.one_of(st.sampled_from(EXTREMES), st.floats(allow_nan=True, allow_infinity=True))
 
@@ -43,7 +43,7 @@ def test_update_with_any_floats_holds_or_commands_finitely(x, y, theta, dt, acce
     f = follower(accel, warm)
     command = f.update(Pose2d(x, y, theta), dt)
     assert finite_command(command)
-    usable = (max(abs(x), abs(y)) <= 1e6 and abs(theta) <= 1e6 and 1e-6 <= dt <= 10.0)
+    usable = (max(abs(x), abs(y)) <= 1e9 and abs(theta) <= 1e9 and 1e-6 <= dt <= 10.0)
     if not usable:
         assert command.mode == Mode.FAULT
         assert command.speeds == (0.0,) * 4 or accel  # (with acceleration bounds: ramped to rest)

@@ -91,9 +91,11 @@ class FollowerState:
     last_feedforward: list[float] | None = None
 
 
-#: the poses and periods update() acts on (others: a FAULT hold): |x|, |y| <= 1e6 m, |theta|
-#: <= 1e6 rad, dt in [1e-6, 10] s, the scenario's ranges of coordinates, angles and periods
-_POSITION_LIMIT, _ANGLE_LIMIT, _PERIODS = ranges.COORDINATE.hi, ranges.ANGLE.hi, ranges.PERIOD
+#: the poses and periods update() acts on (others: a FAULT hold): |x|, |y| <= 1e9 m and
+#: |theta| <= 1e9 rad (a thousand times the scenario's ranges, so that a robot started at
+#: their edge can still move; floats there still resolve 0.1 um), dt in [1e-6, 10] s (the
+#: scenario's range of periods)
+_POSITION_LIMIT, _ANGLE_LIMIT, _PERIODS = 1e9, 1e9, ranges.PERIOD
 
 #: the jitter of the drive rates is smoothed over about this many periods (see _track_jitter)
 JITTER_PERIODS = 50
