@@ -45,7 +45,9 @@ class Plant(Protocol):
     log records ``state.pose`` (world frame, REP-103) at every period start.
     :class:`KinematicPlant` is the default."""
 
-    def step(self, state: PlantState, command, dt: float) -> PlantState: ...
+    def step(self, state: PlantState, command, dt: float) -> PlantState:
+        """The state ``dt`` [s] after ``state`` under ``command`` (held over the period)."""
+        ...
 
 
 class KinematicPlant:
