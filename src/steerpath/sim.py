@@ -304,7 +304,8 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
              recorder: Recorder | None = None,
              should_stop: Callable[[], bool] | None = None,
              position_tolerance: float = POSITION_TOLERANCE,
-             heading_tolerance: float = HEADING_TOLERANCE, plant: Plant | None = None) -> SimulationResult:
+             heading_tolerance: float = HEADING_TOLERANCE, plant: Plant | None = None,
+             pose_filter=None) -> SimulationResult:
     """Run the closed loop from ``start`` (default: on the path start with theta_d(0))
     until the virtual target reaches the path end or ``t_max`` [s] runs out.
 
@@ -323,6 +324,8 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         :func:`result_from` can still build the result of the steps done.
     should_stop: polled once per period, after its row is recorded; when it returns True the
         run ends there and the result is marked incomplete (e.g. on a signal).
+    pose_filter: filters the measured pose before the controller sees it (e.g. a
+        :class:`~steerpath.filters.PoseFilter`: ``update(measured, last command, dt)``).
     plant: what the commands drive (:class:`~steerpath.plant.Plant`: ``step(state, command,
         dt) -> PlantState``); default a :class:`~steerpath.plant.KinematicPlant` of ``robot``
         with the faults' actuator lag (a plant given has its own lag, if any).
@@ -347,7 +350,7 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
     injector = FaultInjector(faults, dt)
     # without pose faults or jitter the injector is the identity: skip its calls
     clean = (not faults.pose_jumps and not faults.invalid_poses and faults.position_noise == 0.0
-             and faults.heading_noise == 0.0 and faults.dt_min is None)
+             and faults.heading_noise == 0.0 and faults.dt_min is None and pose_filter is None)
     if start is None:
         f0 = path.frame(0.0)
         start = Pose2d(f0.x, f0.y, heading.evaluate(0.0, f0).theta)
@@ -360,6 +363,7 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
     k = 0
     jitter = faults.dt_min is not None
     max_steps = int(math.floor(t_max / dt + 1e-9))
+    last_period = dt
     pose = Pose2d(*start)
     while True:
         if clean:
@@ -370,7 +374,10 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
             if state is not None and pose is not state.pose:
                 state = state._replace(pose=pose)
             period = injector.period()
-            cmd = update(injector.measure(pose, t), period)
+            measured = injector.measure(pose, t)
+            if pose_filter is not None:  # (the last period's command over its length)
+                measured = pose_filter.update(measured, None if state is None else cmd, last_period)
+            cmd = update(measured, period)
         if state is None:
             # the wheels start aligned with the first command, drives at rest
             state = PlantState(pose, cmd.angles, (0.0,) * robot.n_wheels)
@@ -385,6 +392,7 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
             break
         state = step(state, cmd, period)
         pose = state.pose
+        last_period = period
         k += 1
         t = t + period if jitter else k * dt
         if progress is not None and k % 1000 == 0:
