@@ -161,3 +161,61 @@ def test_a_loop_fed_the_wheels_measured_state_arrives_within_the_bounds(accel):
     if accel:  # from what the wheels did (the measured speeds) to each command
         t = 0.01 * np.arange(len(commands))
         assert command_steps(t, rates).max() <= robot.max_steer_accel * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("accel", [False, True])
+def test_set_path_replans_mid_run_without_a_jump(accel):
+    """Half-way along a 2 m line the follower is given a new path, 3 cm to the side and
+    bending away: it joins it at the nearest point (checked against a dense brute-force
+    search), keeps its set-points (the next command starts where the last one ended), keeps
+    every bound (rates; accelerations with them) through the switch, and arrives at the new
+    end."""
+    from steerpath import Bezier, KinematicPlant, PlantState
+    from steerpath.analysis import command_steps
+    from steerpath.follower import nearest_point
+
+    robot = dataclasses.replace(ROBOT, max_drive_accel=0.05, max_steer_accel=0.5) if accel else ROBOT
+    first = SPath([Line((0.0, 0.0), (2.0, 0.0))])
+    second = SPath([Bezier([(-0.5, 0.03), (1.0, 0.03), (1.5, 0.03), (2.0, 0.5)])])
+    f, plant = PathFollower(robot, first, ConstantHeading(0.0)), KinematicPlant(robot)
+    pose, state, commands, switch = Pose2d(0.0, 0.0, 0.0), None, [], None
+    for k in range(30000):
+        if switch is None and pose.x >= 0.8:
+            switch = k
+            f.set_path(second, ConstantHeading(0.0), pose=pose)
+            dense = np.linspace(0.0, second.length, 20001)
+            xy = np.array([second.position(s) for s in dense])
+            brute = dense[int(np.argmin(np.hypot(xy[:, 0] - pose.x, xy[:, 1] - pose.y)))]
+            assert f.path_parameter == pytest.approx(brute, abs=second.length / 20000)
+            assert nearest_point(second, pose.x, pose.y) == pytest.approx(f.path_parameter, abs=1e-12)
+        commands.append(f.update(pose, 0.01))
+        if f.finished:
+            break
+        state = plant.step(state or PlantState(pose, commands[-1].angles, (0.0,) * 4), commands[-1], 0.01)
+        pose = state.pose
+    assert switch is not None and f.finished and f.path is second
+    end = second.frame(second.length)
+    assert math.hypot(pose.x - end.x, pose.y - end.y) <= f.position_tolerance
+    before, after = commands[switch - 1], commands[switch]
+    assert after.angles == pytest.approx([w.angle for w in before.wheels_at(0.01)], abs=1e-12)
+    rates = np.array([c.steer_rates for c in commands])
+    assert np.abs(rates).max() <= robot.max_steer_rate * (1 + 1e-9)
+    if accel:
+        t = 0.01 * np.arange(len(commands))
+        assert command_steps(t, np.array([c.speeds for c in commands])).max() <= robot.max_drive_accel * (1 + 1e-9)
+        assert command_steps(t, rates).max() <= robot.max_steer_accel * (1 + 1e-9)
+
+
+def test_set_path_checks_its_arguments():
+    f = PathFollower(ROBOT, PATH, ConstantHeading(0.0))
+    with pytest.raises(InvalidParameter) as err:
+        f.set_path(PATH, ConstantHeading(0.0))
+    assert err.value.key == "pose"
+    with pytest.raises(InvalidParameter) as err:
+        f.set_path(PATH, ConstantHeading(0.0), s=2.0)
+    assert err.value.key == "s"
+    with pytest.raises(InvalidParameter) as err:
+        f.set_path("line", ConstantHeading(0.0), s=0.0)
+    assert err.value.key == "path"
+    f.set_path(PATH, ConstantHeading(0.0), s=0.5)
+    assert f.path_parameter == 0.5

@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import math
 import operator
+
+import numpy as np
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -106,6 +108,28 @@ JITTER_PERIODS = 50
 ALIGN_WINDOW = 8
 
 
+def nearest_point(path: Path, x: float, y: float, samples: int = 2000) -> float:
+    """The s [m] of the point of ``path`` nearest (x, y) [m]: the nearest of ``samples``
+    equally spaced points, refined by golden-section search between its neighbours."""
+    grid = np.linspace(0.0, path.length, samples + 1)
+    xy = path.frames(grid)[:, :2]
+    k = int(np.argmin(np.hypot(xy[:, 0] - x, xy[:, 1] - y)))
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, samples)]
+
+    def dist(s: float) -> float:
+        f = path.frame(s)
+        return math.hypot(f.x - x, f.y - y)
+
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(60):
+        a, b = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+        if dist(a) <= dist(b):
+            hi = b
+        else:
+            lo = a
+    return 0.5 * (lo + hi)
+
+
 def _aligned(v: float, lo: float, remaining: float, dt: float, periods: int) -> float:
     """The speed [m/s] of the approach to a stop the robot passes (acceleration bounds): the
     target lands on every stop exactly, so the last period before it is short; from
@@ -170,8 +194,6 @@ class PathFollower:
                  position_tolerance: float = POSITION_TOLERANCE, heading_tolerance: float = HEADING_TOLERANCE,
                  arrival: bool = True):
         self.robot = robot
-        self.path = path
-        self.heading = heading
         self.gains = gains or Gains()
         self.constraints = ConstraintSet(robot.constraints if bounds is None else bounds, robot.n_wheels)
         self.jump_factor = float(jump_factor)
@@ -192,8 +214,6 @@ class PathFollower:
         self.speed = LookAhead(self.constraints, self._steer_caps, robot.wheel_reversal,
                                robot.max_wheel_distance, self._probe, speed_config)
         self._near = self.speed.config.catch_up
-        self._stops = plan_stops(path, heading, self.stop_at_junctions)
-        self._segment_end = [path.segment_start(k + 1) for k in range(len(path.segments) - 1)] + [math.inf]
         self._drive_accels = self.constraints.limits("drive", 2)
         self._steer_accels = self.constraints.limits("steer", 2)
         self._spot_accel = spot_turn_accel(self._wheels, self.constraints)
@@ -201,13 +221,41 @@ class PathFollower:
         # here: attributes first set later would leave the instance's dict unshared, slower to read)
         self._last_v = 0.0
         self._coefficients = (None, None)  # the drive rates per unit v of the last two periods
+        self._horizon_config = horizon_config
+        self._plan(path, heading)
+        self.state = FollowerState()
+
+    def _plan(self, path: Path, heading: HeadingProfile) -> None:
+        """What the follower derives from the path and heading: the stops, where the robot
+        halts, and with acceleration bounds the speed plan."""
+        self.path, self.heading = path, heading
+        self._stops = plan_stops(path, heading, self.stop_at_junctions)
+        self._segment_end = [path.segment_start(k + 1) for k in range(len(path.segments) - 1)] + [math.inf]
         self.horizon = None
         if self.constraints.has_acceleration:
             self._stops = self._real_stops()
         self._halts = [self._halts_at(s, right) for s, right in self._stops]
         if self.constraints.has_acceleration:
-            self.horizon = self._horizon(horizon_config)
-        self.state = FollowerState()
+            self.horizon = self._horizon(self._horizon_config)
+
+    def set_path(self, path: Path, heading: HeadingProfile, s: float | None = None,
+                 pose: Pose2d | None = None) -> None:
+        """Follow ``path`` with ``heading`` from now on (replanning), keeping the wheels'
+        state: the steering set-points, and with acceleration bounds the last command's
+        speeds and rates, so the next command goes on from them (no jump). The target joins
+        the new path at ``s`` [m], or by default at the point of the new path nearest the
+        robot's ``pose`` (then required). A stop or an approach under way is dropped."""
+        if not isinstance(path, Path):
+            raise InvalidParameter("path", "a steerpath Path", type(path).__name__)
+        if s is None:
+            if not isinstance(pose, Pose2d) or not pose.is_finite():
+                raise InvalidParameter("pose", "a finite Pose2d (needed to join the path at its nearest point)", pose)
+            s = nearest_point(path, pose.x, pose.y)
+        kept = self.state
+        self._plan(path, heading)
+        self.reset(s, kept.angles)
+        st = self.state
+        st.last_speeds, st.last_rates, st.last_feedforward = kept.last_speeds, kept.last_rates, kept.last_feedforward
 
     def _real_stops(self) -> list[tuple[float, int | None]]:
         """The stops where something the wheels see jumps at zero error (their configuration,
