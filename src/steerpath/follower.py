@@ -108,6 +108,14 @@ JITTER_PERIODS = 50
 ALIGN_WINDOW = 8
 
 
+def _angle(value: object, key: str) -> float:
+    """``value`` as a wheel angle [rad]: a finite number within the scenario's range of
+    angles, else InvalidParameter naming ``key``."""
+    angle = check_number(value, key)
+    ranges.ANGLE.check(angle, key)
+    return angle
+
+
 def nearest_point(path: Path, x: float, y: float, samples: int = 2000) -> float:
     """The s [m] of the point of ``path`` nearest (x, y) [m]: the nearest of ``samples``
     equally spaced points, refined by golden-section search between its neighbours."""
@@ -266,12 +274,17 @@ class PathFollower:
         out = []
         for s, right in self._stops:
             if right is not None:
-                left = right - 1 if right > 0 and s == self.path.segment_start(right) else right
+                left = self._left_of(s, right)
                 if (not configuration_jumps(self.robot, self.path, self.heading, left, right, s)
                         and rates_continuous(self.robot, self.path, self.heading, left, right, s)):
                     continue
             out.append((s, right))
         return out
+
+    def _left_of(self, s: float, right: int) -> int:
+        """The segment before the stop at ``s`` [m] whose right-hand segment is ``right``
+        (the same one at a stop inside a segment, a breakpoint of the heading)."""
+        return right - 1 if right > 0 and s == self.path.segment_start(right) else right
 
     def _halts_at(self, s: float, right: int | None) -> bool:
         """Whether the robot halts on the stop at ``s`` [m] (``right``: the segment after it,
@@ -279,18 +292,15 @@ class PathFollower:
         configuration jumps there (a corner, a jump of theta_d)."""
         if right is None:
             return True
-        left = right - 1 if right > 0 and s == self.path.segment_start(right) else right
-        return configuration_jumps(self.robot, self.path, self.heading, left, right, s)
+        return configuration_jumps(self.robot, self.path, self.heading, self._left_of(s, right), right, s)
 
     def _horizon(self, config: HorizonConfig | None) -> HorizonPlan:
         """The speed plan for acceleration bounds, with each stop's kind: whether the robot
         halts there (:meth:`_halts_at`), and the jump of the rates per unit v over their
         limits where it passes."""
-        jumps = []
-        for s, right in self._stops:
-            left = None if right is None else right - 1 if right > 0 and s == self.path.segment_start(right) else right
-            jumps.append(0.0 if right is None else
-                         rate_jump(self.robot, self.path, self.heading, self.constraints, left, right, s))
+        jumps = [0.0 if right is None else
+                 rate_jump(self.robot, self.path, self.heading, self.constraints, self._left_of(s, right), right, s)
+                 for s, right in self._stops]
         predictor = Predictor(self.path, self.heading, self.gains, self._wheels, self.robot.wheel_reversal,
                               self._stops, self._halts)
         return HorizonPlan(self.constraints, predictor, jumps, self.robot.max_wheel_distance, config)
@@ -326,12 +336,10 @@ class PathFollower:
         st = self.state = FollowerState(s=float(s), floor=float(s), segment=self.path.segment_index(s))
         st.stop_index = next(i for i, (t, _) in enumerate(self._stops) if t > s or t == self.path.length)
         if wheel_angles is not None:
-            wheel_angles = [check_number(a, f"wheel_angles[{i}]") for i, a in enumerate(wheel_angles)]
+            wheel_angles = [_angle(a, f"wheel_angles[{i}]") for i, a in enumerate(wheel_angles)]
             if len(wheel_angles) != self.robot.n_wheels:
                 raise InvalidParameter("wheel_angles", f"{self.robot.n_wheels} angles [rad], one per wheel",
                                        f"{len(wheel_angles)} angles")
-            for i, a in enumerate(wheel_angles):
-                ranges.ANGLE.check(a, f"wheel_angles[{i}]")
         st.angles = wheel_angles
         st.at_end = s >= self.path.length
         self._forget()
@@ -436,9 +444,7 @@ class PathFollower:
         angles, speeds = [], []
         for i, w in enumerate(wheels):
             angle, speed = (w, None) if not isinstance(w, Sequence) else (tuple(w) + (None,))[:2]
-            angle = check_number(angle, f"wheels[{i}] angle")
-            ranges.ANGLE.check(angle, f"wheels[{i}] angle")
-            angles.append(angle)
+            angles.append(_angle(angle, f"wheels[{i}] angle"))
             speeds.append(None if speed is None else check_number(speed, f"wheels[{i}] speed"))
         st = self.state
         if st.angles is not None:
