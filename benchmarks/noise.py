@@ -52,7 +52,8 @@ def table() -> list[str]:
 
 
 def section() -> str:
-    return "\n".join(["## Pose noise", "", __doc__.split("\n\n")[0].replace("\n", " "), "", *table()]) + "\n"
+    intro = __doc__.split("\n\n")[0].replace("\n", " ").split(" make bench appends")[0]
+    return "\n".join(["## Pose noise", "", intro, "", *table()]) + "\n"
 
 
 if __name__ == "__main__":
