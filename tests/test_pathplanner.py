@@ -229,3 +229,17 @@ def test_a_later_pathplanner_path_must_start_at_the_previous_end():
     d["path"][0] = {"type": "line", "from": [0.0, 5.5], "to": [1.5, 5.5]}
     s = scenario_from_dict(d, "x.toml", base_dir=FIXTURES)
     assert s.path.junctions[0].continuity >= 1 and s.start is None  # the file's start state: only first
+
+
+@pytest.mark.parametrize("file", [HOOKED, OLD])
+def test_a_hooked_end_is_driven_not_skipped(file):
+    """Item 6 of the path issue: the run through a PathPlanner end hook (the last control
+    point behind the end anchor) no longer ends under T* with the robot off the end; it ends
+    no earlier than T* - 2 dt, with the robot within the end tolerances."""
+    from steerpath.lower_bound import lower_bound
+
+    s = parse_scenario(scenario_text(file.name), "x.toml", base_dir=FIXTURES)
+    r = s.run()
+    t_star = lower_bound(s.robot, s.path, s.heading).time
+    assert r.reached_end and r.summary()["final_position_error"] <= 0.01
+    assert r.traversal_time >= t_star - 2.0 * s.dt
