@@ -45,7 +45,7 @@ from .prediction import Predictor
 from .paths import Line, Path, PathFrame
 from .robot import Robot
 from .speed import LookAhead, SpeedConfig
-from .wheels import WheelPass, WheelRates, first_angles, setpoints, wheel_pass, wheel_rates
+from .wheels import WheelPass, WheelRates, first_angles, setpoints, wheel_pass, wheel_rates, within_limits
 
 #: a wheel rolling slower than this fraction of v (|w_i| < SLOW_WHEEL) is not stopped for
 #: while tracking: its direction is ill-conditioned near the ICR
@@ -219,8 +219,9 @@ class PathFollower:
         self._steer_caps = self.constraints.limits("steer")
         self._jump_step = self.jump_factor * min(self._steer_caps)  # [rad/s]
         self._spot_rate = spot_turn_rate(self._wheels, self.constraints)
+        self._angle_limits = robot.steer_angle_limits
         self.speed = LookAhead(self.constraints, self._steer_caps, robot.wheel_reversal,
-                               robot.max_wheel_distance, self._probe, speed_config)
+                               robot.max_wheel_distance, self._probe, speed_config, self._angle_limits)
         self._near = self.speed.config.catch_up
         self._drive_accels = self.constraints.limits("drive", 2)
         self._steer_accels = self.constraints.limits("steer", 2)
@@ -302,7 +303,7 @@ class PathFollower:
                  rate_jump(self.robot, self.path, self.heading, self.constraints, self._left_of(s, right), right, s)
                  for s, right in self._stops]
         predictor = Predictor(self.path, self.heading, self.gains, self._wheels, self.robot.wheel_reversal,
-                              self._stops, self._halts)
+                              self._stops, self._halts, self._angle_limits)
         return HorizonPlan(self.constraints, predictor, jumps, self.robot.max_wheel_distance, config)
 
     @property
@@ -470,7 +471,7 @@ class PathFollower:
         look_ahead, catch_up = self.look_ahead, self.catch_up
         guess = self.speed.guess(dt) if look_ahead and catch_up else None
         steps = self._steps if catch_up and st.angles is not None else None
-        wheels = wheel_pass(*geometry, guess, steps, self._near, dt)
+        wheels = wheel_pass(*geometry, guess, steps, self._near, dt, self._angle_limits)
         if wheels.jumped:
             st.manoeuvres = [self._reorient(wheels.angles)]
             return self._manoeuvre(pose, dt)
@@ -631,7 +632,7 @@ class PathFollower:
         counts it)."""
         st = self.state
         if st.angles is None:
-            return first_angles(self._wheels, terms, theta), math.inf, self.slow_wheel
+            return first_angles(self._wheels, terms, theta, self._angle_limits, self._reversal), math.inf, self.slow_wheel
         if st.align:  # a slow wheel too: its angle jumps by the geometry, not by noise
             st.align = False
             step = self._jump_step * dt
@@ -653,7 +654,12 @@ class PathFollower:
         if self.horizon is not None:
             zeros = self._zeros
             window = (st.last_speeds or zeros, self._drive_accels, st.last_rates or zeros, self._steer_accels)
-        return setpoints(signs, unit.drive, angles, st.angles, unit.steer, v, self._steer_caps, dt, window)
+        start, speeds, rates = setpoints(signs, unit.drive, angles, st.angles, unit.steer, v, self._steer_caps, dt,
+                                         window)
+        if self._angle_limits is not None:  # the period's end inside the limits too
+            rates = tuple(min(max(r, (lo - a) / dt), (hi - a) / dt)
+                          for r, a, (lo, hi) in zip(rates, start, self._angle_limits))
+        return start, speeds, rates
 
     def _probe(self, pose: Pose2d, terms: ControlTerms, v: float, dt: float) -> WheelRates:
         """The wheel rates per unit v at the state one period at speed v ahead."""
@@ -771,8 +777,14 @@ class PathFollower:
             self._coefficients = (None, None)
 
     def _nearest(self, targets: Sequence[float]) -> list[float]:
+        """Each of the angles ``targets`` [rad] as the equivalent nearest the set-points (and
+        inside the steering-angle limits, when the robot has them)."""
         prev = self.state.angles or [0.0] * len(targets)
-        return [nearest_wheel_direction(t, p, self.robot.wheel_reversal)[0] for t, p in zip(targets, prev)]
+        reversal = self.robot.wheel_reversal
+        out = [nearest_wheel_direction(t, p, reversal)[0] for t, p in zip(targets, prev)]
+        if self._angle_limits is not None:
+            out = [within_limits(a, 1.0, lo, hi, reversal)[0] for a, (lo, hi) in zip(out, self._angle_limits)]
+        return out
 
     def _manoeuvre(self, pose: Pose2d, dt: float) -> WheelCommands:
         st = self.state

@@ -50,11 +50,14 @@ class Predictor:
     ``gains``, wheel positions ``wheels`` (l_i [m], body frame), wheel ``reversal``, and its
     ``stops`` ((s [m], next segment) in order, the path end last, as
     :func:`steerpath.manoeuvres.plan_stops`) with ``halts``: for each stop, whether the robot
-    must come to rest there (its wheel configuration jumps; the path end)."""
+    must come to rest there (its wheel configuration jumps; the path end), and the wheels'
+    steering-angle limits ``angle_limits`` (None: none)."""
 
     def __init__(self, path: Path, heading: HeadingProfile, gains: Gains, wheels: Sequence[tuple[float, float]],
-                 reversal: bool, stops: Sequence[tuple[float, int | None]], halts: Sequence[bool]):
+                 reversal: bool, stops: Sequence[tuple[float, int | None]], halts: Sequence[bool],
+                 angle_limits: Sequence[tuple[float, float]] | None = None):
         self.path, self.heading, self.gains = path, heading, gains
+        self.angle_limits = angle_limits
         self.wheels, self.reversal = tuple(wheels), reversal
         self.stops, self.halts = list(stops), list(halts)
         self._segment_end = [path.segment_start(k) + seg.length for k, seg in enumerate(path.segments)]
@@ -92,7 +95,7 @@ class Predictor:
             ca, sa = math.cos(alpha), math.sin(alpha)
             dk = terms.velocity_turn - terms.yaw
             wp = wheel_pass(self.wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change, prev,
-                            self.reversal)
+                            self.reversal, angle_limits=self.angle_limits)
             prev = wp.angles
             nodes.append(d)
             drive.append(list(map(operator.mul, wp.signs, wp.drive)))  # signed along each wheel's axis

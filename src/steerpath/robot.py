@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from .constraints import robot_constraints
-from .errors import InvalidParameter, check_bool, check_number, check_points, describe
+from .errors import InvalidParameter, check_bool, check_number, check_numbers, check_points, describe
 
 
 @dataclass(frozen=True)
@@ -23,6 +23,10 @@ class Robot:
         steering half a turn; False is the paper's v_i >= 0 behaviour.
     max_drive_accel: [m/s^2] > 0, bound on each wheel's |d v_i / dt|; None: unbounded.
     max_steer_accel: [rad/s^2] > 0, bound on each wheel's |d phi_dot_i / dt|; None: unbounded.
+    steer_angle_limits: [rad] each wheel's steering angle stays in [min, max] (body frame,
+        unwrapped): one (min, max) for every wheel, or one per wheel; None: unlimited. The
+        range must hold every direction: max - min >= pi with wheel reversal, 2 pi without.
+        Not yet with acceleration bounds.
 
     :attr:`constraints` holds these limits as constraint objects (:mod:`steerpath.constraints`),
     the one form every consumer reads.
@@ -35,6 +39,7 @@ class Robot:
     wheel_reversal: bool = True
     max_drive_accel: float | None = None
     max_steer_accel: float | None = None
+    steer_angle_limits: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "wheels", _wheels(self.wheels))
@@ -44,6 +49,13 @@ class Robot:
         for name in ("max_drive_accel", "max_steer_accel"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
+        if self.steer_angle_limits is not None:
+            object.__setattr__(self, "steer_angle_limits", _angle_limits(self.steer_angle_limits, len(self.wheels),
+                                                                         self.wheel_reversal))
+            if self.has_acceleration_bounds:
+                raise InvalidParameter("steer_angle_limits", "no acceleration bounds beside them (not supported "
+                                       "yet: unwinding at a limit stops the wheels in a period)", "max_drive_accel or "
+                                       "max_steer_accel given too")
 
     @property
     def constraints(self) -> tuple:
@@ -86,6 +98,25 @@ class Robot:
                 upper.pop()
             upper.append(p)
         return lower[:-1] + upper[:-1]
+
+
+def _angle_limits(value, n: int, reversal: bool) -> tuple[tuple[float, float], ...]:
+    """``steer_angle_limits`` as one (min, max) per wheel, checked."""
+    key = "steer_angle_limits"
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or not len(value):
+        raise InvalidParameter(key, "[min, max] or one [min, max] per wheel [rad]", value)
+    pairs = [value] * n if not isinstance(value[0], Sequence) else list(value)
+    if len(pairs) != n:
+        raise InvalidParameter(key, f"one [min, max] for every wheel or {n} of them", f"{len(pairs)} pairs")
+    width = math.pi if reversal else 2.0 * math.pi
+    out = []
+    for i, pair in enumerate(pairs):
+        lo, hi = check_numbers(pair, f"{key}[{i}]" if value is not pairs[0] else key, 2, "[min, max] [rad]")
+        if hi - lo < width:
+            raise InvalidParameter(key, f"max - min >= {'pi' if reversal else '2 pi'} (every direction must "
+                                   f"have an angle inside{' with wheel reversal' if reversal else ''})", [lo, hi])
+        out.append((lo, hi))
+    return tuple(out)
 
 
 def _wheels(value: Sequence[Sequence[float]]) -> tuple[tuple[float, float], ...]:

@@ -78,7 +78,7 @@ _MISSING_TEXT = "no value (required key missing)"
 
 _TOP_KEYS = ("name", "robot", "path", "heading", "start", "controller", "sim", "faults")
 _ROBOT_KEYS = ("wheels", "wheel_radius", "max_drive_speed", "max_steer_rate", "wheel_reversal",
-               "max_drive_accel", "max_steer_accel")
+               "max_drive_accel", "max_steer_accel", "steer_angle_limits")
 #: optional robot keys (in the spec only when given) and their ranges
 _ROBOT_OPTIONAL = {"max_drive_accel": ranges.DRIVE_ACCEL, "max_steer_accel": ranges.STEER_ACCEL}
 _SEGMENT_KEYS = {
@@ -344,11 +344,21 @@ def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
         if key in t:
             args[key] = t[key]
             ctx.limit(args[key], f"robot.{key}", rng)
+    if "steer_angle_limits" in t:
+        limits = t["steer_angle_limits"]
+        pairs = limits if isinstance(limits, list) and limits and isinstance(limits[0], list) else [limits]
+        for pair in pairs:
+            if isinstance(pair, list):
+                for v in pair:
+                    ctx.limit(v, "robot.steer_angle_limits", ranges.ANGLE)
+        args["steer_angle_limits"] = limits
     robot = ctx.build("robot", lambda: Robot(wheel_reversal=t.get("wheel_reversal", True), **args))
     spec = {"wheels": [list(w) for w in robot.wheels], "wheel_radius": robot.wheel_radius,
             "max_drive_speed": robot.max_drive_speed, "max_steer_rate": robot.max_steer_rate,
             "wheel_reversal": robot.wheel_reversal}
     spec.update({key: getattr(robot, key) for key in _ROBOT_OPTIONAL if key in t})
+    if robot.steer_angle_limits is not None:
+        spec["steer_angle_limits"] = [list(pair) for pair in robot.steer_angle_limits]
     return robot, spec
 
 

@@ -73,11 +73,13 @@ class LookAhead:
 
     ``steer_caps``: each wheel's steering-rate limit [rad/s] (inf: none); ``reversal``: wheel
     reversal on; ``size``: the robot's size max |l_i| [m]; ``probe(pose, terms, v, dt)``: the
-    wheel rates per unit v one period at speed v ahead; ``config``: the thresholds. It keeps
+    wheel rates per unit v one period at speed v ahead; ``config``: the thresholds;
+    ``angle_limits``: the wheels' steering-angle limits (None: none). It keeps
     the last two periods' rates (:meth:`record`, :meth:`reset`)."""
 
     def __init__(self, constraints: ConstraintSet, steer_caps: Sequence[float], reversal: bool,
-                 size: float, probe: Callable[..., WheelRates], config: SpeedConfig | None = None):
+                 size: float, probe: Callable[..., WheelRates], config: SpeedConfig | None = None,
+                 angle_limits: Sequence[tuple[float, float]] | None = None):
         self.constraints = constraints
         self.config = config or SpeedConfig()
         self.steer_caps = tuple(steer_caps)
@@ -85,6 +87,7 @@ class LookAhead:
         self.reversal = reversal
         self.rise_floor = self.config.rise_floor * size  # [m]
         self.probe = probe
+        self.angle_limits = angle_limits
         self.probes = 0  # periods whose end state was probed (a count for tests and studies)
         cfg = self.config  # the thresholds as factors, for the period that keeps its guess
         self._rise, self._keep, self._slack = 1.0 + cfg.fast_rise, 1.0 - cfg.fast_change, 1.0 - cfg.rescale
@@ -174,7 +177,7 @@ class LookAhead:
         with the steering ``steps`` [rad] (None: none)."""
         third_drive, third_steer = (other_drive, other_steer) if third is None else third[:2]
         return wheel_pass(*geometry, (other_drive, other_steer, third_drive, third_steer, *weights),
-                          steps, self.config.catch_up, dt)
+                          steps, self.config.catch_up, dt, self.angle_limits)
 
     def _corrected(self, pose, terms, geometry: Geometry, wheels: WheelPass, steps, v: float, dt: float,
                    cap: float, look_ahead: bool) -> tuple[UnitRates, float]:

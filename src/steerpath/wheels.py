@@ -30,6 +30,22 @@ _QUARTER = 0.5 * math.pi
 _PI, _TWO_PI = math.pi, 2.0 * math.pi
 #: the values of an input not given (no set-points, no other state, no catch-up)
 _ZEROS = itertools.repeat(0.0)
+#: no steering-angle limits
+_NO_LIMITS = itertools.repeat((-math.inf, math.inf))
+
+
+def within_limits(angle: float, sign: float, lo: float, hi: float, reversal: bool) -> tuple[float, float]:
+    """The equivalent of the wheel direction ``angle`` [rad] (drive ``sign``) inside [lo, hi]
+    nearest it: by half turns with ``reversal`` (each flipping the sign), else full turns.
+    The range holds one when hi - lo is at least that step (:class:`~steerpath.robot.Robot`)."""
+    step = _PI if reversal else _TWO_PI
+    while angle > hi:
+        angle -= step
+        sign = -sign if reversal else sign
+    while angle < lo:
+        angle += step
+        sign = -sign if reversal else sign
+    return angle, sign
 
 
 class WheelRates(NamedTuple):
@@ -79,7 +95,8 @@ Ahead = tuple[Sequence[float], Sequence[float], Sequence[float], Sequence[float]
 def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: float, kbp: float,
                prev: Sequence[float] | None = None, reversal: bool = True, limit: float = math.inf,
                slow: float = 0.0, ahead: Ahead | None = None, steps: Sequence[float] | None = None,
-               near: float = 0.0, dt: float = 1.0) -> WheelPass:
+               near: float = 0.0, dt: float = 1.0,
+               angle_limits: Sequence[tuple[float, float]] | None = None) -> WheelPass:
     """The rates per unit v of every wheel at ``wheels`` (l_i [m], body frame), for the body
     velocity direction (``ca``, ``sa``) = v_hat, ``kb`` [rad/m], g = (``gx``, ``gy``) =
     (kv - kb) v_hat [rad/m] and ``kbp`` = kb' [rad/m^2].
@@ -100,7 +117,9 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
     desired angle by up to ``near`` steps in the direction of its mean rate r_i (a step in the
     steering demand) catches up at ``catch_up``, the largest v with |lag_i + v r_i dt| <=
     step_i; larger lags (pose noise, a wheel near the ICR) are steered out without slowing
-    down."""
+    down. With ``angle_limits`` (per wheel (min, max) [rad]) the desired angle is the
+    equivalent nearest the set-point inside them (then a wheel may have to stop and steer
+    round: ``jumped``)."""
     dirs, drive, steer, angles, signs, mean_drive, mean_steer = [], [], [], [], [], [], []
     jumped = False
     choose = prev is not None
@@ -112,8 +131,9 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
     else:
         other_drive, other_steer, third_drive, third_steer, wa, wb = ahead
     sqrt, atan2 = math.sqrt, math.atan2
-    for (lx, ly), p, po, ro, pt, rt, step in zip(wheels, prev if choose else _ZEROS, other_drive,
-                                                 other_steer, third_drive, third_steer, steps or _ZEROS):
+    for (lx, ly), p, po, ro, pt, rt, step, (lo, hi) in zip(
+            wheels, prev if choose else _ZEROS, other_drive, other_steer, third_drive, third_steer,
+            steps or _ZEROS, angle_limits or _NO_LIMITS):
         wx = ca - kb * ly
         wy = sa + kb * lx
         d = wx * wx + wy * wy
@@ -137,6 +157,8 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
                         a, sign = a - _PI, -1.0
                     elif a - p < -_QUARTER:
                         a, sign = a + _PI, -1.0
+                if a > hi or a < lo:
+                    a, sign = within_limits(a, sign, lo, hi, reversal)
                 lag = a - p
                 if (lag > limit or -lag > limit) and (q >= slow or lag > _QUARTER or -lag > _QUARTER):
                     jumped = True
@@ -189,11 +211,13 @@ def wheel_rates(wheels: Wheels, terms: ControlTerms, theta: float) -> WheelRates
     return WheelRates(out.directions, out.drive, out.steer)
 
 
-def first_angles(wheels: Wheels, terms: ControlTerms, theta: float) -> list[float]:
+def first_angles(wheels: Wheels, terms: ControlTerms, theta: float,
+                 angle_limits: Sequence[tuple[float, float]] | None = None, reversal: bool = True) -> list[float]:
     """Steering angles [rad] for a first command (no set-points yet): each wheel's direction
     of w_i, or exactly at the ICR (a start in the singular configuration) the direction it
     will leave in, dw_i/dd = J g_i, so the robot leaves deterministically (0 when that
-    vanishes too). ``wheels``, ``terms``, ``theta``: as :func:`wheel_rates`."""
+    vanishes too); inside ``angle_limits`` (per wheel (min, max) [rad]; by half turns with
+    ``reversal``) when given. ``wheels``, ``terms``, ``theta``: as :func:`wheel_rates`."""
     rates = wheel_rates(wheels, terms, theta)
     a = terms.velocity_direction - theta
     dk = terms.velocity_turn - terms.yaw
@@ -205,6 +229,8 @@ def first_angles(wheels: Wheels, terms: ControlTerms, theta: float) -> list[floa
         gx = dk * math.cos(a) + terms.yaw_change * lx
         gy = dk * math.sin(a) + terms.yaw_change * ly
         out.append(math.atan2(gx, -gy) if gx * gx + gy * gy > SINGULAR_D else 0.0)
+    if angle_limits is not None:
+        out = [within_limits(a, 1.0, lo, hi, reversal)[0] for a, (lo, hi) in zip(out, angle_limits)]
     return out
 
 
@@ -270,4 +296,4 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
 
 
 __all__ = ["SINGULAR_D", "WheelPass", "WheelRates", "first_angles", "setpoints", "signed_drive",
-           "wheel_pass", "wheel_rates"]
+           "wheel_pass", "wheel_rates", "within_limits"]
