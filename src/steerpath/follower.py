@@ -480,7 +480,7 @@ class PathFollower:
         stop, stop_segment = self._stops[st.stop_index]
         v_land = (stop - s) / (ks * dt) if ks > 0.0 else math.inf  # lands exactly on the stop
         v_bound = v
-        halts = self.horizon is not None and self.horizon.halts(st.stop_index)
+        halts = self.horizon is not None and self._halts[st.stop_index]
         if self.horizon is not None:
             self._track_jitter(wheels.signs, drive, dt)
         if self.horizon is not None and v > 0.0:  # the plan and the step from the last command
@@ -636,7 +636,7 @@ class PathFollower:
         if st.align:  # a slow wheel too: its angle jumps by the geometry, not by noise
             st.align = False
             step = self._jump_step * dt
-            if self.horizon is not None and self.horizon.halts(st.stop_index - 1):
+            if self.horizon is not None and self._halts[st.stop_index - 1]:
                 # at rest on the stop: a wheel turns by accel dt^2 / 2 in a period from rest
                 step = min(step, 0.5 * min(self._steer_accels) * dt * dt)
             return st.angles, step, 0.0
@@ -679,7 +679,7 @@ class PathFollower:
         """Whether the robot halts on the stop the target just landed on (:meth:`_halts_at`)."""
         return self._halts[self.state.stop_index - 1]
 
-    def _stop_pose(self, end: bool) -> tuple[PathFrame, float]:
+    def _stop_pose(self) -> tuple[PathFrame, float]:
         """The frame of the stop the target stands on (the current segment's side) and the
         desired heading [rad] there (at the end: theta_d(L))."""
         st = self.state
@@ -689,7 +689,7 @@ class PathFollower:
     def _arrived(self, pose: Pose2d, end: bool) -> bool:
         """Whether the measured ``pose`` is within the tolerances of the stop's point (and, at
         the ``end``, of its heading)."""
-        frame, theta = self._stop_pose(end)
+        frame, theta = self._stop_pose()
         if math.hypot(pose[0] - frame.x, pose[1] - frame.y) > self.position_tolerance:
             return False
         return not end or abs(wrap_angle(theta - pose[2])) <= self.heading_tolerance
@@ -704,7 +704,7 @@ class PathFollower:
             # come to rest first, by one period's change at a time (a landing under pose noise
             # can leave the wheels rolling)
             return self._hold(pose, Mode.TRACK, dt)
-        frame, theta = self._stop_pose(end)
+        frame, theta = self._stop_pose()
         distance = math.hypot(frame.x - pose[0], frame.y - pose[1])
         goal = pose[2] + wrap_angle(theta - pose[2])
         if distance <= self.position_tolerance:  # (at the end: the heading is off)

@@ -121,10 +121,6 @@ class HorizonPlan:
         self.usable = 0.0     # [m] of the plan that can be followed before a new one is due
         self.profile = None   # the planned speed profile (forward pass), for figures
 
-    def halts(self, stop_index: int) -> bool:
-        """Whether the robot comes to rest on the stop ``stop_index``."""
-        return self.predictor.halts[stop_index]
-
     def advance(self, distance: float, dt: float) -> None:
         """Account for a period of ``dt`` [s] in which Q travelled ``distance`` [m]."""
         self.distance += distance

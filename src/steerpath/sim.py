@@ -255,9 +255,7 @@ class SimulationResult:
         """The summary.json content (docs/cli.md), with the pose-measured bound ratios; with
         acceleration bounds also the commands' largest acceleration ratios and T*_acc."""
         r, st = self.robot, self.stats
-        x, y, theta = self.data[-1, 1:4]
-        end = self.path.frame(self.path.length)
-        theta_d = self.heading.evaluate(self.path.length, end).theta
+        position_error, heading_error = end_errors(self.path, self.heading, *self.data[-1, 1:4])
         out = {
             "name": self.name,
             "complete": self.complete,
@@ -270,8 +268,8 @@ class SimulationResult:
             "max_steer_ratio": st["max_steer_rate"] / r.max_steer_rate,
             "measured_max_drive_ratio": st["measured_drive"],
             "measured_max_steer_ratio": st["measured_steer"],
-            "final_position_error": float(math.hypot(x - end.x, y - end.y)),
-            "final_heading_error": float(abs(wrap_angle(theta_d - theta))),
+            "final_position_error": float(position_error),
+            "final_heading_error": float(heading_error),
             "final_s": float(self.data[-1, 4]),
             "lower_bound_time": self.lower_bound.time,
             "lower_bound_ds": lower_bound_ds(self.path.length),
@@ -294,6 +292,13 @@ class SimulationResult:
         from .plots import write_figures
 
         return write_figures(self, out_dir)
+
+
+def end_errors(path: Path, heading: HeadingProfile, x: float, y: float, theta: float) -> tuple[float, float]:
+    """The distance [m] of the pose (x, y, theta) (world frame) from the path end P(L), and
+    its heading's difference from theta_d(L) [rad], wrapped, as magnitudes."""
+    end = path.frame(path.length)
+    return math.hypot(x - end.x, y - end.y), abs(wrap_angle(heading.evaluate(path.length, end).theta - theta))
 
 
 def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
@@ -397,9 +402,8 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         t = t + period if jitter else k * dt
         if progress is not None and k % 1000 == 0:
             progress(follower.path_parameter, path.length)
-    end = path.frame(path.length)
-    arrived = (math.hypot(pose.x - end.x, pose.y - end.y) <= position_tolerance and
-               abs(wrap_angle(heading.evaluate(path.length, end).theta - pose.theta)) <= heading_tolerance)
+    position_error, heading_error = end_errors(path, heading, *pose)
+    arrived = position_error <= position_tolerance and heading_error <= heading_tolerance
     return result_from(rec, robot, path, heading, dt, follower.finished and arrived, name,
                        time.perf_counter() - wall0, complete)
 
