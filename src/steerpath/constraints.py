@@ -289,7 +289,7 @@ class ConstraintSet:
             if isinstance(c, Constraint):
                 values, _ = profile.values(c.quantity)
                 limits = np.array(c.per_element(self.n_wheels))
-                with np.errstate(divide="ignore"):
+                with np.errstate(divide="ignore", over="ignore"):  # (past the float range: inf, no cap)
                     x_max = np.minimum(x_max, np.min(np.where(values != 0.0, (limits / np.abs(values)) ** 2,
                                                               math.inf), axis=1))
             else:  # any other first-order bound: sampled at every node

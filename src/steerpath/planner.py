@@ -110,7 +110,8 @@ def _stage_caps(a: np.ndarray, b: np.ndarray, g: np.ndarray, steps: np.ndarray) 
         # (half the work of both orders: controllable_ends of a horizon 1.7 -> 1.4 ms)
         j, i = _pairs(m)
         gap = np.abs(e[:, j] - e[:, i])
-        lim = np.where((gap > 0.0) & live[:, j] & live[:, i], (f[:, j] + f[:, i]) / gap, math.inf)
+        with np.errstate(over="ignore"):  # (a cap past the float range is none: inf)
+            lim = np.where((gap > 0.0) & live[:, j] & live[:, i], (f[:, j] + f[:, i]) / gap, math.inf)
         caps = np.minimum(caps, lim.min(axis=1, initial=math.inf))
         # x (2 D b_m - a_m) <= 2 D g_m
         two = 2.0 * steps[:, None]
