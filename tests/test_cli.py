@@ -53,10 +53,13 @@ def test_log_columns_and_precision(demo_out):
     header = ["t", "x", "y", "theta", "s", "v", "omega", "xe", "ye", "theta_e", "psi_e"]
     header += [f"phi_{i}" for i in range(1, n + 1)] + [f"speed_{i}" for i in range(1, n + 1)]
     header += [f"steer_rate_{i}" for i in range(1, n + 1)]
-    assert rows[0] == header
+    assert rows[0] == header + ["mode", "x_d", "y_d", "theta_d"]  # the old columns first, unchanged
     summary = json.loads((demo_out / "summary.json").read_text())
     assert len(rows) - 1 == summary["steps"] + 1  # one row per period, plus the final pose
-    values = [[float(v) for v in r] for r in rows[1:]]
+    mode = len(header)
+    assert {r[mode] for r in rows[1:]} <= {"track", "reorient", "spot_turn", "done", "stopped", "fault"}
+    assert rows[-1][mode] == "done" and rows[1][mode] == "track"
+    values = [[float(v) for k, v in enumerate(r) if k != mode] for r in rows[1:]]
     assert all(math.isfinite(v) for r in values for v in r)
     # full precision: the times are exact multiples of dt as floats (repr round-trips)
     assert values[-1][0] == pytest.approx(summary["traversal_time"], abs=0)

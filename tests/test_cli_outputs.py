@@ -165,16 +165,16 @@ def test_a_failed_run_leaves_the_previous_set(tmp_path, capsys, monkeypatch):
     first = snapshot(out)
     assert set(first) == SET | set(FIGURES)
 
-    real = record.StreamingLog.write_block
+    real = record.StreamingLog.write_text
     calls = []
 
-    def full_disk(self, block):
-        calls.append(len(block))
+    def full_disk(self, text, rows):
+        calls.append(rows)
         if len(calls) > 1:
             raise OSError(errno.ENOSPC, "No space left on device")
-        real(self, block)
+        real(self, text, rows)
 
-    monkeypatch.setattr(record.StreamingLog, "write_block", full_disk)
+    monkeypatch.setattr(record.StreamingLog, "write_text", full_disk)
     status, out_text, err = run(capsys, "run", str(short(tmp_path, 60.0)), "--out", str(out))
     assert len(calls) > 1
     assert status == 4 and out_text == ""

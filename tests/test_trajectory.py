@@ -180,7 +180,7 @@ def test_cli_writes_the_trajectory(tmp_path):
     flag no trajectory.csv."""
     example = str(FilePath(__file__).resolve().parents[1] / "examples" / "pathplanner_route.toml")
     assert main(["run", example, "--out", str(tmp_path / "o"), "--trajectory"]) == 0
-    log = np.loadtxt(tmp_path / "o" / "log.csv", delimiter=",", skiprows=1)
+    log = np.loadtxt(tmp_path / "o" / "log.csv", delimiter=",", skiprows=1, usecols=range(4))
     traj = np.loadtxt(tmp_path / "o" / "trajectory.csv", delimiter=",", skiprows=1)
     np.testing.assert_array_equal(traj[:, :4], log[:, :4])
     assert main(["run", example, "--out", str(tmp_path / "p")]) == 0

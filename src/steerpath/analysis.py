@@ -86,6 +86,37 @@ def command_steps(t, values, before: np.ndarray | None = None, t_before: float |
     return np.where(gap > 0.0, out, 0.0)
 
 
+#: relative excess over |rate| below which a set-point's demand is rounding, not a jump
+SETPOINT_ROUNDING = 1e-9
+
+
+def setpoint_steer_rates(t, angles, rates, first: bool = True) -> np.ndarray:
+    """The steering rate [rad/s] each wheel's commands ask of it over each period, from
+    logged rows: times ``t`` [s] (m,), angle set-points ``angles`` [rad] and steering rates
+    ``rates`` [rad/s] (m, n), row k in force from t_k to t_k+1. Over period k the set-point
+    goes to e_k = angles_k + rates_k (t_k+1 - t_k); the demand is |e_k - e_k-1| (wrapped to
+    a turn) / (t_k+1 - t_k), which is |rates_k| where the angles continue where the last
+    period ended, and more where they jump (a command that sets angles without rates, as
+    WPILib's module states do). ``first``: row 0 is the run's first, whose wheels start
+    aligned with it (e_-1 = angles_0); else row 0 is context only. Returns the demands of
+    periods 0 (1 when not ``first``) to m - 2, shape (periods, n); a demand within
+    SETPOINT_ROUNDING (relative) of |rates_k| is |rates_k| (rounding in the angles' sums)."""
+    t = np.asarray(t, dtype=float)
+    angles = np.asarray(angles, dtype=float)
+    rates = np.asarray(rates, dtype=float)
+    if len(t) < 2:
+        return np.zeros((0, angles.shape[1] if angles.ndim == 2 else 0))
+    period = np.diff(t)[:, None]
+    ends = angles[:-1] + rates[:-1] * period
+    before = np.vstack([angles[:1], ends[:-1]]) if first else ends[:-1]
+    now, gap, rate = (ends, period, rates[:-1]) if first else (ends[1:], period[1:], rates[1:-1])
+    step = (now - before + np.pi) % (2.0 * np.pi) - np.pi
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(gap > 0.0, np.abs(step) / gap, 0.0)
+    rate = np.abs(rate)
+    return np.where(out > rate * (1.0 + SETPOINT_ROUNDING) + 1e-12, out, rate)
+
+
 def command_accelerations(result) -> tuple[np.ndarray, np.ndarray]:
     """Each wheel's commanded drive acceleration [m/s^2] and steering acceleration [rad/s^2]
     at every row of ``result`` (a :class:`~steerpath.sim.SimulationResult`): the change of

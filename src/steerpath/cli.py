@@ -204,12 +204,16 @@ def _run(scenario, folder, args, signals: console.Signals):
     trajectory.csv or the figures are written skips the rest of them. Returns the result,
     the first figure error's message (or None) and the names a signal left unwritten."""
     from .record import StreamingLog, write_json, write_text
-    from .sim import Recorder, log_columns
+    from .sim import Recorder, log_header, log_text
 
-    log = StreamingLog(folder.path("log.csv"), log_columns(scenario.robot.n_wheels))
+    log = StreamingLog(folder.path("log.csv"), log_header(scenario.robot.n_wheels))
     progress = _Progress()
+
+    def write_rows(block, modes) -> None:
+        log.write_text(log_text(block, modes, scenario.path, scenario.heading), len(block))
+
     try:
-        recorder = Recorder(scenario.robot, block_sink=log.write_block, max_rows=MAX_ROWS_IN_MEMORY)
+        recorder = Recorder(scenario.robot, log_sink=write_rows, max_rows=MAX_ROWS_IN_MEMORY)
         result = scenario.run(progress=progress, recorder=recorder, should_stop=lambda: bool(signals))
     except BaseException:
         log.discard()

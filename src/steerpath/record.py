@@ -17,7 +17,7 @@ import shutil
 import stat
 import tempfile
 from pathlib import Path
-from typing import Iterable, Iterator, TextIO
+from typing import Iterable, Iterator, Sequence, TextIO
 
 import numpy as np
 
@@ -56,10 +56,10 @@ def atomic_open(path: str | os.PathLike, mode: str = "w") -> Iterator[TextIO]:
         raise
 
 
-def format_rows(rows) -> str:
+def format_rows(rows, tail: Sequence[str] | None = None) -> str:
     """log.csv lines of ``rows`` (a 2-D float array, or a sequence of rows of numbers): the
     values of a row joined by commas, floats as ``repr`` (exact), each line ending in a
-    newline."""
+    newline. ``tail``: per row, a text appended after a comma (e.g. its mode)."""
     if isinstance(rows, np.ndarray):
         if rows.ndim != 2:
             raise ValueError(f"rows: expected a 2-D array, found shape {rows.shape}")
@@ -68,7 +68,11 @@ def format_rows(rows) -> str:
         # column by column (map over each column, then one join per row): the cheapest way
         # to call float.__repr__ on every value
         columns = [list(map(repr, col)) for col in rows.T.tolist()]
+        if tail is not None:
+            columns.append(list(tail))
         return "\n".join(map(",".join, zip(*columns))) + "\n"
+    if tail is not None:
+        return "".join([",".join([*map(repr, row), extra]) + "\n" for row, extra in zip(rows, tail)])
     return "".join([",".join(map(repr, row)) + "\n" for row in rows])
 
 
@@ -104,8 +108,13 @@ class StreamingLog:
         if block.ndim != 2 or block.shape[1] != len(self.columns):
             raise ValueError(f"block: expected an array of shape (rows, {len(self.columns)}), "
                              f"found shape {block.shape}")
-        self._fh.write(format_rows(block))
-        self.rows += len(block)
+        self.write_text(format_rows(block), len(block))
+
+    def write_text(self, text: str, rows: int) -> None:
+        """Append ``text``: ``rows`` whole lines already formatted (e.g. by
+        :func:`steerpath.sim.log_text`)."""
+        self._fh.write(text)
+        self.rows += rows
 
     def finish(self) -> Path:
         """Flush, close and rename the file to its final path; returns that path. On an
@@ -122,10 +131,13 @@ class StreamingLog:
 
 def write_log(result, path: str | os.PathLike) -> Path:
     """log.csv of ``result`` (a :class:`~steerpath.sim.SimulationResult`) at ``path``: header,
-    then one row per control period, floats as ``repr`` (exact). Returns the path."""
-    log = StreamingLog(path, result.columns)
+    then one row per row ``result`` holds (docs/cli.md), floats as ``repr`` (exact). Returns
+    the path."""
+    from .sim import log_header, log_text
+
+    log = StreamingLog(path, log_header(result.robot.n_wheels))
     try:
-        log.write_block(result.data)
+        log.write_text(log_text(result.data, result.modes, result.path, result.heading), len(result.data))
     except BaseException:
         log.discard()
         raise

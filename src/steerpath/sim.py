@@ -36,12 +36,54 @@ def lower_bound_ds(length: float) -> float:
 BASE_COLUMNS = ("t", "x", "y", "theta", "s", "v", "omega", "xe", "ye", "theta_e", "psi_e")
 
 
+#: log.csv columns after the per-wheel ones: the row's Mode, and the desired pose at the
+#: virtual target (:func:`desired_poses`)
+TRAILING_COLUMNS = ("mode", "x_d", "y_d", "theta_d")
+
+
 def log_columns(n_wheels: int) -> list[str]:
-    """The log.csv header for ``n_wheels`` wheels (docs/cli.md)."""
+    """The numeric log columns for ``n_wheels`` wheels, as a result's ``data`` holds them:
+    log.csv's header up to the per-wheel ones (:func:`log_header` is all of it)."""
     cols = list(BASE_COLUMNS)
     for name in ("phi", "speed", "steer_rate"):
         cols += [f"{name}_{i + 1}" for i in range(n_wheels)]
     return cols
+
+
+def log_header(n_wheels: int) -> list[str]:
+    """The log.csv header for ``n_wheels`` wheels (docs/cli.md): :func:`log_columns`, then
+    TRAILING_COLUMNS."""
+    return log_columns(n_wheels) + list(TRAILING_COLUMNS)
+
+
+def desired_poses(path: Path, heading: HeadingProfile, s) -> np.ndarray:
+    """The desired pose (x_d, y_d [m], theta_d [rad], world frame) at each path parameter
+    of the 1-D array ``s`` [m]: the path point P(s) and the heading profile's theta_d(s)
+    (unwrapped, as the profile gives it; at a junction the next segment's), shape (len(s), 3)."""
+    s = np.asarray(s, dtype=float).reshape(-1)
+    out = np.empty((len(s), 3))
+    if not len(s):
+        return out
+    starts = np.array([path.segment_start(i) for i in range(len(path.segments))])
+    index = np.clip(np.searchsorted(starts, s, side="right") - 1, 0, len(starts) - 1)
+    for i in np.unique(index).tolist():
+        rows = np.flatnonzero(index == i)
+        frames = path.segment_frames(i, s[rows])
+        out[rows, :2] = frames[:, :2]
+        out[rows, 2] = heading.evaluate_array(s[rows], frames)[:, 0]
+    return out
+
+
+def log_text(block: np.ndarray, modes, path: Path, heading: HeadingProfile) -> str:
+    """log.csv lines of the numeric rows ``block`` (columns as :func:`log_columns`) with
+    their ``modes``: each row's numbers, its mode and its desired pose (:func:`desired_poses`
+    at its s on ``path`` with ``heading``), floats as ``repr`` (exact)."""
+    from .record import format_rows
+
+    if len(modes) != len(block):
+        raise ValueError(f"modes: expected one per row ({len(block)}), found {len(modes)}")
+    desired = format_rows(desired_poses(path, heading, block[:, 4])).splitlines()
+    return format_rows(block, [f"{m},{d}" for m, d in zip(modes, desired)])
 
 
 class Recorder:
@@ -58,17 +100,23 @@ class Recorder:
     resolution whenever the store fills: every ``stride``-th row is kept), so a long run's
     memory stays flat while its log on disk is complete. The statistics include the largest
     change per second of every wheel's speed and steering-rate commands from row to row, the
-    first row's from rest one period ``dt`` [s] before it (default: the first row's period).
+    first row's from rest one period ``dt`` [s] before it (default: the first row's period),
+    and the largest steering rate the angle set-points ask for
+    (:func:`~steerpath.analysis.setpoint_steer_rates`). ``log_sink``, when given, receives
+    the blocks with their rows' modes, ``log_sink(block, modes)`` (e.g. to write log.csv
+    with :func:`log_text`).
     """
 
     CHUNK = 2048
 
     def __init__(self, robot: Robot, sink: Callable[[list[float]], None] | None = None,
                  max_rows: int | None = None,
-                 block_sink: Callable[[np.ndarray], None] | None = None, dt: float | None = None):
+                 block_sink: Callable[[np.ndarray], None] | None = None, dt: float | None = None,
+                 log_sink: Callable[[np.ndarray, list[str]], None] | None = None):
         self.robot = robot
         self.sink = sink
         self.block_sink = block_sink
+        self.log_sink = log_sink
         self.max_rows = max_rows
         self.modes: list[str] = []
         self.count = 0
@@ -77,7 +125,7 @@ class Recorder:
         self.dt = dt
         self.stats = {"max_speed": 0.0, "max_steer_rate": 0.0, "measured_drive": 0.0,
                       "measured_steer": 0.0, "reorientation_time": 0.0, "spot_turn_time": 0.0,
-                      "drive_accel": 0.0, "steer_accel": 0.0}
+                      "drive_accel": 0.0, "steer_accel": 0.0, "steer_demand": 0.0}
         self._width = len(BASE_COLUMNS) + 3 * robot.n_wheels
         self._pack = struct.Struct(f"{self._width}d").pack  # a row as raw float64s
         self._pending: list[bytes] = []       # rows not yet flushed, packed
@@ -133,8 +181,10 @@ class Recorder:
         self._pending, self._pending_modes = [], []
         if self.block_sink is not None:
             self.block_sink(block)
+        if self.log_sink is not None:
+            self.log_sink(block, modes)
 
-        from .analysis import command_steps, peak_ratios
+        from .analysis import command_steps, peak_ratios, setpoint_steer_rates
 
         n = self.robot.n_wheels
         base = len(BASE_COLUMNS)
@@ -150,6 +200,10 @@ class Recorder:
             steps = command_steps(block[:, 0], block[:, cols], before[cols], t_before)
             st[key] = max(st[key], float(np.max(steps)) if steps.size else 0.0)
         both = np.concatenate([self._tail, block]) if len(self._tail) else block
+        demand = setpoint_steer_rates(both[:, 0], both[:, base:base + n], both[:, base + 2 * n:],
+                                      first=self.count - n_new - len(self._tail) == 0)
+        if demand.size:
+            st["steer_demand"] = max(st["steer_demand"], float(np.max(demand)))
         peaks = peak_ratios(self.robot, both)
         st["measured_drive"] = max(st["measured_drive"], peaks["drive"])
         st["measured_steer"] = max(st["measured_steer"], peaks["steer"])
@@ -215,8 +269,16 @@ class SimulationResult:
         return log_columns(self.robot.n_wheels)
 
     def column(self, name: str) -> np.ndarray:
-        """One log column by name (e.g. ``"v"``, ``"phi_2"``)."""
+        """One numeric log column by name (e.g. ``"v"``, ``"phi_2"``, ``"x_d"``)."""
+        if name in TRAILING_COLUMNS[1:]:
+            return self.desired_poses[:, TRAILING_COLUMNS.index(name) - 1]
         return self.data[:, self.columns.index(name)]
+
+    @functools.cached_property
+    def desired_poses(self) -> np.ndarray:
+        """Per row kept, the desired pose (x_d, y_d, theta_d) at its target s
+        (:func:`desired_poses`), shape (rows, 3)."""
+        return desired_poses(self.path, self.heading, self.data[:, 4])
 
     def wheel_columns(self, name: str) -> np.ndarray:
         """The per-wheel columns of ``name`` ``"phi"`` [rad], ``"speed"`` [m/s] or
@@ -264,8 +326,9 @@ class SimulationResult:
             "steps": self.steps,
             "dt": self.dt,
             "path_length": float(self.path.length),
+            "limits": robot_limits(r),
             "max_drive_ratio": st["max_speed"] / r.max_drive_speed,
-            "max_steer_ratio": st["max_steer_rate"] / r.max_steer_rate,
+            "max_steer_ratio": max(st["max_steer_rate"], st.get("steer_demand", 0.0)) / r.max_steer_rate,
             "measured_max_drive_ratio": st["measured_drive"],
             "measured_max_steer_ratio": st["measured_steer"],
             "final_position_error": float(position_error),
@@ -292,6 +355,19 @@ class SimulationResult:
         from .plots import write_figures
 
         return write_figures(self, out_dir)
+
+
+def robot_limits(robot: Robot) -> dict:
+    """The robot's limits that the summary's ratios refer to, by their scenario keys
+    (max_drive_speed [m/s], max_steer_rate [rad/s], and when given max_drive_accel [m/s^2],
+    max_steer_accel [rad/s^2], steer_angle_limits [rad] per wheel)."""
+    out = {"max_drive_speed": robot.max_drive_speed, "max_steer_rate": robot.max_steer_rate}
+    for key in ("max_drive_accel", "max_steer_accel"):
+        if getattr(robot, key) is not None:
+            out[key] = getattr(robot, key)
+    if robot.steer_angle_limits is not None:
+        out["steer_angle_limits"] = [list(pair) for pair in robot.steer_angle_limits]
+    return out
 
 
 def end_errors(path: Path, heading: HeadingProfile, x: float, y: float, theta: float) -> tuple[float, float]:

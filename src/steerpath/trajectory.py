@@ -125,14 +125,14 @@ def write_trajectory(result, path, log=None, should_stop: Callable[[], bool] | N
 
 def log_blocks(log, width: int) -> Iterator[np.ndarray]:
     """The rows of the log.csv file ``log`` (header skipped) as float arrays of up to BLOCK
-    rows and ``width`` columns, read as they are needed."""
+    rows and their first ``width`` columns (the numeric ones), read as they are needed."""
     with open(log, encoding="ascii") as fh:
         fh.readline()
         while True:
             lines = list(itertools.islice(fh, BLOCK))
             if not lines:
                 return
-            block = np.array([line.split(",") for line in lines], dtype=float)
+            block = np.array([line.split(",", width)[:width] for line in lines], dtype=float)
             if block.ndim != 2 or block.shape[1] != width:
                 raise ValueError(f"log: expected rows of {width} numbers, found a block of shape {block.shape}")
             yield block
