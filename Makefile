@@ -1,5 +1,5 @@
 # Two commands do all set-up on a fresh machine with Python >= 3.11 and make:
-#   make demo   -> .venv, install, run the built-in iMoro demo into out/demo/
+#   make demo   -> .venv, install (with the plot extra: matplotlib), run the built-in iMoro demo into out/demo/
 #   make test   -> .venv, install with test extras, run the tests
 PYTHON ?= python3
 VENV := .venv
@@ -13,7 +13,7 @@ $(BIN)/python:
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 $(STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[plot,test]'
 	touch $(STAMP)
 
 demo: $(STAMP)

@@ -1,6 +1,7 @@
 """Command line: ``steerpath run SCENARIO.toml --out DIR [--no-figures] [--trajectory]``,
-``steerpath demo --out DIR [--no-figures] [--trajectory]``, ``steerpath bound SCENARIO.toml
-[--json] [--ds DS]`` and ``steerpath --version`` (docs/cli.md).
+``steerpath demo --out DIR [--no-figures] [--trajectory]``, ``steerpath compare SCENARIO.toml
+--out DIR [--no-figures]``, ``steerpath bound SCENARIO.toml [--json] [--ds DS]`` and
+``steerpath --version`` (docs/cli.md).
 
 Exit status: 0 the path end was reached; 3 ``t_max`` ran out first (outputs still
 written); 2 a usage error, an invalid scenario or an output folder that cannot take the
@@ -85,6 +86,10 @@ def _parser() -> argparse.ArgumentParser:
         cmd.add_argument("--no-figures", action="store_true", help="write no PNG figures")
         cmd.add_argument("--trajectory", action="store_true",
                          help="also write trajectory.csv: t, pose, chassis speeds, module states (docs/cli.md)")
+    comp = sub.add_parser("compare", help="run steerpath and today's methods on a scenario, side by side")
+    comp.add_argument("scenario", help="scenario file (TOML)")
+    comp.add_argument("--out", required=True, help="output folder (created if needed)")
+    comp.add_argument("--no-figures", action="store_true", help="write no compare.png")
     bound = sub.add_parser("bound", help="the zero-error minimum traversal time T* of a scenario")
     bound.add_argument("scenario", help="scenario file (TOML)")
     bound.add_argument("--json", action="store_true", help="print a JSON object")
@@ -148,7 +153,7 @@ def _command(args, signals: console.Signals) -> int:
     from .scenario import ScenarioError, load_scenario
 
     try:
-        if args.command in ("run", "bound"):
+        if args.command in ("run", "bound", "compare"):
             scenario = load_scenario(args.scenario)
         else:
             from .demo import imoro_demo
@@ -161,6 +166,8 @@ def _command(args, signals: console.Signals) -> int:
         console.say(f"steerpath: warning: {scenario.name}: {warning}", err=True)
     if args.command == "bound":
         return _bound(scenario, args.ds, args.json)
+    if args.command == "compare":
+        return _compare_command(scenario, args, signals)
     return _run_command(scenario, args, signals)
 
 
@@ -233,6 +240,14 @@ def _run(scenario, folder, args, signals: console.Signals):
             skipped.append(TRAJECTORY)
     if args.no_figures or len(result.data) < 2:
         return result, None, skipped
+    from .plots import FiguresUnavailable, require_matplotlib
+
+    try:
+        require_matplotlib()
+    except FiguresUnavailable as exc:
+        console.say(f"steerpath: note: no figures written: {exc}; the other outputs are written "
+                    "(--no-figures silences this)", err=True)
+        return result, None, skipped
     failure, undrawn = _figures(result, folder, stop)
     return result, failure, skipped + undrawn
 
@@ -285,6 +300,69 @@ def _report(scenario, result, failure: str | None, skipped: list[str], out: str,
                     "other outputs are written", err=True)
         return EXIT_OUTPUT
     return EXIT_OK if result.reached_end else EXIT_TIMEOUT
+
+
+#: the files ``steerpath compare`` writes, compare.json last
+COMPARE_NAMES = ("scenario.toml", "compare.png", "compare.json")
+
+
+def _compare_command(scenario, args, signals: console.Signals) -> int:
+    """``steerpath compare``: every method of :mod:`steerpath.compare` on ``scenario``; the
+    table on stdout, compare.json, scenario.toml and compare.png into ``args.out``."""
+    from .compare import compare
+    from .record import OutputError, OutputFolder, write_json, write_text
+
+    with signals.deferred():
+        try:
+            folder = OutputFolder(args.out, COMPARE_NAMES, protect=args.scenario)
+        except OutputError as err:
+            console.say(f"steerpath: error: --out {err}", err=True)
+            return EXIT_INVALID
+        try:
+            result = compare(scenario, should_stop=lambda: bool(signals),
+                             progress=lambda name: console.say(f"steerpath: running {name}", err=True))
+            if not result.complete:
+                folder.discard()
+                console.say(f"{scenario.name}: interrupted; nothing written", err=True)
+                return EXIT_INTERRUPTED
+            write_text(scenario.to_toml(), folder.path("scenario.toml"))
+            write_json(result.to_dict(), folder.path("compare.json"))
+            failure = None
+            if not args.no_figures:
+                failure = _compare_figure(result, folder)
+            folder.commit()
+        except (OSError, OutputError) as err:
+            folder.discard()
+            detail = f"{err.strerror or err} ({type(err).__name__})" if isinstance(err, OSError) else str(err)
+            console.say(f"steerpath: error: {args.out}: the outputs could not be written: {detail}; "
+                        "the folder keeps the files it had", err=True)
+            return EXIT_OUTPUT
+        except BaseException:
+            folder.discard()
+            raise
+    for line in result.table().splitlines():
+        console.say(line)
+    console.say(f"outputs in {args.out}")
+    if failure is not None:
+        console.say(f"steerpath: error: {args.out}: {failure}; compare.json and scenario.toml are written", err=True)
+        return EXIT_OUTPUT
+    return EXIT_OK
+
+
+def _compare_figure(result, folder) -> str | None:
+    """Draw compare.png into ``folder``; returns why it could not be drawn, or None."""
+    from .plots import FiguresUnavailable, require_matplotlib
+
+    try:
+        require_matplotlib()
+    except FiguresUnavailable as exc:
+        console.say(f"steerpath: note: no figure written: {exc} (--no-figures silences this)", err=True)
+        return None
+    try:
+        result.plot(folder.path("compare.png"))
+    except Exception as exc:
+        return f"compare.png: cannot draw it ({_where(exc)})"
+    return None
 
 
 def accel_bound_ds(length: float, ds: float) -> float:

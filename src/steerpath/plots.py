@@ -1,6 +1,8 @@
 """Figures of a finished run (cf. the paper's Figs. 5-8), drawn with matplotlib's Agg backend.
 
-matplotlib is imported only inside these functions, so ``import steerpath`` stays light.
+matplotlib (the ``plot`` extra: ``pip install 'steerpath[plot]'``) is imported only inside
+these functions, so ``import steerpath`` and the controller need only numpy; without it they
+raise :class:`FiguresUnavailable`.
 Every ``plot_*`` function draws on ``ax`` when given (so figures can be composed) or on a
 new 8 x 5 in figure otherwise, and returns the axes it drew on (``ax.figure`` is the
 figure). :func:`write_figures` writes the four standard PNGs of ``steerpath run``.
@@ -45,6 +47,22 @@ _STOP_MODES = ((Mode.REORIENT, "tab:orange", "re-orienting (stopped)"),
                (Mode.STOPPED, "tab:red", "stopped on request"))
 
 
+#: how to get the figures when matplotlib is missing
+INSTALL_HINT = "pip install 'steerpath[plot]'"
+
+
+class FiguresUnavailable(ImportError):
+    """matplotlib is not installed: the figures need the ``plot`` extra."""
+
+
+def require_matplotlib() -> None:
+    """Import matplotlib, or raise :class:`FiguresUnavailable` saying how to install it."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise FiguresUnavailable(f"the figures need matplotlib, which is not installed ({INSTALL_HINT})") from None
+
+
 # --------------------------------------------------------------------------- helpers
 
 def new_figure(nrows: int = 1, sharex: bool = True, layout: str | None = "constrained"
@@ -53,6 +71,7 @@ def new_figure(nrows: int = 1, sharex: bool = True, layout: str | None = "constr
     ``sharex``: whether they share their x axis (default True); ``layout``: matplotlib's
     layout engine (default ``"constrained"``), or None for none (then :func:`fit_layout`
     places the axes once everything is drawn)."""
+    require_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -523,6 +542,41 @@ def plot_accelerations(result: "SimulationResult", axes: "Sequence[Axes] | None"
     return axes
 
 
+def plot_comparison(comparison) -> "Figure":
+    """``steerpath compare``'s figure of a :class:`~steerpath.compare.Comparison`: every
+    method's commanded base speed v [m/s] over time (top), and the path with each method's
+    trace of Q and its wheels' hull at the end (bottom, world frame, equal aspect)."""
+    fig, (top, bottom) = new_figure(2, sharex=False, layout=None)
+    fig.set_size_inches(FIGSIZE[0], 1.6 * FIGSIZE[1])
+    path = comparison.scenario.path
+    p = _path_samples(path)
+    bottom.plot(p[:, 0], p[:, 1], color="k", lw=3.0, alpha=0.25, label="desired path")
+    for k, run in enumerate(comparison.runs):
+        r, row = run.result, run.row
+        label = (f"{run.name}: T = {row['traversal_time']:.2f} s, steer {row['max_steer_ratio']:.2f} / "
+                 f"{row['measured_max_steer_ratio']:.2f}" + ("" if row["reached_end"] else " (not arrived)"))
+        t, v = r.column("t"), r.column("v")
+        _step_line(top, t, v, r.dt, color=f"C{k}", lw=1.2, label=label)
+        idx = _stride(len(t))
+        x, y = r.column("x"), r.column("y")
+        bottom.plot(x[idx], y[idx], color=f"C{k}", lw=1.0, label=run.name)
+    top.axvline(comparison.lower_bound_time, color="0.3", ls="--", lw=1.0,
+                label=f"T* = {comparison.lower_bound_time:.2f} s")
+    top.set_xlabel("t [s]")
+    top.set_ylabel("base speed v [m/s]")
+    top.set_title(f"{comparison.scenario.name}: methods compared (steer ratio: commanded / measured)")
+    top.grid(True, alpha=0.3)
+    _legend(top)
+    bottom.set_aspect("equal", adjustable="datalim")
+    bottom.set_xlabel("x [m]")
+    bottom.set_ylabel("y [m]")
+    bottom.set_title("paths of the reference point Q")
+    bottom.grid(True, alpha=0.3)
+    _legend(bottom)
+    fit_layout(fig)
+    return fig
+
+
 # --------------------------------------------------------------------------- files
 
 #: per file: its panels top to bottom, whether they share the x axis, and a title over them
@@ -603,6 +657,6 @@ def write_figures(result: "SimulationResult", out_dir, names: Sequence[str] | No
     return paths
 
 
-__all__ = ["FIGURE_NAMES", "decimate_indices", "fit_layout", "make_figures", "mode_intervals", "new_figure",
-           "outline_times", "plot_drive_speeds", "plot_footprint", "plot_speed", "plot_speed_profile", "plot_steer_angles",
+__all__ = ["FIGURE_NAMES", "FiguresUnavailable", "INSTALL_HINT", "require_matplotlib", "decimate_indices", "fit_layout", "make_figures", "mode_intervals", "new_figure",
+           "outline_times", "plot_comparison", "plot_drive_speeds", "plot_footprint", "plot_speed", "plot_speed_profile", "plot_steer_angles",
            "plot_steer_rates", "save_png", "shade_stops", "write_figures"]

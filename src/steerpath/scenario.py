@@ -775,15 +775,18 @@ class Scenario:
         return spec_to_toml(self.spec)
 
     def run(self, progress: Callable[[float, float], None] | None = None, recorder=None,
-            should_stop: Callable[[], bool] | None = None):
+            should_stop: Callable[[], bool] | None = None, controller=None, name: str | None = None):
         """Simulate the closed loop (:func:`steerpath.sim.simulate`) -> SimulationResult.
         ``progress``: called as ``progress(s, length)`` [m] about every 1000 steps.
         ``recorder``: a :class:`steerpath.sim.Recorder` to stream the rows into.
-        ``should_stop``: polled every period; True ends the run there, marked incomplete."""
+        ``should_stop``: polled every period; True ends the run there, marked incomplete.
+        ``controller``: replaces the steerpath follower (e.g. a baseline,
+        :mod:`steerpath.baselines`); ``name``: the result's name (default the scenario's)."""
         from .sim import simulate
 
         return simulate(self.robot, self.path, self.heading, self.gains, self.start,
-                        self.dt, self.t_max, self.name, progress, recorder=recorder,
+                        self.dt, self.t_max, self.name if name is None else name, progress,
+                        controller=controller, recorder=recorder,
                         faults=self.faults, should_stop=should_stop,
                         position_tolerance=self.position_tolerance, heading_tolerance=self.heading_tolerance)
 
