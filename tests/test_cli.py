@@ -16,7 +16,7 @@ from steerpath.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
-FIGURES = ["footprint.png", "steer_rates.png", "drive_speeds.png", "speed.png"]
+FIGURES = ["footprint.png", "steer_rates.png", "drive_speeds.png", "speed.png", "errors.png"]
 SUMMARY_KEYS = ["reached_end", "traversal_time", "steps", "max_drive_ratio", "max_steer_ratio",
                 "final_position_error", "final_heading_error", "lower_bound_time"]
 

@@ -18,7 +18,7 @@ import pytest
 from steerpath.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-FIGURES = ["footprint.png", "steer_rates.png", "drive_speeds.png", "speed.png"]
+FIGURES = ["footprint.png", "steer_rates.png", "drive_speeds.png", "speed.png", "errors.png"]
 SET = {"log.csv", "summary.json", "scenario.toml"}
 
 

@@ -76,7 +76,7 @@ def test_write_figures_files(curve_run, tmp_path):
 
     out = tmp_path / "nested" / "figs"  # created on demand
     paths = plots.write_figures(curve_run, out)
-    assert [p.name for p in paths] == ["footprint.png", "steer_rates.png", "drive_speeds.png", "speed.png"]
+    assert [p.name for p in paths] == ["footprint.png", "steer_rates.png", "drive_speeds.png", "speed.png", "errors.png"]
     assert sorted(os.listdir(out)) == sorted(p.name for p in paths)  # no temp files left
     for p in paths:
         assert p.parent == out
@@ -89,9 +89,9 @@ def test_write_figures_files(curve_run, tmp_path):
 def test_result_plot_method_and_overwrite(curve_run, tmp_path):
     (tmp_path / "speed.png").write_bytes(b"stale")
     paths = curve_run.plot(tmp_path)
-    assert len(paths) == 4
+    assert len(paths) == len(plots.FIGURE_NAMES) == 5
     assert (tmp_path / "speed.png").read_bytes()[:8] == PNG_MAGIC
-    assert len(os.listdir(tmp_path)) == 4
+    assert len(os.listdir(tmp_path)) == 5
 
 
 def test_save_png_failure_leaves_target_and_no_temp(tmp_path):
@@ -322,3 +322,52 @@ def test_figure_subsets(curve_run, tmp_path):
     assert [p.name for p in paths] == ["drive_speeds.png"] and os.listdir(tmp_path) == ["drive_speeds.png"]
     with pytest.raises(ValueError, match="names"):
         plots.make_figures(curve_run, ["speeds.png"])
+
+
+def test_errors_content(curve_run):
+    """errors.png: xe, ye [mm] and theta_e [mrad] as logged, the tolerance bands at the run's
+    tolerances, the boundary layer at +-epsilon."""
+    axes = plots.plot_errors(curve_run)
+    for ax, column, label in zip(axes, ("xe", "ye", "theta_e"), ("along-track xe", "cross-track ye", "heading θe")):
+        line = _by_label(ax, label)
+        np.testing.assert_allclose(line.get_ydata(), 1e3 * curve_run.column(column), rtol=0, atol=1e-12)
+        band = [p for p in ax.patches if p.get_label().startswith("arrival tolerance")]
+        assert len(band) == 1
+        tol = curve_run.position_tolerance if column != "theta_e" else curve_run.heading_tolerance
+        box = band[0].get_path().vertices @ band[0].get_patch_transform().get_matrix()[:2, :2].T \
+            + band[0].get_patch_transform().get_matrix()[:2, 2]
+        assert box[:, 1].min() == pytest.approx(-1e3 * tol) and box[:, 1].max() == pytest.approx(1e3 * tol)
+    eps = _by_label(axes[1], "boundary layer ε = ±50 mm")
+    assert list(eps.get_ydata()) == [50.0, 50.0]
+
+
+def test_footprint_outline_and_numbered_wheels(robot, tmp_path):
+    """A [robot] footprint is drawn instead of the wheel hull; every wheel is numbered at
+    its contact point in the final pose, its bar along its final steering angle."""
+    from matplotlib.collections import LineCollection
+
+    shape = ((0.45, 0.25), (-0.45, 0.25), (-0.45, -0.25), (0.45, -0.25), (0.55, 0.0))
+    body = Robot(WHEELS, 0.105, 0.5, 2.0, footprint=shape)
+    path = Path([Line([0, 0], [0.3, 0.1])])
+    run = simulate(body, path, ConstantHeading(0.4), name="shaped")
+    ax = plots.plot_footprint(run)
+    outlines = [c for c in ax.collections if isinstance(c, LineCollection)][0].get_segments()
+    x, y, th = (run.column(c)[-1] for c in ("x", "y", "theta"))
+    c, s = math.cos(th), math.sin(th)
+    expected = np.array([[x + c * px - s * py, y + s * px + c * py] for px, py in shape + shape[:1]])
+    np.testing.assert_allclose(outlines[-1], expected, atol=1e-12)
+    labels = {t.get_text(): t.xy for t in ax.texts if t.get_text().isdigit()}
+    assert sorted(labels) == ["1", "2", "3", "4"]
+    for i, (wx, wy) in enumerate(WHEELS):
+        assert labels[str(i + 1)] == pytest.approx((x + c * wx - s * wy, y + s * wx + c * wy), abs=1e-12)
+    assert Robot(WHEELS, 0.105, 0.5, 2.0).outline() != list(shape)  # default: the hull
+    with pytest.raises(ValueError, match="footprint: expected at least 3 points"):
+        Robot(WHEELS, 0.105, 0.5, 2.0, footprint=[(0, 0), (1, 1)])
+
+
+def test_speed_marks_the_junctions(corner_run):
+    ax = plots.plot_speed(corner_run)
+    marks = [ln for ln in ax.get_lines() if ln.get_linestyle() == ":"]
+    s = corner_run.column("s")
+    first = float(corner_run.column("t")[np.flatnonzero(s >= 0.4 - 1e-12)[0]])
+    assert len(marks) == 1 and list(marks[0].get_xdata()) == [first, first]

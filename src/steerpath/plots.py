@@ -5,7 +5,7 @@ these functions, so ``import steerpath`` and the controller need only numpy; wit
 raise :class:`FiguresUnavailable`.
 Every ``plot_*`` function draws on ``ax`` when given (so figures can be composed) or on a
 new 8 x 5 in figure otherwise, and returns the axes it drew on (``ax.figure`` is the
-figure). :func:`write_figures` writes the four standard PNGs of ``steerpath run``.
+figure). :func:`write_figures` writes the standard PNGs of ``steerpath run``.
 
 World frame: x forward/east, y left/north [m] (REP-103); times [s] are the log's ``t``.
 A log row at time t holds the command in force from t to t + dt, so commands are drawn
@@ -31,7 +31,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 #: the PNG files written by :func:`write_figures`, in order; a robot with acceleration
 #: bounds adds ACCEL_FIGURE
-FIGURE_NAMES = ("footprint.png", "steer_rates.png", "drive_speeds.png", "speed.png")
+FIGURE_NAMES = ("footprint.png", "steer_rates.png", "drive_speeds.png", "speed.png", "errors.png")
 ACCEL_FIGURE = "accelerations.png"
 
 #: figure size [in] and resolution [dpi] of new figures
@@ -44,7 +44,8 @@ MAX_POINTS = 5000
 #: modes shaded on the time plots: (mode, colour, legend label)
 _STOP_MODES = ((Mode.REORIENT, "tab:orange", "re-orienting (stopped)"),
                (Mode.SPOT_TURN, "tab:purple", "spot turn"),
-               (Mode.STOPPED, "tab:red", "stopped on request"))
+               (Mode.STOPPED, "tab:red", "stopped on request"),
+               (Mode.FAULT, "0.5", "fault: no usable pose, wheels held"))
 
 
 #: how to get the figures when matplotlib is missing
@@ -225,8 +226,8 @@ def mode_intervals(result: "SimulationResult", mode: str) -> list[tuple[float, f
 
 def shade_stops(result: "SimulationResult", ax: "Axes") -> None:
     """Shade, on the time axes ``ax``, the periods of ``result`` (a
-    :class:`~steerpath.sim.SimulationResult`) where the robot is stopped re-orienting or
-    spot-turning."""
+    :class:`~steerpath.sim.SimulationResult`) where the robot is stopped re-orienting,
+    spot-turning, stopped on request or holding on a fault, each with its legend label."""
     for mode, colour, label in _STOP_MODES:
         spans = mode_intervals(result, mode)
         if spans:
@@ -330,6 +331,7 @@ def plot_footprint(result: "SimulationResult", ax: "Axes | None" = None) -> "Axe
         shades.append(0.75 - 0.75 * j / max(len(rows) - 1, 1))
     grey = [(g, g, g) for g in shades]
     ax.add_collection(LineCollection(segs, colors=grey, linewidths=1.1, zorder=3))
+    _number_wheels(ax, result, int(rows[-1]), reach)
     ax.add_collection(LineCollection(heads, colors=grey, linewidths=1.1, zorder=3))
     step = times[1] - times[0] if len(times) > 2 else float(times[-1])
     outline_handle = Line2D([], [], color="0.4", lw=1.1,
@@ -364,6 +366,58 @@ def plot_footprint(result: "SimulationResult", ax: "Axes | None" = None) -> "Axe
     handles.insert(robot.n_wheels + 2, outline_handle)
     _legend(ax, handles=handles)
     return ax
+
+
+def _number_wheels(ax: "Axes", result: "SimulationResult", k: int, reach: float) -> None:
+    """At row ``k`` (the final pose): each wheel as a short bar along its steering angle,
+    labelled with its number (the log's and the legend's wheel i)."""
+    robot = result.robot
+    x, y, th = (float(result.column(c)[k]) for c in ("x", "y", "theta"))
+    phi = result.wheel_columns("phi")[k]
+    centres = contact_points(robot, np.array([x]), np.array([y]), np.array([th]))[0]
+    half = 0.12 * reach
+    for i, ((cx, cy), angle) in enumerate(zip(centres, phi)):
+        a = th + float(angle)
+        ax.plot([cx - half * math.cos(a), cx + half * math.cos(a)], [cy - half * math.sin(a), cy + half * math.sin(a)],
+                color=f"C{i % 10}", lw=3.0, solid_capstyle="butt", zorder=6)
+        ax.annotate(str(i + 1), (cx, cy), xytext=(4, 4), textcoords="offset points", fontsize="small",
+                    color=f"C{i % 10}", fontweight="bold", zorder=7)
+
+
+def plot_errors(result: "SimulationResult", axes: "Sequence[Axes] | None" = None) -> list["Axes"]:
+    """The tracking errors over time: along-track xe and cross-track ye [mm] (top, middle)
+    and the heading error theta_e [mrad] (bottom), with the arrival tolerances as bands
+    (sim.position_tolerance on xe and ye, sim.heading_tolerance on theta_e) and the
+    cross-track boundary layer epsilon; stops shaded. Rows without a pose (faults) are gaps.
+
+    ``result``: the finished :class:`~steerpath.sim.SimulationResult`; ``axes``: three
+    matplotlib axes to draw on (default: a new figure).
+    """
+    axes = list(axes) if axes is not None else new_figure(3)[1]
+    t = result.column("t")
+    tol_p, tol_h = result.position_tolerance, result.heading_tolerance
+    for ax, column, scale, unit, tol, label in (
+            (axes[0], "xe", 1e3, "mm", tol_p, "along-track xe"),
+            (axes[1], "ye", 1e3, "mm", tol_p, "cross-track ye"),
+            (axes[2], "theta_e", 1e3, "mrad", tol_h, "heading θe")):
+        shade_stops(result, ax)
+        ax.axhspan(-tol * scale, tol * scale, color="tab:green", alpha=0.12, lw=0,
+                   label=f"arrival tolerance ±{tol * scale:g} {unit}")
+        values = result.column(column) * scale
+        idx = decimate_indices(np.nan_to_num(values))
+        ax.plot(t[idx], values[idx], color="C0", lw=1.1, label=label)
+        ax.set_ylabel(f"{label.split()[-1]} [{unit}]")
+        ax.grid(True, alpha=0.3)
+    if result.gains is not None:
+        eps = result.gains.boundary_layer
+        _bound_lines(axes[1], eps * 1e3, f"boundary layer ε = ±{eps * 1e3:g} mm")
+    for ax in axes:
+        _legend(ax)
+    if len(t):
+        axes[0].set_xlim(float(t[0]), float(t[-1]) + result.dt)
+    axes[0].set_title(f"{_name(result)}: tracking errors")
+    axes[-1].set_xlabel("t [s]")
+    return axes
 
 
 def plot_steer_angles(result: "SimulationResult", ax: "Axes | None" = None) -> "Axes":
@@ -434,10 +488,23 @@ def plot_drive_speeds(result: "SimulationResult", ax: "Axes | None" = None) -> "
     return ax
 
 
+def _mark_junctions(result: "SimulationResult", ax: "Axes") -> None:
+    """Dotted vertical lines where the target reaches a junction of the path: a corner
+    stops there, and a tangential joint's landing (the speed set for the next segment's
+    first period) can show as a one-period step."""
+    t, s = result.column("t"), result.column("s")
+    label = "junction reached"
+    for j in result.path.junctions:
+        reached = np.flatnonzero(s >= j.s - 1e-12)
+        if len(reached):
+            ax.axvline(float(t[reached[0]]), color="tab:brown", ls=":", lw=1.0, label=label)
+            label = None
+
+
 def plot_speed(result: "SimulationResult", ax: "Axes | None" = None,
                reference: tuple[Sequence[float], Sequence[float]] | None = None,
                reference_axis: str = "s", reference_label: str = "reference v*") -> "Axes":
-    """The commanded base speed v [m/s] vs time, stops shaded.
+    """The commanded base speed v [m/s] vs time, stops shaded, the junctions marked.
 
     ``result``: the finished :class:`~steerpath.sim.SimulationResult`; ``ax``: the matplotlib axes to draw on (default: a new figure).
     ``reference`` is an optional profile to overlay, ``(x, v)`` with x either the path
@@ -449,6 +516,7 @@ def plot_speed(result: "SimulationResult", ax: "Axes | None" = None,
     t, v = result.column("t"), result.column("v")
     shade_stops(result, ax)
     _step_line(ax, t, v, result.dt, color="C0", lw=1.4, label="base speed v")
+    _mark_junctions(result, ax)
     if reference is not None:
         rx = np.asarray(reference[0], dtype=float)
         rv = np.asarray(reference[1], dtype=float)
@@ -543,7 +611,7 @@ def plot_accelerations(result: "SimulationResult", axes: "Sequence[Axes] | None"
 
 
 def plot_comparison(comparison) -> "Figure":
-    """``steerpath compare``'s figure of a :class:`~steerpath.compare.Comparison`: every
+    """``steerpath compare``'s figure of ``comparison`` (a :class:`~steerpath.compare.Comparison`): every
     method's commanded base speed v [m/s] over time (top), and the path with each method's
     trace of Q and its wheels' hull at the end (bottom, world frame, equal aspect)."""
     fig, (top, bottom) = new_figure(2, sharex=False, layout=None)
@@ -585,9 +653,10 @@ _BUILDERS = {"footprint.png": ((plot_footprint,), True, None),
              "steer_rates.png": ((plot_steer_angles, plot_steer_rates), True, "{}: steering angles and rates"),
              "drive_speeds.png": ((plot_drive_speeds,), True, None),
              "speed.png": ((plot_speed, plot_speed_profile), False, None),
+             "errors.png": ((plot_errors,), True, None),
              ACCEL_FIGURE: ((plot_accelerations,), True, None)}
-#: panels a builder draws on (plot_accelerations draws two)
-_PANELS = {plot_accelerations: 2}
+#: panels a builder draws on (plot_accelerations draws two, plot_errors three)
+_PANELS = {plot_accelerations: 2, plot_errors: 3}
 
 
 def figure_names(result: "SimulationResult") -> list[str]:
@@ -625,7 +694,7 @@ def _names(names: Sequence[str] | None, result: "SimulationResult") -> list[str]
 
 
 def make_figures(result: "SimulationResult", names: Sequence[str] | None = None) -> dict[str, "Figure"]:
-    """The four standard figures of ``result`` (a :class:`~steerpath.sim.SimulationResult`),
+    """The standard figures of ``result`` (a :class:`~steerpath.sim.SimulationResult`),
     keyed by their file names (:data:`FIGURE_NAMES`), or only those in ``names``.
     ``steer_rates.png`` has two panels: steering angles above, steering rates below."""
     return {name: _figure(result, name) for name in _names(names, result)}
@@ -644,7 +713,7 @@ def save_png(fig: "Figure", target) -> pathlib.Path:
 
 def write_figures(result: "SimulationResult", out_dir, names: Sequence[str] | None = None
                   ) -> list[pathlib.Path]:
-    """Write footprint.png, steer_rates.png, drive_speeds.png and speed.png of ``result`` (a
+    """Write footprint.png, steer_rates.png, drive_speeds.png, speed.png and errors.png of ``result`` (a
     :class:`~steerpath.sim.SimulationResult`; accelerations.png too when its robot has
     acceleration bounds) into ``out_dir`` (created if needed), or only those in ``names``;
     returns their paths in that order. Each figure is drawn, saved and
@@ -658,5 +727,5 @@ def write_figures(result: "SimulationResult", out_dir, names: Sequence[str] | No
 
 
 __all__ = ["FIGURE_NAMES", "FiguresUnavailable", "INSTALL_HINT", "require_matplotlib", "decimate_indices", "fit_layout", "make_figures", "mode_intervals", "new_figure",
-           "outline_times", "plot_comparison", "plot_drive_speeds", "plot_footprint", "plot_speed", "plot_speed_profile", "plot_steer_angles",
+           "outline_times", "plot_comparison", "plot_drive_speeds", "plot_errors", "plot_footprint", "plot_speed", "plot_speed_profile", "plot_steer_angles",
            "plot_steer_rates", "save_png", "shade_stops", "write_figures"]

@@ -27,6 +27,8 @@ class Robot:
         unwrapped): one (min, max) for every wheel, or one per wheel; None: unlimited. The
         range must hold every direction: max - min >= pi with wheel reversal, 2 pi without.
         Not yet with acceleration bounds.
+    footprint: the chassis outline, a polygon of >= 3 body-frame points [m] in order
+        (drawing only); None: the convex hull of the wheels (:meth:`outline`).
 
     :attr:`constraints` holds these limits as constraint objects (:mod:`steerpath.constraints`),
     the one form every consumer reads.
@@ -40,9 +42,15 @@ class Robot:
     max_drive_accel: float | None = None
     max_steer_accel: float | None = None
     steer_angle_limits: tuple[tuple[float, float], ...] | None = None
+    footprint: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "wheels", _wheels(self.wheels))
+        if self.footprint is not None:
+            points = check_points(self.footprint, "footprint")
+            if len(points) < 3:
+                raise InvalidParameter("footprint", "at least 3 points (a polygon)", f"{len(points)} points")
+            object.__setattr__(self, "footprint", tuple(tuple(p) for p in points))
         for name in ("wheel_radius", "max_drive_speed", "max_steer_rate"):
             object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
         object.__setattr__(self, "wheel_reversal", check_bool(self.wheel_reversal, "wheel_reversal"))
@@ -79,7 +87,10 @@ class Robot:
         return max(math.hypot(x, y) for x, y in self.wheels)
 
     def outline(self) -> list[tuple[float, float]]:
-        """Body-frame convex hull of the wheel positions (counter-clockwise), for drawing."""
+        """The chassis outline for drawing, body frame [m]: the footprint when given, else
+        the convex hull of the wheel positions (counter-clockwise)."""
+        if self.footprint is not None:
+            return list(self.footprint)
         pts = sorted(set(self.wheels))
         if len(pts) < 3:
             return list(pts)

@@ -78,7 +78,7 @@ _MISSING_TEXT = "no value (required key missing)"
 
 _TOP_KEYS = ("name", "robot", "path", "heading", "start", "controller", "sim", "faults")
 _ROBOT_KEYS = ("wheels", "wheel_radius", "max_drive_speed", "max_steer_rate", "wheel_reversal",
-               "max_drive_accel", "max_steer_accel", "steer_angle_limits")
+               "max_drive_accel", "max_steer_accel", "steer_angle_limits", "footprint")
 #: optional robot keys (in the spec only when given) and their ranges
 _ROBOT_OPTIONAL = {"max_drive_accel": ranges.DRIVE_ACCEL, "max_steer_accel": ranges.STEER_ACCEL}
 _SEGMENT_KEYS = {
@@ -352,6 +352,11 @@ def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
                 for v in pair:
                     ctx.limit(v, "robot.steer_angle_limits", ranges.ANGLE)
         args["steer_angle_limits"] = limits
+    if "footprint" in t:
+        args["footprint"] = t["footprint"]
+        if isinstance(t["footprint"], list):
+            for i, p in enumerate(t["footprint"]):
+                ctx.limit_items(p, f"robot.footprint[{i}]", (ranges.WHEEL_COORDINATE,) * 2, _WHEEL_IN_RANGE)
     robot = ctx.build("robot", lambda: Robot(wheel_reversal=t.get("wheel_reversal", True), **args))
     spec = {"wheels": [list(w) for w in robot.wheels], "wheel_radius": robot.wheel_radius,
             "max_drive_speed": robot.max_drive_speed, "max_steer_rate": robot.max_steer_rate,
@@ -359,6 +364,8 @@ def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
     spec.update({key: getattr(robot, key) for key in _ROBOT_OPTIONAL if key in t})
     if robot.steer_angle_limits is not None:
         spec["steer_angle_limits"] = [list(pair) for pair in robot.steer_angle_limits]
+    if robot.footprint is not None:
+        spec["footprint"] = [list(p) for p in robot.footprint]
     return robot, spec
 
 

@@ -245,7 +245,8 @@ class SimulationResult:
     the end pose (:func:`simulate`).  name: the run's name
     (summary, figure titles).  wall_time: the run's computing time [s].  rows: the number
     of rows recorded (all of them, also those ``data`` skips).  extra: further summary.json
-    entries, added after the standard ones.
+    entries, added after the standard ones.  position_tolerance [m], heading_tolerance [rad]:
+    the arrival tolerances the run used.  gains: the controller's gains, when known.
     """
 
     robot: Robot
@@ -262,6 +263,9 @@ class SimulationResult:
     stride: int = 1
     complete: bool = True
     extra: dict = field(default_factory=dict)
+    position_tolerance: float = POSITION_TOLERANCE
+    heading_tolerance: float = HEADING_TOLERANCE
+    gains: Gains | None = None
 
     @property
     def columns(self) -> list[str]:
@@ -351,7 +355,7 @@ class SimulationResult:
         return out
 
     def plot(self, out_dir) -> list:
-        """Write the four figures into ``out_dir``; returns their paths."""
+        """Write the standard figures (:func:`steerpath.plots.write_figures`) into ``out_dir``; returns their paths."""
         from .plots import write_figures
 
         return write_figures(self, out_dir)
@@ -480,8 +484,11 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
             progress(follower.path_parameter, path.length)
     position_error, heading_error = end_errors(path, heading, *pose)
     arrived = position_error <= position_tolerance and heading_error <= heading_tolerance
-    return result_from(rec, robot, path, heading, dt, follower.finished and arrived, name,
-                       time.perf_counter() - wall0, complete)
+    result = result_from(rec, robot, path, heading, dt, follower.finished and arrived, name,
+                         time.perf_counter() - wall0, complete)
+    result.position_tolerance, result.heading_tolerance = position_tolerance, heading_tolerance
+    result.gains = getattr(follower, "gains", gains)
+    return result
 
 
 def result_from(rec: Recorder, robot: Robot, path: Path, heading: HeadingProfile, dt: float,
