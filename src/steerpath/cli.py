@@ -94,6 +94,9 @@ def _parser() -> argparse.ArgumentParser:
     bound.add_argument("scenario", help="scenario file (TOML)")
     bound.add_argument("--json", action="store_true", help="print a JSON object")
     bound.add_argument("--ds", type=_positive, default=1e-4, help="grid spacing [m] (default 1e-4)")
+    for cmd in (run, comp, bound):
+        cmd.add_argument("--no-unit-checks", action="store_true",
+                         help="no warnings for values that look like unit slips (degrees, millimetres, ...)")
     return p
 
 
@@ -162,7 +165,12 @@ def _command(args, signals: console.Signals) -> int:
     except ScenarioError as err:
         console.say(f"steerpath: error: {err}", err=True)
         return EXIT_INVALID
-    for warning in scenario.warnings:
+    warnings = list(scenario.warnings)
+    if args.command != "demo" and not args.no_unit_checks:
+        from .plausibility import check
+
+        warnings += check(scenario)
+    for warning in warnings:
         console.say(f"steerpath: warning: {scenario.name}: {warning}", err=True)
     if args.command == "bound":
         return _bound(scenario, args.ds, args.json)
