@@ -133,7 +133,7 @@ def test_interrupted_run_keeps_the_steps_done(tmp_path, sig, group):
     assert float(rows[-1][0]) == pytest.approx(summary["traversal_time"])
     assert not list(out.glob(".*"))  # no temporary file, no staging folder
     assert {p.name for p in out.iterdir()} == {"log.csv", "summary.json", "scenario.toml", "footprint.png",
-                                               "steer_rates.png", "drive_speeds.png", "speed.png"}
+                                               "steer_rates.png", "drive_speeds.png", "speed.png", "errors.png"}
 
 
 # ----------------------------------------------------------------- recorder and log
