@@ -33,8 +33,8 @@ MAX_ROWS_IN_MEMORY = 50_000
 MAX_BOUND_SAMPLES = 10**8
 #: finest grid [m] of ``steerpath bound``'s T*_acc (see accel_bound_ds)
 MIN_ACCEL_DS = 1e-4
-#: the file ``--trajectory`` writes
-TRAJECTORY = "trajectory.csv"
+#: the files ``--trajectory`` and ``--mcap`` write
+TRAJECTORY, MCAP = "trajectory.csv", "run.mcap"
 
 
 class _Progress:
@@ -86,6 +86,8 @@ def _parser() -> argparse.ArgumentParser:
         cmd.add_argument("--no-figures", action="store_true", help="write no PNG figures")
         cmd.add_argument("--trajectory", action="store_true",
                          help="also write trajectory.csv: t, pose, chassis speeds, module states (docs/cli.md)")
+        cmd.add_argument("--mcap", action="store_true",
+                         help="also write run.mcap: the run as ROS 2 messages (Foxglove, rosbags; the log extra)")
     comp = sub.add_parser("compare", help="run steerpath and today's methods on a scenario, side by side")
     comp.add_argument("scenario", help="scenario file (TOML)")
     comp.add_argument("--out", required=True, help="output folder (created if needed)")
@@ -183,12 +185,20 @@ def _output_names() -> tuple[str, ...]:
     """Every file of an output folder, summary.json last (see OutputFolder.commit)."""
     from .plots import ACCEL_FIGURE, FIGURE_NAMES
 
-    return ("log.csv", "scenario.toml", TRAJECTORY, *FIGURE_NAMES, ACCEL_FIGURE, "summary.json")
+    return ("log.csv", "scenario.toml", TRAJECTORY, MCAP, *FIGURE_NAMES, ACCEL_FIGURE, "summary.json")
 
 
 def _run_command(scenario, args, signals: console.Signals) -> int:
     from .record import OutputError, OutputFolder
 
+    if args.mcap:
+        from .mcaplog import McapUnavailable, require_mcap
+
+        try:
+            require_mcap()
+        except McapUnavailable as exc:
+            console.say(f"steerpath: error: {exc}; nothing written", err=True)
+            return EXIT_INVALID
     with signals.deferred():  # from here on a signal ends the run, not the program
         try:
             folder = OutputFolder(args.out, _output_names(), protect=getattr(args, "scenario", None))
@@ -246,6 +256,11 @@ def _run(scenario, folder, args, signals: console.Signals):
 
         if write_trajectory(result, folder.path(TRAJECTORY), folder.path("log.csv"), should_stop=stop) is None:
             skipped.append(TRAJECTORY)
+    if args.mcap:
+        from .mcaplog import write_mcap_or_none
+
+        if write_mcap_or_none(result, folder.path(MCAP), folder.path("log.csv"), should_stop=stop) is None:
+            skipped.append(MCAP)
     if args.no_figures or len(result.data) < 2:
         return result, None, skipped
     from .plots import FiguresUnavailable, require_matplotlib

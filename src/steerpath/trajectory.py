@@ -123,6 +123,23 @@ def write_trajectory(result, path, log=None, should_stop: Callable[[], bool] | N
     return FilePath(path)
 
 
+def log_rows(log, width: int) -> Iterator[tuple[np.ndarray, list[str], np.ndarray]]:
+    """The rows of the log.csv file ``log`` (header skipped) in blocks of up to BLOCK rows:
+    the first ``width`` columns as floats, the rows' modes, and their desired poses
+    (x_d, y_d, theta_d) as floats, read as they are needed."""
+    with open(log, encoding="ascii") as fh:
+        fh.readline()
+        while True:
+            lines = list(itertools.islice(fh, BLOCK))
+            if not lines:
+                return
+            cells = [line.rstrip("\n").split(",") for line in lines]
+            if any(len(c) != width + 4 for c in cells):
+                raise ValueError(f"log: expected rows of {width + 4} values (log.csv with mode and desired pose)")
+            yield (np.array([c[:width] for c in cells], dtype=float), [c[width] for c in cells],
+                   np.array([c[width + 1:] for c in cells], dtype=float))
+
+
 def log_blocks(log, width: int) -> Iterator[np.ndarray]:
     """The rows of the log.csv file ``log`` (header skipped) as float arrays of up to BLOCK
     rows and their first ``width`` columns (the numeric ones), read as they are needed."""
