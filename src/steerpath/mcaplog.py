@@ -26,6 +26,7 @@ encoding ros2msg), so readers need no ROS installation.
 
 from __future__ import annotations
 
+import importlib
 import math
 from typing import Callable
 
@@ -93,7 +94,7 @@ class McapUnavailable(ImportError):
 def require_mcap() -> None:
     """Import the MCAP writer, or raise :class:`McapUnavailable` saying how to install it."""
     try:
-        import mcap_ros2.writer  # noqa: F401
+        importlib.import_module("mcap_ros2.writer")
     except ImportError:
         raise McapUnavailable(f"--mcap needs mcap and mcap-ros2-support, which are not installed "
                               f"({INSTALL_HINT})") from None

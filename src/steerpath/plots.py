@@ -14,6 +14,7 @@ as steps.
 
 from __future__ import annotations
 
+import importlib
 import math
 import pathlib
 from typing import TYPE_CHECKING, Sequence
@@ -59,7 +60,7 @@ class FiguresUnavailable(ImportError):
 def require_matplotlib() -> None:
     """Import matplotlib, or raise :class:`FiguresUnavailable` saying how to install it."""
     try:
-        import matplotlib  # noqa: F401
+        importlib.import_module("matplotlib")
     except ImportError:
         raise FiguresUnavailable(f"the figures need matplotlib, which is not installed ({INSTALL_HINT})") from None
 
