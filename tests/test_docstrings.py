@@ -38,8 +38,9 @@ SKIP_PARAMS = {"self", "cls"}
 
 def public_modules() -> list[types.ModuleType]:
     """Import and return every public module of the steerpath package."""
-    names = sorted(m.name for m in pkgutil.iter_modules(steerpath.__path__) if not m.name.startswith("_"))
-    return [importlib.import_module(f"steerpath.{name}") for name in names]
+    names = sorted(m.name for m in pkgutil.walk_packages(steerpath.__path__, "steerpath.")
+                   if not m.name.rpartition(".")[2].startswith("_"))
+    return [importlib.import_module(name) for name in names]
 
 
 def own_doc(obj) -> str:
@@ -147,8 +148,11 @@ def check_module(module: types.ModuleType, defined_in: str | None = None) -> lis
 
 
 def test_public_modules_found():
-    # every steerpath/*.py not starting with "_", listed from the file system
-    files = {p.stem for p in pathlib.Path(steerpath.__file__).parent.glob("*.py") if not p.stem.startswith("_")}
+    # every steerpath/**/*.py not starting with "_", and every subpackage, listed from the file system
+    root = pathlib.Path(steerpath.__file__).parent
+    files = {".".join(p.relative_to(root).with_suffix("").parts) for p in root.rglob("*.py")
+             if not p.stem.startswith("_")}
+    files |= {".".join(p.parent.relative_to(root).parts) for p in root.rglob("__init__.py") if p.parent != root}
     assert {m.__name__ for m in public_modules()} == {f"steerpath.{f}" for f in files}
     assert {"follower", "paths", "sim", "errors", "baselines"} <= files
 

@@ -176,6 +176,14 @@ def _command(args, signals: console.Signals) -> int:
         console.say(f"steerpath: warning: {scenario.name}: {warning}", err=True)
     if args.command == "bound":
         return _bound(scenario, args.ds, args.json)
+    if getattr(scenario, "plant", "kinematic") == "mujoco":
+        from .physics import PhysicsUnavailable, require_mujoco
+
+        try:
+            require_mujoco()
+        except PhysicsUnavailable as exc:
+            console.say(f"steerpath: error: {scenario.name}: {exc}; nothing written", err=True)
+            return EXIT_INVALID
     if args.command == "compare":
         return _compare_command(scenario, args, signals)
     return _run_command(scenario, args, signals)

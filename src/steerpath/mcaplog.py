@@ -121,13 +121,14 @@ def _pose(x: float, y: float, theta: float) -> dict:
 
 
 def joint_names(n_wheels: int) -> list[str]:
-    """The JointState names of /steerpath/wheel_commands: every steering joint, then every drive."""
+    """The JointState names of /steerpath/wheel_commands for ``n_wheels`` wheels: every
+    steering joint, then every drive."""
     return [f"wheel_{i + 1}_steer" for i in range(n_wheels)] + [f"wheel_{i + 1}_drive" for i in range(n_wheels)]
 
 
 def path_message(path, heading, t: float = 0.0) -> dict:
-    """nav_msgs/Path of ``path`` with ``heading``: poses every PATH_SPACING metres (at most
-    MAX_PATH_POSES), the end included, each oriented at theta_d(s)."""
+    """nav_msgs/Path of ``path`` with ``heading``, stamped ``t`` [s]: poses every PATH_SPACING
+    metres (at most MAX_PATH_POSES), the end included, each oriented at theta_d(s)."""
     count = min(MAX_PATH_POSES, max(2, int(math.ceil(path.length / PATH_SPACING)) + 1))
     poses = desired_poses(path, heading, np.linspace(0.0, path.length, count))
     header = {"stamp": stamp(t), "frame_id": WORLD_FRAME}
@@ -135,8 +136,9 @@ def path_message(path, heading, t: float = 0.0) -> dict:
 
 
 def row_messages(row, mode: str, desired, drive_angles, names: list[str], radius: float) -> dict:
-    """The messages of one log row (numbers as :func:`steerpath.sim.log_columns`, its
-    ``mode``, its ``desired`` pose and each drive joint's integrated angle), by topic."""
+    """The messages of one log ``row`` (numbers as :func:`steerpath.sim.log_columns`), its
+    ``mode``, its ``desired`` pose, each drive joint's integrated angle ``drive_angles``
+    [rad], the joint ``names`` (:func:`joint_names`) and the wheel ``radius`` [m], by topic."""
     t, x, y, theta, s, v, omega, xe, ye, th_e, psi_e = row[:len(BASE_COLUMNS)]
     n = len(drive_angles)
     base = len(BASE_COLUMNS)
@@ -201,7 +203,8 @@ class _Stopped(Exception):
 
 
 def write_mcap_or_none(result, target, log, should_stop=None):
-    """:func:`write_mcap`, returning None (nothing left at ``target``) when stopped."""
+    """:func:`write_mcap` of ``result`` from ``log`` to ``target``, returning None (nothing
+    left at ``target``) when ``should_stop()`` stopped it."""
     try:
         return write_mcap(result, target, log, should_stop)
     except _Stopped:

@@ -102,6 +102,12 @@ POSITION_TOLERANCE = Range(1e-9, 1e3, "m", "> 0")
 HEADING_TOLERANCE = Range(1e-9, 3.2, "rad", "> 0")
 #: times of fault events (pose jumps, invalid-pose spans) [s]
 EVENT_TIME = Range(0.0, 1e7, "s", ">= 0")
+
+# [plant] of type "mujoco": the physical robot
+MASS = Range(1e-3, 1e5, "kg", "> 0")
+YAW_INERTIA = Range(1e-6, 1e6, "kg m^2", "> 0")
+FRICTION = Range(1e-2, 1e2, "", "> 0")
+PHYSICS_STEP = Range(1e-5, 1e-2, "s", "> 0")
 POSITION_NOISE = Range(0.0, 1e3, "m", ">= 0")
 HEADING_NOISE = Range(0.0, 1e3, "rad", ">= 0")
 ACTUATOR_LAG = Range(0.0, 1e3, "s", ">= 0")

@@ -76,7 +76,11 @@ CONTINUITY_TOLERANCE = 1e-9
 _MISSING = object()
 _MISSING_TEXT = "no value (required key missing)"
 
-_TOP_KEYS = ("name", "robot", "path", "heading", "start", "controller", "sim", "faults")
+_TOP_KEYS = ("name", "robot", "path", "heading", "start", "controller", "sim", "faults", "plant")
+#: [plant]'s keys: the physical parameters (type "mujoco" only) and their ranges
+_PHYSICS_KEYS = {"mass": ranges.MASS, "inertia": ranges.YAW_INERTIA, "wheel_mass": ranges.MASS,
+                 "friction": ranges.FRICTION, "timestep": ranges.PHYSICS_STEP}
+_PLANT_TYPES, _FEEDBACKS = ("kinematic", "mujoco"), ("truth", "odometry")
 _ROBOT_KEYS = ("wheels", "wheel_radius", "max_drive_speed", "max_steer_rate", "wheel_reversal",
                "max_drive_accel", "max_steer_accel", "steer_angle_limits", "footprint")
 #: optional robot keys (in the spec only when given) and their ranges
@@ -311,8 +315,39 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
         if faults.dt_min is not None:
             _limit_steps(ctx, t_max, faults.dt_min, "faults.dt_min")
 
+    plant = {}
+    if "plant" in data:
+        plant, spec["plant"] = _plant(ctx, data["plant"], dt)
+
     return Scenario(name, robot, path, heading, gains, start, dt, t_max, spec, faults, tuple(ctx.warnings),
-                    **tolerances)
+                    **tolerances, **plant)
+
+
+def _plant(ctx: _Context, value: object, dt: float) -> tuple[dict, dict]:
+    """The optional [plant] table -> the Scenario's plant fields and its spec."""
+    from .physics import PhysicsParameters
+
+    t = ctx.table(value, "plant", ("type", "feedback", *_PHYSICS_KEYS), "[plant]")
+    kind, feedback = t.get("type", "kinematic"), t.get("feedback", "truth")
+    if kind not in _PLANT_TYPES:
+        raise ctx.error("plant.type", 'one of "kinematic", "mujoco"', kind)
+    if feedback not in _FEEDBACKS:
+        raise ctx.error("plant.feedback", 'one of "truth", "odometry"', feedback)
+    given = {key: t[key] for key in _PHYSICS_KEYS if key in t}
+    if kind != "mujoco":
+        for key in ("feedback", *given):
+            if key in t:
+                raise ScenarioError(ctx.source, f"plant.{key}", 'type = "mujoco" beside it (the physics plant)',
+                                    f"type = {kind!r}")
+        return {}, {"type": kind}
+    spec: dict[str, Any] = {"type": kind, "feedback": feedback}
+    for key, value in given.items():
+        ctx.limit(value, f"plant.{key}", _PHYSICS_KEYS[key])
+        given[key] = ctx.build("plant", lambda key=key, value=value: check_number(value, key, "> 0"))
+    if given.get("timestep", 0.0) > dt:
+        raise ScenarioError(ctx.source, "plant.timestep", f"at most sim.dt = {dt!r} s", given["timestep"])
+    spec.update(given)
+    return {"plant": kind, "feedback": feedback, "physics": PhysicsParameters(**given)}, spec
 
 
 def _limit_steps(ctx: _Context, t_max: float, dt: float, key: str) -> None:
@@ -756,7 +791,10 @@ class Scenario:
     table, or None when the file has none; warnings: what the file asks that is not applied
     (e.g. a PathPlanner file's velocity limits and event markers), one sentence each;
     position_tolerance [m], heading_tolerance [rad]: how close to the end pose the robot must
-    be for the end to count as reached (:func:`steerpath.sim.simulate`).
+    be for the end to count as reached (:func:`steerpath.sim.simulate`); plant: ``"kinematic"``
+    or ``"mujoco"`` (:mod:`steerpath.physics`), with its ``physics``
+    (:class:`~steerpath.physics.PhysicsParameters`) and ``feedback`` (``"truth"``: the
+    controller sees the true pose; ``"odometry"``: the pose integrated from the wheel joints).
     """
 
     name: str
@@ -772,6 +810,9 @@ class Scenario:
     warnings: tuple[str, ...] = field(default=(), compare=False)
     position_tolerance: float = field(default=POSITION_TOLERANCE, compare=False)
     heading_tolerance: float = field(default=HEADING_TOLERANCE, compare=False)
+    plant: str = field(default="kinematic", compare=False)
+    feedback: str = field(default="truth", compare=False)
+    physics: Any = field(default=None, compare=False)
 
     def __hash__(self) -> int:
         return hash(self.to_toml())
@@ -791,11 +832,23 @@ class Scenario:
         :mod:`steerpath.baselines`); ``name``: the result's name (default the scenario's)."""
         from .sim import simulate
 
-        return simulate(self.robot, self.path, self.heading, self.gains, self.start,
-                        self.dt, self.t_max, self.name if name is None else name, progress,
-                        controller=controller, recorder=recorder,
-                        faults=self.faults, should_stop=should_stop,
-                        position_tolerance=self.position_tolerance, heading_tolerance=self.heading_tolerance)
+        plant, pose_filter = None, None
+        if self.plant == "mujoco":
+            from .physics import JointOdometry, MujocoPlant
+
+            plant = MujocoPlant(self.robot, self.physics)
+            pose_filter = JointOdometry(self.robot, plant) if self.feedback == "odometry" else None
+        result = simulate(self.robot, self.path, self.heading, self.gains, self.start,
+                          self.dt, self.t_max, self.name if name is None else name, progress,
+                          controller=controller, recorder=recorder,
+                          faults=self.faults, should_stop=should_stop,
+                          position_tolerance=self.position_tolerance, heading_tolerance=self.heading_tolerance,
+                          plant=plant, pose_filter=pose_filter)
+        if plant is not None:
+            result.extra.update(plant.summary())
+            if pose_filter is not None:
+                result.extra.update(pose_filter.summary())
+        return result
 
 
 # -- writing --------------------------------------------------------------------

@@ -34,8 +34,10 @@ MIN_WAYPOINT_SPACING = 1e-3
 
 @dataclass(frozen=True)
 class MessageTypes:
-    """The message classes the builders use, and how a float64[] field is given
-    (``float_array``: a sequence of floats -> what the classes take)."""
+    """The message classes the builders use: ``Time`` (builtin_interfaces), ``Header``,
+    ``JointState``, ``Float64MultiArray``, ``MultiArrayLayout``, ``MultiArrayDimension``, and
+    how a float64[] field is given (``float_array``: a sequence of floats -> what the classes
+    take)."""
 
     Time: Any
     Header: Any
@@ -57,7 +59,7 @@ class MessageTypes:
 
     @classmethod
     def from_typestore(cls, store) -> "MessageTypes":
-        """The classes of a rosbags typestore (e.g. ``get_typestore(Stores.ROS2_KILTED)``)."""
+        """The classes of the rosbags typestore ``store`` (e.g. ``get_typestore(Stores.ROS2_KILTED)``)."""
         t = store.types
         return cls(t["builtin_interfaces/msg/Time"], t["std_msgs/msg/Header"], t["sensor_msgs/msg/JointState"],
                    t["std_msgs/msg/Float64MultiArray"], t["std_msgs/msg/MultiArrayLayout"],
@@ -87,19 +89,19 @@ def pose_from_odometry(msg) -> Pose2d:
 
 
 def time_seconds(stamp) -> float:
-    """A builtin_interfaces/Time as seconds."""
+    """A builtin_interfaces/Time ``stamp`` as seconds."""
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
 def time_msg(t: float, types: MessageTypes):
-    """builtin_interfaces/Time of ``t`` [s] >= 0 (nanoseconds rounded)."""
+    """builtin_interfaces/Time of ``t`` [s] >= 0 (nanoseconds rounded), of ``types``' class."""
     ns = int(round(t * 1e9))
     return types.Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def wheel_states_from_joint_state(msg, steer_joints: Sequence[str], drive_joints: Sequence[str] | None = None,
                                   wheel_radius: float | None = None) -> tuple:
-    """Per wheel, what a sensor_msgs/JointState measured: its steering angle [rad] (the
+    """Per wheel, what the sensor_msgs/JointState ``msg`` measured: its steering angle [rad] (the
     position of ``steer_joints[i]``), or with ``drive_joints`` and ``wheel_radius`` [m] a
     :class:`~steerpath.geometry.WheelState` (angle, ground speed = joint velocity x radius).
     Raises InvalidParameter naming a joint the message lacks (or lacks a value for)."""
@@ -122,7 +124,7 @@ def wheel_states_from_joint_state(msg, steer_joints: Sequence[str], drive_joints
 
 
 def path_from_msg(msg) -> tuple[Path, KeyframesHeading]:
-    """A nav_msgs/Path as a smooth path and heading: a :class:`~steerpath.spline.Spline`
+    """The nav_msgs/Path ``msg`` as a smooth path and heading: a :class:`~steerpath.spline.Spline`
     through its positions (curvature continuous; poses closer than MIN_WAYPOINT_SPACING to
     the last kept one are dropped) and a :class:`~steerpath.heading.KeyframesHeading`
     through their orientations' yaws at their arc lengths, unwrapped so each turn is the
@@ -155,7 +157,8 @@ def forward_commands(cmd: WheelCommands, dt: float, wheel_radius: float) -> tupl
 
 
 def float64_multi_array(values: Sequence[float], types: MessageTypes):
-    """std_msgs/Float64MultiArray of ``values`` (one dimension, as forward controllers read it)."""
+    """std_msgs/Float64MultiArray of ``values`` (one dimension, as forward controllers read
+    it), of ``types``' classes."""
     values = [float(v) for v in values]
     layout = types.MultiArrayLayout(dim=[types.MultiArrayDimension(label="", size=len(values), stride=len(values))],
                                     data_offset=0)
@@ -164,9 +167,11 @@ def float64_multi_array(values: Sequence[float], types: MessageTypes):
 
 def joint_state_msg(cmd: WheelCommands, dt: float, wheel_radius: float, steer_joints: Sequence[str],
                     drive_joints: Sequence[str], t: float, types: MessageTypes, frame_id: str = "base_link"):
-    """sensor_msgs/JointState of ``cmd`` at time ``t`` [s]: the steering joints at their
-    end-of-period positions [rad] with their rates [rad/s], the drive joints with their
-    velocities [rad/s] (position 0: not integrated here), efforts 0; every array filled."""
+    """sensor_msgs/JointState (of ``types``' classes, in frame ``frame_id``) of ``cmd`` for a
+    period ``dt`` [s] at time ``t`` [s]: the ``steer_joints`` at their end-of-period positions
+    [rad] with their rates [rad/s], the ``drive_joints`` with their velocities [rad/s] (ground
+    speed over ``wheel_radius`` [m]; position 0: not integrated here), efforts 0; every array
+    filled."""
     steer, drive = forward_commands(cmd, dt, wheel_radius)
     n = len(steer)
     return types.JointState(

@@ -45,8 +45,9 @@ def joint_defaults(n: int) -> tuple[list[str], list[str]]:
 
 
 def make_node(name: str = "steerpath", **overrides):
-    """A rclpy node (rclpy must be initialised) following a scenario; ``overrides``: parameter
-    values instead of PARAMETERS' defaults (the ROS parameters still override them)."""
+    """A rclpy node named ``name`` (rclpy must be initialised) following a scenario;
+    ``overrides``: parameter values instead of PARAMETERS' defaults (the ROS parameters still
+    override them)."""
     from rclpy.node import Node
     from nav_msgs.msg import Odometry, Path as PathMsg
     from sensor_msgs.msg import JointState
@@ -140,11 +141,13 @@ def make_node(name: str = "steerpath", **overrides):
 def make_robot_node(scenario_file: str, name: str = "steerpath_robot", steering_topic: str = PARAMETERS[
         "steering_topic"], drive_topic: str = PARAMETERS["drive_topic"], odom_topic: str = PARAMETERS["odom_topic"],
                     joint_states_topic: str = PARAMETERS["joint_states_topic"]):
-    """A stand-in robot (rclpy must be initialised): the scenario's robot as a
-    :class:`~steerpath.plant.KinematicPlant` from the scenario's start, driven by the forward
-    controllers' arrays (steering positions [rad], drive velocities [rad/s], in the default
-    joint order) and publishing nav_msgs/Odometry (frame ``odom``, child ``base_link``) and
-    sensor_msgs/JointState every ``sim.dt`` of wall time. For trying the node without a robot."""
+    """A stand-in robot, a node named ``name`` (rclpy must be initialised): the robot of the
+    scenario in ``scenario_file`` as a :class:`~steerpath.plant.KinematicPlant` from the
+    scenario's start, driven by the forward controllers' arrays on ``steering_topic``
+    (steering positions [rad]) and ``drive_topic`` (drive velocities [rad/s]), in the default
+    joint order, and publishing nav_msgs/Odometry on ``odom_topic`` (frame ``odom``, child
+    ``base_link``) and sensor_msgs/JointState on ``joint_states_topic`` every ``sim.dt`` of
+    wall time. For trying the node without a robot."""
     from rclpy.node import Node
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import JointState
