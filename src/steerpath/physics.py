@@ -110,7 +110,7 @@ def robot_mjcf(robot: Robot, params: PhysicsParameters = PhysicsParameters()) ->
         actuators.append(f'    <velocity name="drive_{i + 1}" joint="drive_{i + 1}" kv="{params.drive_gain!r}" '
                          f'ctrlrange="{-vmax / r!r} {vmax / r!r}"/>')
     return f"""<mujoco model="steerpath">
-  <option timestep="{params.timestep!r}" gravity="0 0 -9.81" integrator="implicitfast"/>
+  <option timestep="{params.timestep!r}" gravity="0 0 -9.81" integrator="implicitfast" cone="elliptic"/>
   <worldbody>
     <geom name="floor" type="plane" size="0 0 1" contype="1" conaffinity="2" condim="3"
           friction="{params.friction!r} 0 0"/>
