@@ -902,7 +902,7 @@ def spec_to_toml(spec: dict) -> str:
     for seg in spec["path"]:
         lines += _toml_table("[[path]]", seg) + [""]
     lines += _toml_table("[heading]", spec["heading"]) + [""]
-    for section in ("start", "controller", "sim", "faults"):
+    for section in ("start", "controller", "sim", "faults", "plant"):
         if section in spec:
             lines += _toml_table(f"[{section}]", spec[section]) + [""]
     return "\n".join(lines[:-1]) + "\n"
