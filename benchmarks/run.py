@@ -10,8 +10,8 @@ one PathFollower.update() beside robotpy-wpimath's toSwerveModuleStates +
 desaturateWheelSpeeds, and the wall time of `steerpath run` on the 50 m path. Then the
 acceleration-bounded section of benchmarks/acceleration.py (T*_acc against toppra, the closed
 loop and the trapezoid baseline, robustness, cost) and of benchmarks/short_runs.py (short runs
-and `steerpath bound` on a 1 km line), and benchmarks/noise.py (pose noise, with and without the
-pose filter).
+and `steerpath bound` on a 1 km line), benchmarks/noise.py (pose noise, with and without the
+pose filter) and benchmarks/physics.py (the MuJoCo plant beside the kinematic one).
 """
 
 from __future__ import annotations
@@ -260,10 +260,11 @@ def main(argv=None) -> int:
     wall = run_wall_time()
     import acceleration
     import noise
+    import physics
     import short_runs
 
     text = "\n".join([render(rows, upd, by_path, wpi, wall), acceleration.section(), noise.section(),
-                      short_runs.section()])
+                      short_runs.section(), physics.section()])
     Path(args.out).write_text(text)
     print(text)
     return 0

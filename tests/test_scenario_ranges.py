@@ -297,7 +297,10 @@ def test_the_documented_table_is_the_codes():
     by_key = {"sim.dt, faults.dt_min, faults.dt_max": ranges.PERIOD, "sim.t_max": ranges.T_MAX,
               "sim.position_tolerance": ranges.POSITION_TOLERANCE, "sim.heading_tolerance": ranges.HEADING_TOLERANCE,
               "robot.wheel_radius": ranges.WHEEL_RADIUS, "robot.max_drive_speed": ranges.DRIVE_SPEED,
-              "robot.max_steer_rate": ranges.STEER_RATE, "robot.wheels (each coordinate)": ranges.WHEEL_COORDINATE,
+              "robot.max_steer_rate": ranges.STEER_RATE,
+              "robot.wheels, robot.footprint (each coordinate)": ranges.WHEEL_COORDINATE,
+              "plant.mass, plant.wheel_mass": ranges.MASS, "plant.inertia": ranges.YAW_INERTIA,
+              "plant.friction": ranges.FRICTION, "plant.timestep": ranges.PHYSICS_STEP,
               "path coordinates, start.pose x and y, faults.pose_jumps dx and dy": ranges.COORDINATE,
               "heading values, keyframe angles, arc direction, spline start_direction and end_direction, "
               "start.pose theta, faults.pose_jumps dtheta": ranges.ANGLE,

@@ -1,0 +1,93 @@
+"""The MuJoCo plant beside the kinematic plant on the same scenarios (the examples but the long
+spline route): T and its ratio, the largest cross-track error once Q has travelled a metre,
+the joints' own rates over their bounds in steady tracking (track-mode periods at least 0.5 s
+from a junction or a mode change) and in the transients (the other periods: corners,
+arc-to-arc joints, manoeuvres, arrival), with acceleration bounds the joints' per-period rate
+changes, and the wheels' slip (centre velocity against the commanded wheel velocity). make
+bench appends the table to benchmarks/RESULTS.md (:func:`section`).
+
+    .venv/bin/python benchmarks/physics.py
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from steerpath.physics import MujocoPlant
+from steerpath.scenario import load_scenario
+from steerpath.sim import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+SKIP = {"spline_route.toml"}  # 166 s of path: long, and like the others
+#: steady: this long [s] after a junction or a mode change
+SETTLE = 0.5
+
+
+def late_cross_track(res, after: float = 1.0) -> float:
+    """Largest |ye| [m] once Q has travelled ``after`` metres (nan if it never does)."""
+    x, y = res.column("x"), res.column("y")
+    d = np.r_[0.0, np.cumsum(np.hypot(np.diff(x), np.diff(y)))]
+    late = d > after
+    return float(np.nanmax(np.abs(res.column("ye")[late]))) if late.any() else float("nan")
+
+
+def steady_mask(res) -> np.ndarray:
+    """Per period (rows but the last): tracking, and SETTLE seconds from a junction or a mode change."""
+    t, s = res.column("t")[:-1], res.column("s")[:-1]
+    modes = res.modes[:-1]
+    events = [float(t[k]) for k in range(1, len(modes)) if modes[k] != modes[k - 1]]
+    for j in res.path.junctions:
+        hit = np.flatnonzero(s >= j.s - 1e-12)
+        if len(hit):
+            events.append(float(t[hit[0]]))
+    events.append(float(t[-1]))  # the arrival at the end
+    near = np.zeros(len(t), dtype=bool)
+    for e in events:
+        near |= np.abs(t - e) < SETTLE
+    return np.array([m == "track" for m in modes]) & ~near
+
+
+def row(path: Path) -> str:
+    sc = load_scenario(path)
+    kin = sc.run()
+    plant = MujocoPlant(sc.robot, sc.physics)
+    t0 = time.perf_counter()
+    res = simulate(sc.robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, sc.t_max, plant=plant,
+                   position_tolerance=sc.position_tolerance, heading_tolerance=sc.heading_tolerance)
+    wall = time.perf_counter() - t0
+    s = plant.summary()
+    trace = np.array([(a, b) for _, a, b in plant.trace])
+    steady = steady_mask(res)[:len(trace)]
+    pick = lambda mask, col: f"{trace[mask, col].max():.4f}" if mask.any() else "–"  # noqa: E731
+    accel = "–"
+    if sc.robot.has_acceleration_bounds:
+        accel = " / ".join(f"{s[k]:.3f}" for k in ("joint_max_drive_accel_ratio", "joint_max_steer_accel_ratio")
+                           if k in s)
+    return (f"| {path.stem} | {kin.traversal_time:.2f} | {res.traversal_time:.2f} | "
+            f"{res.traversal_time / kin.traversal_time:.4f} | {'yes' if res.reached_end else 'NO'} | "
+            f"{1000 * late_cross_track(kin):.3f} | {1000 * late_cross_track(res):.3f} | "
+            f"{pick(steady, 1)} / {pick(steady, 0)} | {pick(~steady, 1)} / {pick(~steady, 0)} | {accel} | "
+            f"{1000 * s['rms_slip_speed']:.2f} / {1000 * s['max_slip_speed']:.1f} | {wall:.1f} |")
+
+
+def table() -> list[str]:
+    files = [p for p in sorted((ROOT / "examples").glob("*.toml")) if p.name not in SKIP]
+    lines = ["| scenario | T kinematic [s] | T MuJoCo [s] | ratio | reached | max \\|ye\\| after 1 m, kinematic [mm] | "
+             "MuJoCo [mm] | joints, steady: drive / steer ratio | transients: drive / steer | "
+             "joint accel. ratios drive / steer | slip rms / max [mm/s] | MuJoCo wall time [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    return lines + [row(p) for p in files]
+
+
+def section() -> str:
+    intro = __doc__.split("\n\n")[0].replace("\n", " ").split(" make bench appends")[0]
+    note = ("Default physics (steerpath.physics.PhysicsParameters): 20 kg chassis, 0.5 kg wheels, friction 1.0, "
+            "1 ms steps; ground-truth feedback.")
+    return "\n".join(["## Physics plant (MuJoCo)", "", intro, "", note, "", *table()]) + "\n"
+
+
+if __name__ == "__main__":
+    print("\n".join(table()))
