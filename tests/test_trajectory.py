@@ -20,7 +20,7 @@ from steerpath import (Bezier, KinematicPlant, Path, PathFollower, PlantState, P
 from steerpath.kinematics import ForwardKinematics
 from steerpath.cli import main
 from steerpath.record import StreamingLog
-from steerpath.sim import Recorder, log_columns
+from steerpath.sim import Recorder, log_header, log_text
 from steerpath import trajectory
 from steerpath.trajectory import module_states, trajectory_columns, wrap_pi, write_trajectory
 
@@ -82,9 +82,17 @@ def test_trajectory_rows_replay_the_run(run, tmp_path):
     assert np.all(np.abs(data[:, 8::2]) <= math.pi)
 
 
+def _streamed(path):
+    """A log.csv at ``path`` written as steerpath run writes it, and a Recorder of about 20
+    rows in memory feeding it."""
+    log = StreamingLog(path, log_header(4))
+    rec = Recorder(ROBOT, log_sink=lambda block, modes: log.write_text(log_text(block, modes, PATH, HEADING),
+                                                                       len(block)), max_rows=20)
+    return log, rec
+
+
 def test_a_thinned_result_takes_every_row_from_its_log(tmp_path):
-    log = StreamingLog(tmp_path / "log.csv", log_columns(4))
-    rec = Recorder(ROBOT, block_sink=log.write_block, max_rows=20)
+    log, rec = _streamed(tmp_path / "log.csv")
     r = simulate(ROBOT, PATH, HEADING, dt=0.01, recorder=rec)
     log.finish()
     assert r.stride > 1
@@ -128,8 +136,7 @@ def test_streamed_from_the_log_it_is_the_in_memory_file(run, tmp_path, monkeypat
     """A thinned run's trajectory.csv, streamed block by block from its log.csv, is byte for
     byte the one written from the unthinned result of the same loop (every row in memory)."""
     monkeypatch.setattr(trajectory, "BLOCK", 16)
-    log = StreamingLog(tmp_path / "log.csv", log_columns(4))
-    rec = Recorder(ROBOT, block_sink=log.write_block, max_rows=20)
+    log, rec = _streamed(tmp_path / "log.csv")
     thinned = simulate(ROBOT, PATH, HEADING, dt=0.01, recorder=rec)
     log.finish()
     assert thinned.stride > 1 and thinned.rows == run.rows > 4 * trajectory.BLOCK
@@ -141,9 +148,9 @@ def test_streamed_from_the_log_it_is_the_in_memory_file(run, tmp_path, monkeypat
 def _long_log(folder, rows: int, source) -> FilePath:
     """A log.csv of ``rows`` rows: the rows of the run ``source`` repeated."""
     f = folder / f"log{rows}.csv"
-    body = "".join(",".join(map(repr, row)) + "\n" for row in source.data.tolist())
+    body = log_text(source.data, source.modes, source.path, source.heading)
     reps, extra = divmod(rows, len(source.data))
-    f.write_text(",".join(log_columns(4)) + "\n" + body * reps + "".join(body.splitlines(True)[:extra]))
+    f.write_text(",".join(log_header(4)) + "\n" + body * reps + "".join(body.splitlines(True)[:extra]))
     return f
 
 

@@ -197,8 +197,6 @@ def _output_names() -> tuple[str, ...]:
 
 
 def _run_command(scenario, args, signals: console.Signals) -> int:
-    from .record import OutputError, OutputFolder
-
     if args.mcap:
         from .mcaplog import McapUnavailable, require_mcap
 
@@ -208,24 +206,42 @@ def _run_command(scenario, args, signals: console.Signals) -> int:
             console.say(f"steerpath: error: {exc}; nothing written", err=True)
             return EXIT_INVALID
     with signals.deferred():  # from here on a signal ends the run, not the program
-        try:
-            folder = OutputFolder(args.out, _output_names(), protect=getattr(args, "scenario", None))
-        except OutputError as err:
-            console.say(f"steerpath: error: --out {err}", err=True)
-            return EXIT_INVALID
-        try:
-            result, failure, skipped = _run(scenario, folder, args, signals)
-            folder.commit()
-        except (OSError, OutputError) as err:
+        status, done = _in_folder(args.out, _output_names(), getattr(args, "scenario", None),
+                                  lambda folder: _run(scenario, folder, args, signals))
+        if status is not None:
+            return status
+        return _report(scenario, *done, args.out, signals)
+
+
+def _in_folder(out: str, names, protect, work):
+    """``work(folder)`` with an :class:`~steerpath.record.OutputFolder` of ``names`` at ``out``
+    (``protect``: the input file), then the folder committed. Returns (None, what work
+    returned), or (an exit status, None) when the folder cannot take the outputs, they could
+    not be written (the folder keeps its files; one line on stderr each), or work returned
+    None (interrupted: nothing written)."""
+    from .record import OutputError, OutputFolder
+
+    try:
+        folder = OutputFolder(out, names, protect=protect)
+    except OutputError as err:
+        console.say(f"steerpath: error: --out {err}", err=True)
+        return EXIT_INVALID, None
+    try:
+        done = work(folder)
+        if done is None:
             folder.discard()
-            detail = f"{err.strerror or err} ({type(err).__name__})" if isinstance(err, OSError) else str(err)
-            console.say(f"steerpath: error: {args.out}: the outputs could not be written: {detail}; "
-                        "the folder keeps the files it had", err=True)
-            return EXIT_OUTPUT
-        except BaseException:
-            folder.discard()
-            raise
-        return _report(scenario, result, failure, skipped, args.out, signals)
+            return EXIT_INTERRUPTED, None
+        folder.commit()
+    except (OSError, OutputError) as err:
+        folder.discard()
+        detail = f"{err.strerror or err} ({type(err).__name__})" if isinstance(err, OSError) else str(err)
+        console.say(f"steerpath: error: {out}: the outputs could not be written: {detail}; "
+                    "the folder keeps the files it had", err=True)
+        return EXIT_OUTPUT, None
+    except BaseException:
+        folder.discard()
+        raise
+    return None, done
 
 
 def _run(scenario, folder, args, signals: console.Signals):
@@ -341,36 +357,23 @@ def _compare_command(scenario, args, signals: console.Signals) -> int:
     """``steerpath compare``: every method of :mod:`steerpath.compare` on ``scenario``; the
     table on stdout, compare.json, scenario.toml and compare.png into ``args.out``."""
     from .compare import compare
-    from .record import OutputError, OutputFolder, write_json, write_text
+    from .record import write_json, write_text
+
+    def work(folder):
+        result = compare(scenario, should_stop=lambda: bool(signals),
+                         progress=lambda name: console.say(f"steerpath: running {name}", err=True))
+        if not result.complete:
+            console.say(f"{scenario.name}: interrupted; nothing written", err=True)
+            return None
+        write_text(scenario.to_toml(), folder.path("scenario.toml"))
+        write_json(result.to_dict(), folder.path("compare.json"))
+        return result, None if args.no_figures else _compare_figure(result, folder)
 
     with signals.deferred():
-        try:
-            folder = OutputFolder(args.out, COMPARE_NAMES, protect=args.scenario)
-        except OutputError as err:
-            console.say(f"steerpath: error: --out {err}", err=True)
-            return EXIT_INVALID
-        try:
-            result = compare(scenario, should_stop=lambda: bool(signals),
-                             progress=lambda name: console.say(f"steerpath: running {name}", err=True))
-            if not result.complete:
-                folder.discard()
-                console.say(f"{scenario.name}: interrupted; nothing written", err=True)
-                return EXIT_INTERRUPTED
-            write_text(scenario.to_toml(), folder.path("scenario.toml"))
-            write_json(result.to_dict(), folder.path("compare.json"))
-            failure = None
-            if not args.no_figures:
-                failure = _compare_figure(result, folder)
-            folder.commit()
-        except (OSError, OutputError) as err:
-            folder.discard()
-            detail = f"{err.strerror or err} ({type(err).__name__})" if isinstance(err, OSError) else str(err)
-            console.say(f"steerpath: error: {args.out}: the outputs could not be written: {detail}; "
-                        "the folder keeps the files it had", err=True)
-            return EXIT_OUTPUT
-        except BaseException:
-            folder.discard()
-            raise
+        status, done = _in_folder(args.out, COMPARE_NAMES, args.scenario, work)
+    if status is not None:
+        return status
+    result, failure = done
     for line in result.table().splitlines():
         console.say(line)
     console.say(f"outputs in {args.out}")

@@ -141,18 +141,9 @@ def log_rows(log, width: int) -> Iterator[tuple[np.ndarray, list[str], np.ndarra
 
 
 def log_blocks(log, width: int) -> Iterator[np.ndarray]:
-    """The rows of the log.csv file ``log`` (header skipped) as float arrays of up to BLOCK
-    rows and their first ``width`` columns (the numeric ones), read as they are needed."""
-    with open(log, encoding="ascii") as fh:
-        fh.readline()
-        while True:
-            lines = list(itertools.islice(fh, BLOCK))
-            if not lines:
-                return
-            block = np.array([line.split(",", width)[:width] for line in lines], dtype=float)
-            if block.ndim != 2 or block.shape[1] != width:
-                raise ValueError(f"log: expected rows of {width} numbers, found a block of shape {block.shape}")
-            yield block
+    """The numeric columns of :func:`log_rows`: blocks of up to BLOCK rows and ``width``
+    columns of the log.csv file ``log``, read as they are needed."""
+    return (block for block, _, _ in log_rows(log, width))
 
 
 __all__ = ["BLOCK", "ModuleState", "chassis_speeds", "log_blocks", "module_states", "trajectory_columns",
