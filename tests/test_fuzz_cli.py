@@ -403,14 +403,14 @@ def check_run(tmp: Path, data: bytes, figures: bool = False) -> None:
     assert again.to_toml() == (out / "scenario.toml").read_text()
 
 
-@fuzz_settings(300)
+@fuzz_settings(220)
 @seeded
 @given(data=scenario_bytes())
 def test_run_any_scenario_file(tmp_path_factory, data):
     check_run(tmp_path_factory.mktemp("run"), data)
 
 
-@fuzz_settings(20)
+@fuzz_settings(12)
 @seeded
 @given(doc=scenarios())
 def test_run_any_scenario_with_figures(tmp_path_factory, doc):

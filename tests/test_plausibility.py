@@ -82,7 +82,7 @@ def test_a_run_with_a_slip_keeps_its_exit_status(tmp_path, capsys):
     else: the same exit status and the same log as with --no-unit-checks."""
     f = tmp_path / "s.toml"
     f.write_text(BASE.replace("[[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]]",
-                              "[[300, 200], [-300, 200], [-300, -200], [300, -200]]"))
+                              "[[300, 200], [-300, 200], [-300, -200], [300, -200]]").replace("angle = 1.2", "angle = 0.3"))
     a = main(["run", str(f), "--out", str(tmp_path / "a"), "--no-figures"])
     err = capsys.readouterr().err
     b = main(["run", str(f), "--out", str(tmp_path / "b"), "--no-figures", "--no-unit-checks"])

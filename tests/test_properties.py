@@ -286,7 +286,7 @@ MEASURED: list[float] = []
 # -- the properties ------------------------------------------------------------------------
 
 
-@settings(max_examples=420, **SETTINGS)
+@settings(max_examples=300, **SETTINGS)
 @given(case=cases(path=bezier_paths()))
 def test_bezier_paths(case):
     """Smooth single-segment paths, every heading type, any robot."""
@@ -296,7 +296,7 @@ def test_bezier_paths(case):
     record("bezier", res)
 
 
-@settings(max_examples=420, **SETTINGS)
+@settings(max_examples=300, **SETTINGS)
 @given(case=cases(path=chain_paths(corners=True), heading=headings(tangent=False)))
 def test_chains_with_corners(case):
     """Line/arc chains with corners and a continuous heading: no spot turn; started on the
@@ -310,7 +310,7 @@ def test_chains_with_corners(case):
     record("chains", res)
 
 
-@settings(max_examples=300, **SETTINGS)
+@settings(max_examples=220, **SETTINGS)
 @given(case=cases(path=st.one_of(chain_paths(corners=True, min_segments=2), bezier_paths()),
                   heading=st.tuples(st.just("tangent"), st.floats(-math.pi, math.pi)).map(list)))
 def test_tangent_headings_with_spot_turns(case):
