@@ -63,6 +63,61 @@ def test_node_drives_the_stand_in_robot_to_the_end(tmp_path):
     assert r["ticks"] > 20
 
 
+STOP_RESUME = """
+import json, sys, time
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from std_srvs.srv import Trigger
+from steerpath.ros.node import make_node, make_robot_node
+
+rclpy.init()
+robot = make_robot_node(sys.argv[1])
+node = make_node(scenario=sys.argv[1])
+ex = SingleThreadedExecutor()
+ex.add_node(robot)
+ex.add_node(node)
+
+def call(name):
+    client = robot.create_client(Trigger, "/steerpath/" + name)
+    assert client.wait_for_service(timeout_sec=10.0)
+    future = client.call_async(Trigger.Request())
+    ex.spin_until_future_complete(future, timeout_sec=10.0)
+    return future.result()
+
+t0 = time.time()
+while node.follower.path_parameter < 0.3 and time.time() - t0 < 30:
+    ex.spin_once(timeout_sec=0.05)
+stopped = call("stop")
+t1 = time.time()
+while time.time() - t1 < 1.0:  # at rest within the stop
+    ex.spin_once(timeout_sec=0.05)
+at_rest = {"mode": str(node.last.mode), "speeds": list(node.last.speeds), "s": node.follower.path_parameter}
+ex.spin_once(timeout_sec=0.05)
+resumed = call("resume")
+t2 = time.time()
+while time.time() - t2 < 60 and not node.follower.finished:
+    ex.spin_once(timeout_sec=0.05)
+print(json.dumps({"stop": [stopped.success, stopped.message], "resume": [resumed.success, resumed.message],
+                  "at_rest": at_rest, "finished": node.follower.finished, "length": node.scenario.path.length}))
+node.destroy_node()
+robot.destroy_node()
+rclpy.shutdown()
+"""
+
+
+def test_stop_and_resume_services(tmp_path):
+    """std_srvs/Trigger ~/stop brings the robot to rest on the path, ~/resume lets it finish."""
+    done = subprocess.run([sys.executable, "-c", STOP_RESUME, str(SCENARIO)], capture_output=True, text=True,
+                          timeout=180, env=_env(), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    r = json.loads(done.stdout.strip().splitlines()[-1])
+    assert r["stop"][0] and r["resume"][0] and r["stop"][1].startswith("stop: done")
+    rest = r["at_rest"]
+    assert rest["mode"] == "stopped" and max(map(abs, rest["speeds"])) == 0.0
+    assert 0.3 <= rest["s"] < r["length"]
+    assert r["finished"]
+
+
 def test_steerpath_ros_without_a_scenario_says_so(tmp_path):
     done = subprocess.run([sys.executable, "-m", "steerpath.ros.node"], capture_output=True, text=True,
                           timeout=120, env=_env(), cwd=tmp_path)

@@ -11,8 +11,9 @@ Every control period (the scenario's ``sim.dt``) it publishes, as ros2_control's
 command controllers take them (std_msgs/Float64MultiArray, in the order of the joint-name
 parameters): the steering joints' positions [rad] on ``steering_topic`` and the drive joints'
 velocities [rad/s] on ``drive_topic``, and all of it as a sensor_msgs/JointState on
-``~/wheel_commands``, the mode (std_msgs/String) on ``~/mode``. std_msgs/Empty on ``~/stop``
-brings the robot to rest along the path, on ``~/e_stop`` at once, on ``~/resume`` it goes on.
+``~/wheel_commands``, the mode (std_msgs/String) on ``~/mode``. The std_srvs/Trigger services
+``~/stop``, ``~/e_stop`` and ``~/resume`` (and std_msgs/Empty on the topics of those names)
+bring the robot to rest along the path, at once, or let it go on.
 Launch example: docs/ros.md.
 """
 
@@ -52,6 +53,7 @@ def make_node(name: str = "steerpath", **overrides):
     from nav_msgs.msg import Odometry, Path as PathMsg
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Empty, Float64MultiArray, String
+    from std_srvs.srv import Trigger
 
     from ..follower import PathFollower
     from ..scenario import load_scenario
@@ -89,15 +91,24 @@ def make_node(name: str = "steerpath", **overrides):
             if self.use_joints:
                 self.create_subscription(JointState, p["joint_states_topic"], self._joints, 10)
             self.create_subscription(PathMsg, p["path_topic"], self._path, 1)
-            self.create_subscription(Empty, "~/stop", lambda _: self.follower.stop(), 1)
-            self.create_subscription(Empty, "~/e_stop", lambda _: self.follower.stop(immediate=True), 1)
-            self.create_subscription(Empty, "~/resume", lambda _: self.follower.resume(), 1)
+            actions = {"stop": lambda: self.follower.stop(), "e_stop": lambda: self.follower.stop(immediate=True),
+                       "resume": lambda: self.follower.resume()}
+            for key, act in actions.items():
+                self.create_subscription(Empty, f"~/{key}", lambda _, act=act: act(), 1)
+                self.create_service(Trigger, f"~/{key}", lambda request, response, key=key, act=act:
+                                    self._trigger(key, act, response))
             self.steering_pub = self.create_publisher(Float64MultiArray, p["steering_topic"], 10)
             self.drive_pub = self.create_publisher(Float64MultiArray, p["drive_topic"], 10)
             self.joints_pub = self.create_publisher(JointState, "~/wheel_commands", 10)
             self.mode_pub = self.create_publisher(String, "~/mode", 10)
             self._String = String
             self.timer = self.create_timer(self.dt, self._tick)
+
+        def _trigger(self, key, act, response):
+            act()
+            response.success = True
+            response.message = f"{key}: done; mode {self.last.mode if self.last else 'none yet'}"
+            return response
 
         def _odometry(self, msg) -> None:
             self.pose = pose_from_odometry(msg)
