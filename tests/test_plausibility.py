@@ -90,6 +90,19 @@ def test_a_run_with_a_slip_keeps_its_exit_status(tmp_path, capsys):
     assert (tmp_path / "a" / "log.csv").read_text() == (tmp_path / "b" / "log.csv").read_text()
 
 
+def test_physics_without_acceleration_bounds_warns_of_wheelspin():
+    """On the MuJoCo plant an FRC robot (4.5 m/s: friction needs 0.46 s, 46 periods, to get
+    there) without a drive-acceleration bound gets the traction warning; with one, or at
+    0.5 m/s (5 periods), or on the kinematic plant, none."""
+    fast = BASE.replace("max_drive_speed = 0.5", "max_drive_speed = 4.5") + '[plant]\ntype = "mujoco"\n'
+    found = plausibility.check(parse_scenario(fast, "s.toml"))
+    assert len(found) == 1 and found[0].startswith("plant: without robot.max_drive_accel") and "46 periods" in found[0]
+    bounded = fast.replace("max_steer_rate = 2.0", "max_steer_rate = 2.0\nmax_drive_accel = 8.0")
+    assert plausibility.check(parse_scenario(bounded, "s.toml")) == []
+    assert plausibility.check(parse_scenario(BASE + '[plant]\ntype = "mujoco"\n', "s.toml")) == []
+    assert plausibility.check(parse_scenario(fast.replace('[plant]\ntype = "mujoco"\n', ""), "s.toml")) == []
+
+
 def test_thresholds_are_outside_the_examples():
     """The constants leave room: a one-turn heading profile (the demo's 2 pi) passes."""
     text = BASE.replace("to = 0.5", f"to = {2 * math.pi!r}")

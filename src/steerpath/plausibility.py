@@ -36,6 +36,11 @@ MAX_DRIVE_ACCEL = 50.0
 MAX_STEER_ACCEL = 5000.0
 #: usual control periods [s]: 0.1 ms to 100 ms
 PERIOD_RANGE = (1e-4, 0.1)
+#: [m/s^2] gravity, for the physics plant's traction check
+GRAVITY = 9.81
+#: on the physics plant without a drive-acceleration bound: a speed step from rest that
+#: friction needs more than this many control periods to transmit spins the wheels too long
+MAX_SPIN_PERIODS = 10
 #: a robot that moves more than this fraction of its size (largest wheel distance) in one
 #: control period at its drive-speed bound is sampled too coarsely
 MAX_STEP_FRACTION = 0.5
@@ -47,7 +52,7 @@ def check(scenario) -> list[str]:
     """The plausibility findings of ``scenario`` (a :class:`~steerpath.scenario.Scenario`),
     one sentence each, naming the key; empty when everything looks usual."""
     out = _robot(scenario.robot) + _path(scenario.spec.get("path", [])) + _heading(scenario)
-    out += _timing(scenario)
+    out += _timing(scenario) + _traction(scenario)
     if scenario.start is not None and abs(scenario.start.theta) > MAX_ANGLE:
         out.append(_degrees("start.pose[2]", scenario.start.theta))
     return [f"{text}{_HINT}" for text in out]
@@ -123,6 +128,23 @@ def _timing(scenario) -> list[str]:
         out.append(f"sim.dt = {dt:g} s: at max_drive_speed the robot moves {step:g} m per period, more than "
                    f"{MAX_STEP_FRACTION:g} of its size ({size:g} m, the farthest wheel): a shorter period tracks better")
     return out
+
+
+def _traction(scenario) -> list[str]:
+    """On the physics plant without a drive-acceleration bound: a speed step from rest to
+    max_drive_speed in one period that friction takes more than MAX_SPIN_PERIODS to transmit
+    (the wheels spin)."""
+    robot = scenario.robot
+    if getattr(scenario, "plant", "kinematic") != "mujoco" or robot.max_drive_accel is not None:
+        return []
+    friction = scenario.physics.friction if scenario.physics is not None else 1.0
+    grip = friction * GRAVITY
+    spin = robot.max_drive_speed / grip  # [s] friction needs to bring the robot to full speed
+    if spin <= MAX_SPIN_PERIODS * scenario.dt:
+        return []
+    return [f"plant: without robot.max_drive_accel the commands may step a wheel from rest to max_drive_speed in "
+            f"one period; friction ({grip:g} m/s^2) needs {spin:.2g} s ({spin / scenario.dt:.0f} periods) to follow, "
+            f"and the wheels spin meanwhile; give robot.max_drive_accel"]
 
 
 __all__ = ["check"]
