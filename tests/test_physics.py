@@ -96,6 +96,23 @@ def test_held_still_it_stays_put():
     assert max(abs(a - 0.3) for a in state.wheel_angles) < 1e-6
 
 
+def test_a_period_is_simulated_whole():
+    """Driving straight at 0.2 m/s for 1 s in periods of 10 ms and of 12.5 ms (no whole number
+    of 1 ms steps; simulating 12 of them would lose 4 %): both cover the same 0.2 m, less the
+    same spin-up of the servos (under 2 %)."""
+    robot = Robot([(0.3, 0.2), (-0.3, 0.2), (-0.3, -0.2), (0.3, -0.2)], 0.1, 0.5, 2.0)
+    go = WheelCommands((0.0,) * 4, (0.2,) * 4, (0.0,) * 4, 0.2, 0.0, 0.0, 0.0, TrackingErrors(0, 0, 0, 0), Mode.TRACK)
+    covered = []
+    for dt in (0.01, 0.0125):
+        plant = MujocoPlant(robot)
+        state = PlantState(Pose2d(0.0, 0.0, 0.0), (0.0,) * 4, (0.0,) * 4)
+        for _ in range(round(1.0 / dt)):
+            state = plant.step(state, go, dt)
+        covered.append(state.pose.x)
+        assert 0.196 <= state.pose.x <= 0.2 and abs(state.pose.y) < 1e-4
+    assert abs(covered[0] - covered[1]) < 5e-4
+
+
 def test_beside_the_kinematic_plant(runs):
     """Time within 1 %, cross-track error after the first metre within 1.2x the kinematic
     one + 0.5 mm, the joints' own rates within 1.01x their bounds, and the end reached."""

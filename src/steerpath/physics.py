@@ -156,7 +156,6 @@ class MujocoPlant:
         self._steer_v = np.array([self.model.jnt_dofadr[jid(f"steer_{i + 1}")] for i in range(n)])
         self._drive_v = np.array([self.model.jnt_dofadr[jid(f"drive_{i + 1}")] for i in range(n)])
         self._pose_q = [self.model.jnt_qposadr[jid(name)] for name in ("x", "y", "yaw")]
-        self._pose_v = [self.model.jnt_dofadr[jid(name)] for name in ("x", "y", "yaw")]
         self._wheel_body = [mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_BODY, f"wheel_{i + 1}") for i in range(n)]
         limits = ConstraintSet(robot.constraints, n)
         self._vmax = np.array(limits.limits("drive"))
@@ -193,9 +192,9 @@ class MujocoPlant:
         if not self._started:
             self._start(state)
         mj, m, d = self.mj, self.model, self.data
-        h = m.opt.timestep
-        steps = max(1, int(round(dt / h)))
+        steps = max(1, int(round(dt / self.params.timestep)))
         h = dt / steps
+        m.opt.timestep = h  # the period in whole steps of about params.timestep
         angles = np.asarray(command.angles, dtype=float)
         rates = np.asarray(command.steer_rates, dtype=float)
         r = self.robot.wheel_radius
