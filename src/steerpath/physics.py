@@ -200,30 +200,35 @@ class MujocoPlant:
         r = self.robot.wheel_radius
         drive_target = np.clip(np.asarray(command.speeds, dtype=float), -self._vmax, self._vmax) / r
         st = self.stats
-        q0 = d.qpos[self._steer_q].copy()
-        steer_ctrl = d.ctrl[0::2].copy()
-        drive_ctrl = d.ctrl[1::2].copy()
-        peak_steer = peak_drive = 0.0
+        q_steer, v_steer, v_drive = self._views()
+        q0 = q_steer.copy()
+        ctrl_steer, ctrl_drive = d.ctrl[0::2], d.ctrl[1::2]  # views: written in place
+        if self._drive_accel is None:
+            ctrl_drive[:] = drive_target
+        peak_steer = np.zeros(self.n)
+        peak_drive = np.zeros(self.n)
+        lo, hi, gain = -self._wmax, self._wmax, STEER_GAIN
         for k in range(steps):
             tau = (k + 1) * h
-            want = np.clip(rates + STEER_GAIN * (angles + rates * tau - d.qpos[self._steer_q]), -self._wmax, self._wmax)
+            want = np.minimum(np.maximum(rates + gain * (angles + rates * tau - q_steer), lo), hi)
             if self._steer_accel is not None:
-                want = np.clip(want, steer_ctrl - self._steer_accel * h, steer_ctrl + self._steer_accel * h)
-            drive = drive_target
+                room = self._steer_accel * h
+                want = np.minimum(np.maximum(want, ctrl_steer - room), ctrl_steer + room)
+            ctrl_steer[:] = want
             if self._drive_accel is not None:
-                drive = np.clip(drive, drive_ctrl - self._drive_accel * h / r, drive_ctrl + self._drive_accel * h / r)
-            steer_ctrl, drive_ctrl = want, drive
-            d.ctrl[0::2] = steer_ctrl
-            d.ctrl[1::2] = drive_ctrl
+                room = self._drive_accel * h / r
+                ctrl_drive[:] = np.minimum(np.maximum(drive_target, ctrl_drive - room), ctrl_drive + room)
             mj.mj_step(m, d)
-            peak_steer = max(peak_steer, float(np.max(np.abs(d.qvel[self._steer_v]) / self._wmax)))
-            peak_drive = max(peak_drive, float(np.max(np.abs(d.qvel[self._drive_v]) * r / self._vmax)))
+            np.maximum(peak_steer, np.abs(v_steer), out=peak_steer)
+            np.maximum(peak_drive, np.abs(v_drive), out=peak_drive)
+        peak_steer = float(np.max(peak_steer / self._wmax))
+        peak_drive = float(np.max(peak_drive * r / self._vmax))
         st["joint_steer"] = max(st["joint_steer"], peak_steer)
         st["joint_drive"] = max(st["joint_drive"], peak_drive)
         self.trace.append((str(command.mode), peak_steer, peak_drive))
         # per period: the joints' mean rates, their changes, each wheel's slip
-        steer_rates = (d.qpos[self._steer_q] - q0) / dt
-        speeds = d.qvel[self._drive_v] * r
+        steer_rates = (q_steer - q0) / dt
+        speeds = v_drive * r
         for key, value, last, bound in (("joint_steer_accel", steer_rates, self._last_rates, self.robot.max_steer_accel),
                                         ("joint_drive_accel", speeds, self._last_speeds, self.robot.max_drive_accel)):
             if bound is not None:
@@ -234,9 +239,22 @@ class MujocoPlant:
         st["slip_sq"] += float(np.mean(slip ** 2))
         st["periods"] += 1
         x, y, theta = (float(d.qpos[i]) for i in self._pose_q)
-        self.last = PlantState(Pose2d(x, y, theta), tuple(float(a) for a in d.qpos[self._steer_q]),
+        self.last = PlantState(Pose2d(x, y, theta), tuple(float(a) for a in q_steer),
                                tuple(float(v) for v in speeds), tuple(float(w) for w in steer_rates))
         return self.last
+
+    def _views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The steering joints' positions and velocities and the drive joints' velocities, as
+        live views into the simulation's state (the generated model lays each set out evenly
+        spaced)."""
+        d = self.data
+
+        def view(array, index):
+            step = int(index[1] - index[0]) if len(index) > 1 else 1
+            if step <= 0 or not np.array_equal(index, index[0] + step * np.arange(len(index))):
+                raise RuntimeError("physics: the model's wheel joints are not evenly spaced")  # a bug
+            return array[index[0]:index[-1] + 1:step]
+        return view(d.qpos, self._steer_q), view(d.qvel, self._steer_v), view(d.qvel, self._drive_v)
 
     def wheel_velocities(self) -> np.ndarray:
         """Each wheel centre's velocity over the ground (world frame, x and y) [m/s], (n, 2)."""
