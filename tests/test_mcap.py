@@ -19,7 +19,8 @@ rosbags_typesys = pytest.importorskip("rosbags.typesys", reason="rosbags is not 
 from mcap.reader import make_reader  # noqa: E402
 
 from steerpath.cli import main  # noqa: E402
-from steerpath.mcaplog import DEFINITIONS, joint_names  # noqa: E402
+from steerpath.mcaplog import DEFINITIONS  # noqa: E402
+from steerpath.ros import joint_names  # noqa: E402
 from steerpath.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -168,6 +169,17 @@ def test_a_second_decoder_reads_it_too(run):
                 topics=["/steerpath/tracking"]):
             got.append(decoded.cross_track_error)
     assert len(got) == len(ys) and all(_same(a, b) for a, b in zip(got, ys))
+
+
+def test_a_stop_abandons_the_file(run, tmp_path):
+    """should_stop() true before the first block: None, and nothing left in the folder."""
+    from steerpath.mcaplog import write_mcap
+
+    sc, _, _, _, mcap_file = run
+    result = sc.run()
+    assert write_mcap(result, tmp_path / "run.mcap", mcap_file.parent / "log.csv", should_stop=lambda: True) is None
+    assert list(tmp_path.iterdir()) == []
+    assert write_mcap(result, tmp_path / "run.mcap", mcap_file.parent / "log.csv") == tmp_path / "run.mcap"
 
 
 def test_mcap_without_the_extra_is_a_usage_error(tmp_path):

@@ -176,7 +176,7 @@ def _command(args, signals: console.Signals) -> int:
         console.say(f"steerpath: warning: {scenario.name}: {warning}", err=True)
     if args.command == "bound":
         return _bound(scenario, args.ds, args.json)
-    if getattr(scenario, "plant", "kinematic") == "mujoco":
+    if scenario.plant == "mujoco":
         from .physics import PhysicsUnavailable, require_mujoco
 
         try:
@@ -281,9 +281,9 @@ def _run(scenario, folder, args, signals: console.Signals):
         if write_trajectory(result, folder.path(TRAJECTORY), folder.path("log.csv"), should_stop=stop) is None:
             skipped.append(TRAJECTORY)
     if args.mcap:
-        from .mcaplog import write_mcap_or_none
+        from .mcaplog import write_mcap
 
-        if write_mcap_or_none(result, folder.path(MCAP), folder.path("log.csv"), should_stop=stop) is None:
+        if write_mcap(result, folder.path(MCAP), folder.path("log.csv"), should_stop=stop) is None:
             skipped.append(MCAP)
     if args.no_figures or len(result.data) < 2:
         return result, None, skipped

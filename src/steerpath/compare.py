@@ -16,6 +16,7 @@ from typing import Callable
 import numpy as np
 
 from .baselines import SlewLimitedFollower, DesaturateFollower, TrapezoidFollower, constant_speed
+from .sim import robot_limits
 
 #: the methods compared, in table order: name -> (how to build its controller from a
 #: scenario, or None for steerpath itself; one-line description)
@@ -74,7 +75,7 @@ class Comparison:
                "lower_bound_time": self.lower_bound_time}
         if self.lower_bound_time_accel is not None:
             out["lower_bound_time_accel"] = self.lower_bound_time_accel
-        out["limits"] = self.runs[0].result.summary()["limits"] if self.runs else {}
+        out["limits"] = robot_limits(sc.robot)
         out["methods"] = [{"method": r.name, "description": METHODS[r.name][1], **r.row} for r in self.runs]
         return out
 
@@ -150,9 +151,15 @@ def compare(scenario, methods: list[str] | None = None, should_stop: Callable[[]
             complete = False
             break
         runs.append(MethodRun(name, result))
+    accel = scenario.robot.has_acceleration_bounds
+    if runs:  # one T* (and T*_acc) for every run: the same robot, path and heading
+        first = runs[0].result
+        for r in runs[1:]:
+            r.result.lower_bound = first.lower_bound
+            if accel:
+                r.result.lower_bound_accel = first.lower_bound_accel
     lower = runs[0].result.lower_bound.time if runs else math.nan
-    lower_accel = (runs[0].result.lower_bound_accel.time
-                   if runs and scenario.robot.has_acceleration_bounds else None)
+    lower_accel = runs[0].result.lower_bound_accel.time if runs and accel else None
     for r in runs:
         r.row = _row(r.result, lower, lower_accel)
     return Comparison(scenario, lower, lower_accel, runs, complete)

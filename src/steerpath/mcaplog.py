@@ -32,6 +32,7 @@ from typing import Callable
 
 import numpy as np
 
+from .ros import joint_names, nanoseconds, quaternion_from_yaw, stamp_parts
 from .sim import BASE_COLUMNS, desired_poses
 
 #: spacing [m] of the poses of /steerpath/path (at most MAX_PATH_POSES of them)
@@ -102,28 +103,17 @@ def require_mcap() -> None:
 
 def stamp(t: float) -> dict:
     """builtin_interfaces/Time of ``t`` [s] >= 0: whole seconds and nanoseconds, rounded."""
-    ns = nanoseconds(t)
-    return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
-
-
-def nanoseconds(t: float) -> int:
-    """``t`` [s] as integer nanoseconds, rounded."""
-    return int(round(t * 1e9))
+    sec, nanosec = stamp_parts(t)
+    return {"sec": sec, "nanosec": nanosec}
 
 
 def quaternion(theta: float) -> dict:
     """The rotation by ``theta`` [rad] about z (counter-clockwise), as a unit quaternion."""
-    return {"x": 0.0, "y": 0.0, "z": math.sin(0.5 * theta), "w": math.cos(0.5 * theta)}
+    return dict(zip("xyzw", quaternion_from_yaw(theta)))
 
 
 def _pose(x: float, y: float, theta: float) -> dict:
     return {"position": {"x": x, "y": y, "z": 0.0}, "orientation": quaternion(theta)}
-
-
-def joint_names(n_wheels: int) -> list[str]:
-    """The JointState names of /steerpath/wheel_commands for ``n_wheels`` wheels: every
-    steering joint, then every drive."""
-    return [f"wheel_{i + 1}_steer" for i in range(n_wheels)] + [f"wheel_{i + 1}_drive" for i in range(n_wheels)]
 
 
 def path_message(path, heading, t: float = 0.0) -> dict:
@@ -162,8 +152,8 @@ def row_messages(row, mode: str, desired, drive_angles, names: list[str], radius
 def write_mcap(result, target, log, should_stop: Callable[[], bool] | None = None):
     """Write run.mcap of ``result`` (a :class:`~steerpath.sim.SimulationResult`) to ``target``
     (atomically) from its ``log`` file (log.csv, every row, read in blocks so the memory stays
-    flat). ``should_stop()``, asked before each block, abandons the file. Returns the path,
-    or None when stopped."""
+    flat). ``should_stop()``, asked before each block, abandons the file (nothing is left at
+    ``target``). Returns the path, or None when stopped."""
     require_mcap()
     from mcap_ros2.writer import Writer
 
@@ -175,26 +165,29 @@ def write_mcap(result, target, log, should_stop: Callable[[], bool] | None = Non
     names = joint_names(n)
     drive = np.zeros(n)
     last = None
-    with atomic_open(target, "wb") as fh:
-        writer = Writer(fh)
-        schemas = {name: writer.register_msgdef(name, text) for name, text in DEFINITIONS.items()}
-        for block, modes, desired in log_rows(log, len(BASE_COLUMNS) + 3 * n):
-            if should_stop is not None and should_stop():
-                writer.finish()
-                raise _Stopped
-            for row, mode, pose in zip(block.tolist(), modes, desired.tolist()):
-                t = row[0]
-                if last is not None:  # the drive angles integrate the last row's speeds over its period
-                    drive += np.asarray(last[len(BASE_COLUMNS) + n:len(BASE_COLUMNS) + 2 * n]) / robot.wheel_radius \
-                        * (t - last[0])
-                else:
-                    writer.write_message("/steerpath/path", schemas[TOPICS["/steerpath/path"]],
-                                         path_message(result.path, result.heading, t), nanoseconds(t))
-                for topic, message in row_messages(row, mode, pose, drive.tolist(), names,
-                                                   robot.wheel_radius).items():
-                    writer.write_message(topic, schemas[TOPICS[topic]], message, nanoseconds(t))
-                last = row
-        writer.finish()
+    try:
+        with atomic_open(target, "wb") as fh:
+            writer = Writer(fh)
+            schemas = {name: writer.register_msgdef(name, text) for name, text in DEFINITIONS.items()}
+            for block, modes, desired in log_rows(log, len(BASE_COLUMNS) + 3 * n):
+                if should_stop is not None and should_stop():
+                    writer.finish()
+                    raise _Stopped
+                for row, mode, pose in zip(block.tolist(), modes, desired.tolist()):
+                    t = row[0]
+                    if last is not None:  # the drive angles integrate the last row's speeds over its period
+                        drive += np.asarray(last[len(BASE_COLUMNS) + n:len(BASE_COLUMNS) + 2 * n]) \
+                            / robot.wheel_radius * (t - last[0])
+                    else:
+                        writer.write_message("/steerpath/path", schemas[TOPICS["/steerpath/path"]],
+                                             path_message(result.path, result.heading, t), nanoseconds(t))
+                    for topic, message in row_messages(row, mode, pose, drive.tolist(), names,
+                                                       robot.wheel_radius).items():
+                        writer.write_message(topic, schemas[TOPICS[topic]], message, nanoseconds(t))
+                    last = row
+            writer.finish()
+    except _Stopped:
+        return None
     return target
 
 
@@ -202,14 +195,5 @@ class _Stopped(Exception):
     """write_mcap's ``should_stop()`` said stop."""
 
 
-def write_mcap_or_none(result, target, log, should_stop=None):
-    """:func:`write_mcap` of ``result`` from ``log`` to ``target``, returning None (nothing
-    left at ``target``) when ``should_stop()`` stopped it."""
-    try:
-        return write_mcap(result, target, log, should_stop)
-    except _Stopped:
-        return None
-
-
-__all__ = ["DEFINITIONS", "McapUnavailable", "TOPICS", "joint_names", "path_message", "quaternion",
-           "require_mcap", "row_messages", "stamp", "write_mcap", "write_mcap_or_none"]
+__all__ = ["DEFINITIONS", "McapUnavailable", "TOPICS", "path_message", "quaternion",
+           "require_mcap", "row_messages", "stamp", "write_mcap"]

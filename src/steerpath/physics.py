@@ -162,9 +162,10 @@ class MujocoPlant:
         self._wmax = np.array(limits.limits("steer"))
         self._drive_accel = np.array(limits.limits("drive", 2)) if robot.max_drive_accel is not None else None
         self._steer_accel = np.array(limits.limits("steer", 2)) if robot.max_steer_accel is not None else None
+        self._joints = self._views()  # live: MuJoCo keeps the state's buffers
         self._started = False
-        self.stats = {"joint_drive": 0.0, "joint_steer": 0.0, "joint_steer_accel": 0.0, "joint_drive_accel": 0.0,
-                      "slip_max": 0.0, "slip_sq": 0.0, "periods": 0}
+        self.stats = {"joint_steer_accel": 0.0, "joint_drive_accel": 0.0, "slip_max": 0.0, "slip_sq": 0.0,
+                      "periods": 0}
         self._last_rates = np.zeros(n)
         self._last_speeds = np.zeros(n)
         self.trace: list[tuple[str, float, float]] = []
@@ -200,7 +201,7 @@ class MujocoPlant:
         r = self.robot.wheel_radius
         drive_target = np.clip(np.asarray(command.speeds, dtype=float), -self._vmax, self._vmax) / r
         st = self.stats
-        q_steer, v_steer, v_drive = self._views()
+        q_steer, v_steer, v_drive = self._joints
         q0 = q_steer.copy()
         ctrl_steer, ctrl_drive = d.ctrl[0::2], d.ctrl[1::2]  # views: written in place
         if self._drive_accel is None:
@@ -221,11 +222,8 @@ class MujocoPlant:
             mj.mj_step(m, d)
             np.maximum(peak_steer, np.abs(v_steer), out=peak_steer)
             np.maximum(peak_drive, np.abs(v_drive), out=peak_drive)
-        peak_steer = float(np.max(peak_steer / self._wmax))
-        peak_drive = float(np.max(peak_drive * r / self._vmax))
-        st["joint_steer"] = max(st["joint_steer"], peak_steer)
-        st["joint_drive"] = max(st["joint_drive"], peak_drive)
-        self.trace.append((str(command.mode), peak_steer, peak_drive))
+        self.trace.append((str(command.mode), float(np.max(peak_steer / self._wmax)),
+                           float(np.max(peak_drive * r / self._vmax))))
         # per period: the joints' mean rates, their changes, each wheel's slip
         steer_rates = (q_steer - q0) / dt
         speeds = v_drive * r
@@ -281,7 +279,8 @@ class MujocoPlant:
         step), with acceleration bounds the joints' per-period rate changes over them, and
         the wheels' slip [m/s] (largest, and root mean square over the periods)."""
         st = self.stats
-        out = {"plant": "mujoco", "joint_max_drive_ratio": st["joint_drive"], "joint_max_steer_ratio": st["joint_steer"]}
+        out = {"plant": "mujoco", "joint_max_drive_ratio": max((p[2] for p in self.trace), default=0.0),
+               "joint_max_steer_ratio": max((p[1] for p in self.trace), default=0.0)}
         if self.robot.max_drive_accel is not None:
             out["joint_max_drive_accel_ratio"] = st["joint_drive_accel"]
         if self.robot.max_steer_accel is not None:

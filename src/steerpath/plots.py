@@ -614,7 +614,7 @@ def plot_accelerations(result: "SimulationResult", axes: "Sequence[Axes] | None"
 def plot_comparison(comparison) -> "Figure":
     """``steerpath compare``'s figure of ``comparison`` (a :class:`~steerpath.compare.Comparison`): every
     method's commanded base speed v [m/s] over time (top), and the path with each method's
-    trace of Q and its wheels' hull at the end (bottom, world frame, equal aspect)."""
+    trace of Q (bottom, world frame, equal aspect)."""
     fig, (top, bottom) = new_figure(2, sharex=False, layout=None)
     fig.set_size_inches(FIGSIZE[0], 1.6 * FIGSIZE[1])
     path = comparison.scenario.path

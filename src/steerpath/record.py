@@ -59,7 +59,8 @@ def atomic_open(path: str | os.PathLike, mode: str = "w") -> Iterator[TextIO]:
 def format_rows(rows, tail: Sequence[str] | None = None) -> str:
     """log.csv lines of ``rows`` (a 2-D float array, or a sequence of rows of numbers): the
     values of a row joined by commas, floats as ``repr`` (exact), each line ending in a
-    newline. ``tail``: per row, a text appended after a comma (e.g. its mode)."""
+    newline. ``tail`` (with an array only): per row, a text appended after a comma (e.g. its
+    mode)."""
     if isinstance(rows, np.ndarray):
         if rows.ndim != 2:
             raise ValueError(f"rows: expected a 2-D array, found shape {rows.shape}")
@@ -72,7 +73,7 @@ def format_rows(rows, tail: Sequence[str] | None = None) -> str:
             columns.append(list(tail))
         return "\n".join(map(",".join, zip(*columns))) + "\n"
     if tail is not None:
-        return "".join([",".join([*map(repr, row), extra]) + "\n" for row, extra in zip(rows, tail)])
+        raise ValueError("tail: only with rows given as a 2-D array")
     return "".join([",".join(map(repr, row)) + "\n" for row in rows])
 
 

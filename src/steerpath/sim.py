@@ -332,7 +332,7 @@ class SimulationResult:
             "path_length": float(self.path.length),
             "limits": robot_limits(r),
             "max_drive_ratio": st["max_speed"] / r.max_drive_speed,
-            "max_steer_ratio": max(st["max_steer_rate"], st.get("steer_demand", 0.0)) / r.max_steer_rate,
+            "max_steer_ratio": max(st["max_steer_rate"], st["steer_demand"]) / r.max_steer_rate,
             "measured_max_drive_ratio": st["measured_drive"],
             "measured_max_steer_ratio": st["measured_steer"],
             "final_position_error": float(position_error),

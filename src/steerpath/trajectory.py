@@ -30,7 +30,7 @@ import numpy as np
 
 from .geometry import TWO_PI
 from .record import atomic_open, format_rows
-from .sim import BASE_COLUMNS
+from .sim import BASE_COLUMNS, TRAILING_COLUMNS
 
 
 class ModuleState(NamedTuple):
@@ -134,8 +134,9 @@ def log_rows(log, width: int) -> Iterator[tuple[np.ndarray, list[str], np.ndarra
             if not lines:
                 return
             cells = [line.rstrip("\n").split(",") for line in lines]
-            if any(len(c) != width + 4 for c in cells):
-                raise ValueError(f"log: expected rows of {width + 4} values (log.csv with mode and desired pose)")
+            if any(len(c) != width + len(TRAILING_COLUMNS) for c in cells):
+                raise ValueError(f"log: expected rows of {width + len(TRAILING_COLUMNS)} values "
+                                 "(log.csv with mode and desired pose)")
             yield (np.array([c[:width] for c in cells], dtype=float), [c[width] for c in cells],
                    np.array([c[width + 1:] for c in cells], dtype=float))
 

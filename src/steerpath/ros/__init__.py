@@ -93,10 +93,26 @@ def time_seconds(stamp) -> float:
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
+def nanoseconds(t: float) -> int:
+    """``t`` [s] as integer nanoseconds, rounded."""
+    return int(round(t * 1e9))
+
+
+def stamp_parts(t: float) -> tuple[int, int]:
+    """builtin_interfaces/Time's (sec, nanosec) of ``t`` [s] >= 0, nanoseconds rounded."""
+    return divmod(nanoseconds(t), 1_000_000_000)
+
+
 def time_msg(t: float, types: MessageTypes):
     """builtin_interfaces/Time of ``t`` [s] >= 0 (nanoseconds rounded), of ``types``' class."""
-    ns = int(round(t * 1e9))
-    return types.Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    sec, nanosec = stamp_parts(t)
+    return types.Time(sec=sec, nanosec=nanosec)
+
+
+def joint_names(n_wheels: int) -> list[str]:
+    """steerpath's joint names for ``n_wheels`` wheels (run.mcap's and the node's defaults):
+    every steering joint ``wheel_<i>_steer``, then every drive ``wheel_<i>_drive``."""
+    return [f"wheel_{i + 1}_steer" for i in range(n_wheels)] + [f"wheel_{i + 1}_drive" for i in range(n_wheels)]
 
 
 def wheel_states_from_joint_state(msg, steer_joints: Sequence[str], drive_joints: Sequence[str] | None = None,
@@ -182,6 +198,6 @@ def joint_state_msg(cmd: WheelCommands, dt: float, wheel_radius: float, steer_jo
         effort=types.float_array([0.0] * (2 * n)))
 
 
-__all__ = ["MIN_WAYPOINT_SPACING", "MessageTypes", "float64_multi_array", "forward_commands", "joint_state_msg",
-           "path_from_msg", "pose_from_msg", "pose_from_odometry", "quaternion_from_yaw", "time_msg", "time_seconds",
+__all__ = ["MIN_WAYPOINT_SPACING", "MessageTypes", "float64_multi_array", "forward_commands", "joint_names",
+           "joint_state_msg", "nanoseconds", "path_from_msg", "stamp_parts", "pose_from_msg", "pose_from_odometry", "quaternion_from_yaw", "time_msg", "time_seconds",
            "wheel_states_from_joint_state", "yaw_from_quaternion"]

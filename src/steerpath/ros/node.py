@@ -22,7 +22,7 @@ from __future__ import annotations
 import sys
 from typing import Sequence
 
-from . import (MessageTypes, float64_multi_array, forward_commands, joint_state_msg, path_from_msg,
+from . import (MessageTypes, float64_multi_array, forward_commands, joint_names, joint_state_msg, path_from_msg,
                pose_from_odometry, wheel_states_from_joint_state)
 
 #: the node's parameters and their defaults ("" for the scenario: required)
@@ -41,8 +41,10 @@ PARAMETERS = {
 
 
 def joint_defaults(n: int) -> tuple[list[str], list[str]]:
-    """The default joint names of a robot of ``n`` wheels (as run.mcap's)."""
-    return [f"wheel_{i + 1}_steer" for i in range(n)], [f"wheel_{i + 1}_drive" for i in range(n)]
+    """The default steering and drive joint names of a robot of ``n`` wheels
+    (:func:`steerpath.ros.joint_names`, as run.mcap's)."""
+    names = joint_names(n)
+    return names[:n], names[n:]
 
 
 def make_node(name: str = "steerpath", **overrides):
