@@ -154,3 +154,55 @@ def test_array_forms_match_the_scalar_frames_and_headings():
         for h in headings:
             np.testing.assert_allclose(h.evaluate_array(s, frames),
                                        [h.evaluate(v, path.frame(v, index)) for v in s], rtol=1e-12, atol=1e-12)
+
+
+def _rigid_cases():
+    """Pieces along which the robot moves rigidly: (robot, path, heading, exact T*) with T*
+    from the geometry alone: a translation at the drive bound; a rigid turn about the arc's
+    centre, limited by the wheel farthest from it; an arc at constant heading, every wheel
+    at the path's speed and steering at Cc per metre."""
+    robot = Robot(IMORO, 0.105, 0.05, 0.4)
+    line = Path([Line((0.0, 0.0), (30.0, 4.0))])
+    yield robot, line, ConstantHeading(0.7), line.length / 0.05
+    radius, angle, direction, offset = 2.0, 1.5, 0.4, 0.3
+    arc = Path([Arc((1.0, -1.0), direction, radius, angle)])
+    centre = np.array([1.0 - radius * math.sin(direction), -1.0 + radius * math.cos(direction)])
+    theta = direction + offset
+    rot = np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
+    farthest = max(np.linalg.norm(np.array([1.0, -1.0]) + rot @ np.array(w) - centre) for w in IMORO)
+    yield robot, arc, TangentHeading(arc, offset), arc.length * farthest / radius / 0.05
+    slow_steer = Robot(IMORO, 0.105, 0.05, 0.02)
+    yield slow_steer, arc, ConstantHeading(-0.2), arc.length * max(1 / 0.05, (1 / radius) / 0.02)
+
+
+@pytest.mark.parametrize("case", range(3))
+def test_rigid_pieces_against_their_closed_forms(case):
+    robot, path, heading, exact = list(_rigid_cases())[case]
+    lb = lower_bound(robot, path, heading, ds=1e-4)
+    # the grid takes chords: 2 R sin(ds / 2R) per ds on an arc, (ds Cc)^2 / 24 relative below
+    assert lb.time == pytest.approx(exact, rel=1e-8)
+    assert lb.time <= exact * (1 + 1e-10)  # (the angle steps: atan2 differences)
+    assert np.all(np.isfinite(lb.speed)) and lb.speed.size > 100
+
+
+def test_rigid_pieces_take_the_full_grid_result(monkeypatch):
+    """A congruent piece is evaluated on one interval for all of its grid; with that shortcut
+    off every interval is evaluated, and T*, the junction time and the profile agree."""
+    import steerpath.lower_bound as lb_module
+
+    robot = Robot(IMORO, 0.105, 0.05, 0.4)
+    path = Path([Line((0.0, 0.0), (3.0, 0.0)), Arc((3.0, 0.0), 0.0, 1.5, 1.2),
+                 Line((3.0 + 1.5 * math.sin(1.2), 1.5 - 1.5 * math.cos(1.2)),
+                      (3.0 + 1.5 * math.sin(1.2) + 2 * math.cos(1.2), 1.5 - 1.5 * math.cos(1.2) + 2 * math.sin(1.2)))])
+    cases = [TangentHeading(path, 0.5), ConstantHeading(1.1), SmoothstepHeading(0.0, 2.0, 2.0),
+             LinearHeading(0.0, 1.0, 4.0)]
+    for heading in cases:
+        fast = lower_bound(robot, path, heading, ds=1e-4)
+        with monkeypatch.context() as m:
+            m.setattr(lb_module, "_congruent", lambda *args: False)
+            full = lower_bound(robot, path, heading, ds=1e-4)
+        assert fast.time == pytest.approx(full.time, rel=1e-12, abs=0.0), heading
+        assert fast.junction_time == pytest.approx(full.junction_time, rel=1e-12, abs=1e-15)
+        assert fast.min_speed == pytest.approx(full.min_speed, rel=1e-9)
+        inner = np.min(np.abs(full.s[:, None] - np.array([path.segment_start(i) for i in range(3)] + [path.length])[None, :]), axis=1) > 1e-3  # off the junctions
+        np.testing.assert_allclose(np.interp(full.s, fast.s, fast.speed)[inner], full.speed[inner], rtol=1e-9)

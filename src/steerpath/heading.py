@@ -17,6 +17,7 @@ import numpy as np
 from .errors import InvalidParameter, check_array, check_bool, check_number, check_numbers, describe
 from .geometry import TWO_PI, _new
 from .paths import Path, PathFrame
+from .segment import Segment
 
 
 class HeadingSample(NamedTuple):
@@ -52,6 +53,13 @@ class HeadingProfile:
                                                                            np.asarray(frames).tolist())],
                         dtype=float).reshape(-1, 3)
 
+    def affine_rate(self, start: float, end: float, segment: Segment) -> float | None:
+        """theta_d' [rad/m] where theta_d is affine in s all over [``start``, ``end``] [m] of
+        a path whose piece there is ``segment`` (theta_d'' = 0, no breakpoint inside); None
+        where it is not, or not known (the default). The minimum-time grids use it to
+        evaluate only one interval of a piece along which the robot moves rigidly."""
+        return None
+
     def samples(self, s) -> np.ndarray:
         """Array form: shape (..., 3) of (theta_d, theta_d', theta_d'') at every arc length
         in the array ``s`` [m]."""
@@ -74,6 +82,10 @@ class ConstantHeading(HeadingProfile):
         out = np.zeros((len(s), 3))
         out[:, 0] = self.value
         return out
+
+    def affine_rate(self, start: float, end: float, segment: Segment) -> float | None:
+        """0: the heading is constant everywhere."""
+        return 0.0
 
     def __repr__(self) -> str:
         return f"ConstantHeading(value={self.value})"
@@ -129,6 +141,11 @@ class _Blend(HeadingProfile):
         out[:, 1] = np.where(inside, rate * db, 0.0)
         out[:, 2] = np.where(inside, acceleration * ddb, 0.0)
         return out
+
+    def affine_rate(self, start: float, end: float, segment: Segment) -> float | None:
+        """0 where the span lies past ``length``, where theta_d is held (or where nothing
+        changes at all); None where it touches the blend."""
+        return 0.0 if self.start == self.end or start > self.length else None
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(start={self.start}, end={self.end}, length={self.length})"
@@ -275,6 +292,10 @@ class TangentHeading(HeadingProfile):
         out = np.array(frames[:, 2:5], dtype=float)
         out[:, 0] += self.offset
         return out
+
+    def affine_rate(self, start: float, end: float, segment: Segment) -> float | None:
+        """Cc on a piece of constant curvature (a line: 0, an arc: +-1/radius), else None."""
+        return segment.curvature
 
     def __repr__(self) -> str:
         return f"TangentHeading(offset={self.offset})"

@@ -91,6 +91,34 @@ def _chunks(path: Path, index: int, n: int):
         yield start + length * (k / n)
 
 
+def _congruent(path: Path, heading: HeadingProfile, index: int) -> bool:
+    """Whether all intervals of segment ``index``'s grid are congruent: a piece of constant
+    curvature Cc (a line, an arc) under a heading affine in s at the rate 0 or Cc, so that the
+    robot translates along it or turns with it rigidly, and every wheel's chord and steering
+    change are the same on each interval."""
+    seg = path.segments[index]
+    start = path.segment_start(index)
+    rate = heading.affine_rate(start, start + seg.length, seg) if seg.curvature is not None else None
+    return rate is not None and rate in (0.0, seg.curvature)
+
+
+def _congruent_nodes(path: Path, index: int, n: int):
+    """The grid of ``n`` > 3 intervals of a congruent segment ``index`` (:func:`_congruent`)
+    as one chunk of its first two and its last two nodes [m]: the first interval is evaluated
+    for all but the last one, which is evaluated itself (it ends on the segment's own end)."""
+    start, length = path.segment_start(index), path.segments[index].length
+    yield start + length * (np.array([0.0, 1.0, n - 1.0, float(n)]) / n)
+
+
+def _repeated(s: np.ndarray, cost: np.ndarray, n: int, points: int) -> tuple[np.ndarray, np.ndarray]:
+    """The profile (interval midpoints [m], v* [m/s]) of a congruent segment's ``n`` intervals
+    from its :func:`_congruent_nodes` ``s`` and their interval ``cost`` [s]: ``points`` evenly
+    spread midpoints of the first n - 1 intervals, and the last one's."""
+    step = s[1] - s[0]
+    mid = np.append(s[0] + step * (np.linspace(0.0, n - 2.0, points) + 0.5), 0.5 * (s[2] + s[3]))
+    return mid, np.append(np.full(points, step / cost[0]), (s[3] - s[2]) / cost[2])
+
+
 def _samples(path: Path, heading: HeadingProfile, index: int, s: np.ndarray):
     """Frames (m, 5) and heading samples (m, 3) at the path parameters ``s`` of segment
     ``index`` (by the segment's and the heading's array forms)."""
@@ -189,13 +217,18 @@ def lower_bound(robot: Robot, path: Path, heading: HeadingProfile, ds: float = 1
     for index, n in enumerate(counts):
         carry = np.full(robot.n_wheels, np.nan)
         start = None
-        for s in _chunks(path, index, n):
+        congruent = n > 3 and _congruent(path, heading, index)
+        for s in _congruent_nodes(path, index, n) if congruent else _chunks(path, index, n):
             frames, head = _samples(path, heading, index, s)
             r, d, _, th = _wheel_geometry(robot, frames, head, second=False)
             phi = _node_angles(d, th)
             cost = _interval_times(cs, s, r, _angle_steps(phi, period, carry), th)
+            if congruent:
+                mid, speed = _repeated(s, cost, n, max(int(share * n), 2))
+                cost = np.array([cost[0] * (n - 1), cost[2]])
+            else:
+                mid, speed = _coarse(0.5 * (s[1:] + s[:-1]), np.diff(s) / cost, max(int(share * len(s)), 2))
             total += float(cost.sum())
-            mid, speed = _coarse(0.5 * (s[1:] + s[:-1]), np.diff(s) / cost, max(int(share * len(s)), 2))
             mids.append(mid)
             speeds.append(speed)
             if start is None:

@@ -33,6 +33,8 @@ JUNCTION_CURVATURE_TOLERANCE = 1e-6
 class Line(Segment):
     """Straight segment from ``start`` to ``end`` [m]."""
 
+    curvature = 0.0
+
     def __init__(self, start: Sequence[float], end: Sequence[float]):
         self.start = check_point(start, "start")
         self.end = check_point(end, "end")
@@ -76,7 +78,7 @@ class Arc(Segment):
                                    describe(angle))
         self.direction = direction
         self.length = self.radius * abs(self.angle)
-        self._k = math.copysign(1.0 / self.radius, self.angle)
+        self._k = self.curvature = math.copysign(1.0 / self.radius, self.angle)
         self.start_direction = wrap_angle(direction)
         self.end_direction = self.start_direction + self.angle
         self.end = self.local(self.length)[:2]

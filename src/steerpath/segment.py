@@ -38,6 +38,8 @@ class Segment:
     end: Point
     start_direction: float
     end_direction: float
+    #: the curvature Cc [1/m] when it is the same all along the piece (a line, an arc), else None
+    curvature: float | None = None
 
     def local(self, u: float) -> PathFrame:  # pragma: no cover - interface
         """The frame (world frame) at arc length ``u`` [m] in [0, length] from the start."""
