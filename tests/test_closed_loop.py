@@ -462,3 +462,32 @@ def test_speed_recovers_at_once_after_a_near_stop():
         pose = pose.exp(Twist2d(cmd.base_speed, 0.0, 0.0), 0.01)
     assert speeds[24] == pytest.approx(1e-9)
     assert speeds[26] == pytest.approx(0.05, rel=1e-9)
+
+
+@pytest.mark.parametrize("accel", [False, True])
+def test_junctions_land_only_where_the_wheels_see_a_jump(accel):
+    """One rule with and without acceleration bounds: a curvature-continuous (G2) junction,
+    here a line into a spline leaving along it and out into a line again, is crossed at the
+    bound v*(s) (before, the period landing on it ran at 0.41 v*); a line into an arc at a
+    constant heading (the steering rates jump) is still landed on exactly."""
+    from steerpath import Spline
+
+    robot = Robot(IMORO, 0.105, 0.05, 0.4, max_drive_accel=0.05 if accel else None,
+                  max_steer_accel=0.5 if accel else None)
+    spline = Spline([[0.0, 0.0], [1.0, 0.5], [2.0, 0.0]], start_direction=0.0, end_direction=0.0)
+    smooth = Path([Line((-1.0123, 0.0), (0.0, 0.0)), spline, Line(spline.end, (spline.end[0] + 1.0, spline.end[1]))])
+    assert [j.continuity for j in smooth.junctions] == [2, 2]
+    heading = ConstantHeading(0.3)
+    r = simulate(robot, smooth, heading, Gains(), Pose2d(-1.0123, 0.0, 0.3), 0.01, 300)
+    assert r.reached_end
+    s, v = r.column("s"), r.column("v")
+    lb = lower_bound(robot, smooth, heading, ds=1e-4)
+    ratio = v[:-1] / np.interp(0.5 * (s[1:] + s[:-1]), lb.s, lb.speed)
+    cruise = (s[:-1] > 0.2) & (s[:-1] < smooth.length - 0.2)  # (past the ramps of the acceleration bounds)
+    assert ratio[cruise].min() > 0.999
+    for j in smooth.junctions:
+        assert np.min(np.abs(s - smooth.segment_start(j.index))) > 1e-6  # no period ends on it
+
+    kinked = Path([Line((0.0, 0.0), (1.0, 0.0)), Arc((1.0, 0.0), 0.0, 1.0, 0.5)])
+    r = simulate(robot, kinked, heading, Gains(), Pose2d(0.0, 0.0, 0.3), 0.01, 300)
+    assert r.reached_end and np.min(np.abs(r.column("s") - 1.0)) < 1e-12

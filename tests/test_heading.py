@@ -202,3 +202,35 @@ def test_keyframes_refuse_bad_input(make, key, expected):
     with pytest.raises(InvalidParameter) as info:
         make()
     assert info.value.key == key and expected in str(info.value)
+
+
+def test_a_keyframe_kink_is_a_jump_of_the_steering_rates():
+    """At a keyframe between a hold and a blend theta_d'' jumps, so the wheels' steering rates
+    per unit v do: the one-sided finite differences of a wheel's angle phi_i(s) (from its
+    contact point's direction, the heading's angle alone) differ there, and rates_continuous
+    and rate_jump say so, whichever side the heading answers at the keyframe itself."""
+    from steerpath import ConstantHeading, Line, Path, Robot
+    from steerpath.constraints import ConstraintSet, SteerAccel
+    from steerpath.lower_bound import rate_jump, rates_continuous
+
+    robot = Robot([[0.3275, 0.1675], [-0.3275, 0.1675], [-0.3275, -0.1675], [0.3275, -0.1675]], 0.105, 0.05, 0.4)
+    path = Path([Line((0.0, 0.0), (3.0, 0.0))])
+    heading = KeyframesHeading([(0.0, 0.0), (1.0, 1.5), (1.5, 1.5), (3.0, -1.0)])
+    def phi(i, s, h=1e-8):  # wheel i's steering angle from its contact point's chord
+        lx, ly = robot.wheels[i]
+
+        def point(u):
+            th = heading.evaluate(u).theta
+            return np.array([u + math.cos(th) * lx - math.sin(th) * ly, math.sin(th) * lx + math.cos(th) * ly])
+        d = point(s + h) - point(s - h)
+        return math.atan2(d[1], d[0]) - heading.evaluate(s).theta
+
+    h = 1e-5
+    jumps = [abs((phi(i, 1.5 + h) - phi(i, 1.5)) / h - (phi(i, 1.5) - phi(i, 1.5 - h)) / h) for i in range(4)]
+    assert min(jumps) > 0.1
+    cs = ConstraintSet([SteerAccel(0.5)], robot.n_wheels)
+    assert not rates_continuous(robot, path, heading, 0, 0, 1.5)
+    assert rate_jump(robot, path, heading, cs, 0, 0, 1.5) == pytest.approx(max(jumps) / 0.5, rel=0.01)
+    assert rates_continuous(robot, path, heading, 0, 0, 2.2) and rate_jump(robot, path, heading, cs, 0, 0, 2.2) == 0.0
+    steady = ConstantHeading(0.0)
+    assert rates_continuous(robot, path, steady, 0, 0, 1.5)

@@ -241,8 +241,7 @@ class PathFollower:
         self._stops = plan_stops(path, heading, self.stop_at_junctions)
         self._segment_end = [path.segment_start(k + 1) for k in range(len(path.segments) - 1)] + [math.inf]
         self.horizon = None
-        if self.constraints.has_acceleration:
-            self._stops = self._real_stops()
+        self._stops = self._real_stops()
         self._halts = [self._halts_at(s, right) for s, right in self._stops]
         if self.constraints.has_acceleration:
             self.horizon = self._horizon(self._horizon_config)
@@ -270,8 +269,8 @@ class PathFollower:
         """The stops where something the wheels see jumps at zero error (their configuration,
         or their drive speeds or steering rates per unit v); the others (a tangent, curvature
         continuous junction of two lines, say) are crossed within a period like any other
-        point. Used with acceleration bounds, where landing exactly on a stop that needs none
-        costs a period whose speed cannot drop that fast."""
+        point: landing exactly on a stop that needs none costs a short period (and with
+        acceleration bounds a speed that cannot drop that fast)."""
         out = []
         for s, right in self._stops:
             if right is not None:

@@ -335,10 +335,11 @@ def _jumps(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet,
 
 def _sides(robot: Robot, path: Path, heading: HeadingProfile, left: int, right: int, s: float):
     """The zero-error rate profiles just before s [m] on segment ``left`` and just after it
-    on segment ``right`` (three nodes each, the outer ones at s)."""
+    on segment ``right`` (three nodes each, the outer ones an ulp from s: a heading may answer
+    either side at s itself, a keyframe its right one)."""
     eps = 1e-9 * max(1.0, abs(s))
-    after = math.nextafter(s, math.inf)  # (a heading breakpoint answers its left side at s)
-    a, _ = zero_error_profile(robot, path, heading, left, np.array([s - 2 * eps, s - eps, s]))
+    before, after = math.nextafter(s, -math.inf), math.nextafter(s, math.inf)
+    a, _ = zero_error_profile(robot, path, heading, left, np.array([s - 2 * eps, s - eps, before]))
     b, _ = zero_error_profile(robot, path, heading, right, np.array([after, s + eps, s + 2 * eps]))
     return a, b
 

@@ -1,8 +1,8 @@
 """Junctions and manoeuvres: where the virtual target must land, and what the robot does there.
 
 The target lands exactly on every segment boundary and every breakpoint or kink of the
-heading profile (:func:`plan_stops`), so no period straddles a place where the wheel
-configuration or its rates can jump. Where the configuration jumps the robot stops and
+heading profile (:func:`plan_stops`) where the wheel configuration or its rates per unit v
+jump (the follower drops the others), so no period straddles such a place. Where the configuration jumps the robot stops and
 steers (:class:`Reorient`); where the desired heading jumps it first turns in place about Q
 (:class:`SpotTurn`, after steering to the spot-turn set-up,
 :func:`steerpath.kinematics.spot_turn_setup`).
@@ -26,9 +26,10 @@ from .planner import ramp_rate
 
 
 def plan_stops(path: Path, heading: HeadingProfile, at_junctions: bool = True) -> list[tuple[float, int | None]]:
-    """The places the target must land on exactly, in order, each with the segment that
-    follows it: every segment boundary and every breakpoint or kink of the heading profile
-    (with ``at_junctions``), then the path end (segment None). Where only the rates jump (a
+    """The places the target may have to land on exactly, in order, each with the segment
+    that follows it: every segment boundary and every breakpoint or kink of the heading
+    profile (with ``at_junctions``), then the path end (segment None); the follower keeps
+    those where the wheels see a jump. Where only the rates jump (a
     jump of the curvature or of theta_d''), the robot does not stop: the period that reaches
     it is just shorter."""
     stops = []
