@@ -319,12 +319,13 @@ class ConstraintSet:
 
 def robot_constraints(robot) -> tuple[Constraint, ...]:
     """The constraints of a :class:`~steerpath.robot.Robot`: its drive-speed and steering-rate
-    bounds, and its drive and steering accelerations when it has them."""
+    bounds, then each optional limit it has (wheel drive and steering accelerations, chassis
+    speed, yaw rate and acceleration)."""
     out: list[Constraint] = [DriveSpeed(robot.max_drive_speed), SteerRate(robot.max_steer_rate)]
-    if getattr(robot, "max_drive_accel", None) is not None:
-        out.append(DriveAccel(robot.max_drive_accel))
-    if getattr(robot, "max_steer_accel", None) is not None:
-        out.append(SteerAccel(robot.max_steer_accel))
+    for key, kind in (("max_drive_accel", DriveAccel), ("max_steer_accel", SteerAccel), ("max_base_speed", BaseSpeed),
+                      ("max_yaw_rate", YawRate), ("max_base_accel", BaseAccel)):
+        if getattr(robot, key, None) is not None:
+            out.append(kind(getattr(robot, key)))
     return tuple(out)
 
 

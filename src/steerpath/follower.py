@@ -144,8 +144,7 @@ def _aligned(v: float, lo: float, remaining: float, dt: float, periods: int) -> 
     ``periods`` periods out the remaining distance ``remaining`` [m] is split into equal
     periods of at most ``v`` [m/s] (the speed change is then at most v / periods, and none
     once aligned), never below ``lo`` [m/s], the slowest the last command allows (then it is
-    left to later periods). The window is ALIGN_WINDOW times the plan's align_periods: a
-    change of v / 64 fits within even a tight steering acceleration."""
+    left to later periods). The window: :meth:`PathFollower._align_window`."""
     if v <= 0.0 or remaining > periods * v * dt:
         return v
     periods = math.ceil(remaining / (v * dt))
@@ -225,8 +224,9 @@ class PathFollower:
         self._near = self.speed.config.catch_up
         self._drive_accels = self.constraints.limits("drive", 2)
         self._steer_accels = self.constraints.limits("steer", 2)
+        self._base_accel = self.constraints.limit("base", 2)
         self._spot_accel = spot_turn_accel(self._wheels, self.constraints)
-        self._dt = self._steps = self._track_limit = self._rooms = None  # see _set_period (all set
+        self._dt = self._steps = self._track_limit = self._rooms = self._base_room = None  # see _set_period (all set
         # here: attributes first set later would leave the instance's dict unshared, slower to read)
         self._last_v = 0.0
         self._coefficients = (None, None)  # the drive rates per unit v of the last two periods
@@ -501,7 +501,7 @@ class PathFollower:
                                                         max(map(abs, unit.steer)), kb)
             v = min(max(min(v, hi), lo), v_bound, v_land, v_means if v_means > 0.0 else v_bound)
             if ks > 0.0 and not halts:
-                v = _aligned(v, lo, (stop - s) / ks, dt, ALIGN_WINDOW * self.horizon.config.align_periods)
+                v = _aligned(v, lo, (stop - s) / ks, dt, self._align_window(v, unit, v >= hi))
             elif v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
                 rest = self._rest_speed(unit)  # else it lands a period later
                 if v_land > rest and lo <= rest:
@@ -549,20 +549,22 @@ class PathFollower:
     def _set_period(self, dt: float) -> None:
         """The constants of a period of ``dt`` [s], kept while dt stays: each wheel's steering
         step [rad] (its steering-rate limit times dt), the angle beyond which a tracking wheel
-        must stop to steer [rad] (:meth:`_angle_rule`), and each wheel's drive and steering
-        accelerations times dt [m/s, rad/s] (inf: none)."""
+        must stop to steer [rad] (:meth:`_angle_rule`), each wheel's drive and steering
+        accelerations times dt [m/s, rad/s] and the base acceleration's [m/s] (inf: none)."""
         self._dt = dt
         self._steps = tuple(cap * dt for cap in self._steer_caps)
         step = self._jump_step * dt
         self._track_limit = step if step > self.angle_tolerance else self.angle_tolerance
         self._rooms = (tuple(lim * dt for lim in self._drive_accels), tuple(lim * dt for lim in self._steer_accels))
+        self._base_room = self._base_accel * dt
 
     def _step_range(self, signs, drive, steer) -> tuple[float, float]:
         """The v [m/s] at which every wheel's commanded speed (signs x v x ``drive``) and
         steering rate (its feed-forward v ``steer``; a lag's correction is ramped apart, see
         :func:`~steerpath.wheels.setpoints`) stay within one period's change of the last
-        command under the acceleration bounds: (lowest, highest); the drive bounds alone
-        where both cannot hold."""
+        command under the acceleration bounds, v itself within one period's change of the
+        last v under a base acceleration bound: (lowest, highest); the drive bounds alone
+        where all cannot hold."""
         st = self.state
         zeros = self._zeros
         drive_rooms, steer_rooms = self._rooms  # (_track set them for dt)
@@ -572,7 +574,10 @@ class PathFollower:
             return 0.0, math.inf
         slo, shi = step_interval(steer, st.last_feedforward or zeros, steer_rooms)
         if slo <= shi and max(lo, slo) <= min(hi, shi):
-            return max(lo, slo), min(hi, shi)
+            lo, hi = max(lo, slo), min(hi, shi)
+        base = self._base_room
+        if base < math.inf and max(lo, self._last_v - base) <= min(hi, self._last_v + base):
+            lo, hi = max(lo, self._last_v - base), min(hi, self._last_v + base)
         return lo, hi
 
     def _track_jitter(self, signs, drive, dt: float) -> None:
@@ -609,11 +614,25 @@ class PathFollower:
         k = max(math.ceil(0.5 * (math.sqrt(1.0 + 8.0 * per) - 3.0)), 0)  # (k+1)(k+2)/2 >= per
         return delta * (per / (k + 1) + 0.5 * k)
 
+    def _align_window(self, v: float, unit: UnitRates, rising: bool) -> int:
+        """The periods out from which a stop the robot passes is approached in equal periods
+        (:func:`_aligned`): ALIGN_WINDOW times the plan's align_periods; or, where the bounds
+        are tighter and the speed ``v`` [m/s] is not ``rising`` (at the most the last command
+        allows), as many as the change
+        v / periods needs to keep within one period's room (:meth:`_rest_speed`: without
+        them, an unlucky fraction of the distance in periods, constant at a constant v, would
+        be left to a short last period)."""
+        window = ALIGN_WINDOW * self.horizon.config.align_periods
+        if rising:  # (the equal periods would hold it back)
+            return window
+        rest = self._rest_speed(unit)
+        return window if rest == math.inf or v <= window * rest else math.ceil(v / rest)
+
     def _rest_speed(self, unit: UnitRates) -> float:
         """The largest v [m/s] from which every wheel's speed and steering rate at the rates
-        per unit v ``unit`` can stop within one period of its accelerations (the period's
-        rooms, :meth:`_set_period`)."""
-        rest = math.inf
+        per unit v ``unit`` can stop within one period of its accelerations, and v within
+        one of the base acceleration's (the period's rooms, :meth:`_set_period`)."""
+        rest = self._base_room
         drive_rooms, steer_rooms = self._rooms  # (_track set them for its dt)
         for values, rooms in ((unit.drive, drive_rooms), (unit.steer, steer_rooms)):
             for c, room in zip(values, rooms):
@@ -788,6 +807,7 @@ class PathFollower:
     def _manoeuvre(self, pose: Pose2d, dt: float) -> WheelCommands:
         st = self.state
         self._forget()
+        self._last_v = 0.0  # (at rest while steering or turning in place)
         current = st.angles or [0.0] * self.robot.n_wheels
         _, _, terms = self.target(pose)
         manoeuvre = st.manoeuvres[0]
@@ -806,6 +826,7 @@ class PathFollower:
         [s] at a time (its set-point following its rate)."""
         st = self.state
         n = self.robot.n_wheels
+        self._last_v = 0.0
         angles = st.angles or [0.0] * n
         if pose.is_finite() and max(abs(pose[0]), abs(pose[1])) <= _POSITION_LIMIT and abs(pose[2]) <= _ANGLE_LIMIT:
             _, _, terms = self.target(pose)

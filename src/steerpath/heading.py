@@ -84,7 +84,7 @@ class ConstantHeading(HeadingProfile):
         return out
 
     def affine_rate(self, start: float, end: float, segment: Segment) -> float | None:
-        """0: the heading is constant everywhere."""
+        """0 on any span [``start``, ``end``] [m] of any ``segment``: the heading is constant."""
         return 0.0
 
     def __repr__(self) -> str:
@@ -143,8 +143,9 @@ class _Blend(HeadingProfile):
         return out
 
     def affine_rate(self, start: float, end: float, segment: Segment) -> float | None:
-        """0 where the span lies past ``length``, where theta_d is held (or where nothing
-        changes at all); None where it touches the blend."""
+        """0 where the span [``start``, ``end``] [m] lies past ``length``, where theta_d is held
+        (or where nothing changes at all), whatever the ``segment``; None where it touches the
+        blend."""
         return 0.0 if self.start == self.end or start > self.length else None
 
     def __repr__(self) -> str:
@@ -294,7 +295,8 @@ class TangentHeading(HeadingProfile):
         return out
 
     def affine_rate(self, start: float, end: float, segment: Segment) -> float | None:
-        """Cc on a piece of constant curvature (a line: 0, an arc: +-1/radius), else None."""
+        """Cc on [``start``, ``end``] [m] when ``segment`` there has a constant curvature (a line:
+        0, an arc: +-1/radius), else None."""
         return segment.curvature
 
     def __repr__(self) -> str:

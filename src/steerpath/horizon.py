@@ -181,10 +181,11 @@ class HorizonPlan:
         canonical = self._planned(self.constraints.canonical(pred.profile))
         d = pred.profile.d
         for k, index in reversed(pred.stops):  # a jump of the rates: at most dt / jump through
-            jump = self.jumps[index]  # it, from align_periods periods before it
-            if jump > 0.0:
+            jump = self.jumps[index]  # it, from align_periods periods before it (or as many as
+            if jump > 0.0:  # the equal periods of the landing need, each a change cap / periods)
                 cap = self.room * dt / jump
-                d, canonical = _capped_before(d, canonical, k, cfg.align_periods * cap * dt, cap * cap)
+                periods = cfg.align_periods if accel * dt * cfg.align_periods >= cap else math.ceil(cap / (accel * dt))
+                d, canonical = _capped_before(d, canonical, k, periods * cap * dt, cap * cap)
         canonical = interpolated(canonical, d)
         ends = controllable_ends(canonical, d, 0.0)  # at rest on a stop or the horizon's end
         self.grid, self.ends = d.tolist(), ends.tolist()

@@ -12,10 +12,12 @@ What maps: waypoint pair i -> the cubic Bezier [anchor_i, nextControl_i, prevCon
 anchor_i+1]; the starting rotation, the rotation targets and the goal end rotation ->
 keyframes (s, theta) blended by cosine in distance, the short way (PathPlanner's
 ``cosineInterpolate`` of ``Rotation2d.interpolate``); the first anchor and the starting
-rotation -> the default start pose. Parsed and returned, but not applied by a run:
-velocity limits (``globalConstraints.maxVelocity``, constraint zones, as arc-length
-ranges), end and start velocities, event markers (names at arc lengths), point-towards
-zones; each one present gives a warning. A hook (the tangent turning by more than
+rotation -> the default start pose; ``globalConstraints`` -> chassis limits of the robot
+(:meth:`PathPlannerPath.chassis_limits`: maxVelocity, maxAcceleration and maxAngularVelocity as
+max_base_speed, max_base_accel and max_yaw_rate). Parsed and returned, but not applied by a
+run: maxAngularAcceleration, constraint zones (as arc-length ranges), end and start
+velocities, event markers (names at arc lengths), point-towards zones; each one present
+gives a warning. A hook (the tangent turning by more than
 :data:`HOOK_TURN` within :data:`HOOK_LENGTH` of an end, the control point beside or behind
 the anchor) gives a warning too. Warnings are returned as strings (``warnings``), not
 raised or printed.
@@ -79,11 +81,13 @@ class PathPlannerPath:
         goal end rotation, in order (see :meth:`heading`).
     start_pose: the first anchor with the starting rotation.
     max_velocity: ``globalConstraints.maxVelocity`` [m/s], None when unlimited or absent.
-    zones: the constraint zones as :class:`SpeedZone` ranges of arc length.
+    zones: the constraint zones as :class:`SpeedZone` ranges of arc length (not applied).
     start_velocity, end_velocity: the ideal starting and goal end velocities [m/s].
     markers: (name, s [m]) of each event marker.
     version: the file's format, ``"2025"`` or ``"1.0"``.
     warnings: what was ignored or looks wrong, one sentence each.
+    max_acceleration [m/s^2], max_angular_velocity [rad/s], max_angular_acceleration
+        [rad/s^2]: the rest of ``globalConstraints`` (None when unlimited or absent).
     """
 
     segments: tuple[Bezier, ...]
@@ -96,6 +100,16 @@ class PathPlannerPath:
     markers: tuple[tuple[str, float], ...]
     version: str
     warnings: tuple[str, ...]
+    max_acceleration: float | None = None
+    max_angular_velocity: float | None = None
+    max_angular_acceleration: float | None = None
+
+    def chassis_limits(self) -> dict[str, float]:
+        """The global constraints a robot takes on, by its limit names: max_base_speed
+        [m/s], max_base_accel [m/s^2], max_yaw_rate [rad/s] (those the file gives)."""
+        pairs = (("max_base_speed", self.max_velocity), ("max_base_accel", self.max_acceleration),
+                 ("max_yaw_rate", self.max_angular_velocity))
+        return {key: value for key, value in pairs if value is not None}
 
     def path(self) -> Path:
         """The segments chained into a :class:`~steerpath.paths.Path`."""
@@ -183,7 +197,7 @@ def parse_pathplanner(data: Any, alliance: str = "blue", symmetry: str = "rotati
         keyframes.append((s, theta))
     keyframes.append((starts[-1], flip.angle(end_rotation)))
 
-    max_velocity, zones = _constraints(top, arc_length, warnings)
+    limits, zones = _constraints(top, arc_length, warnings)
     markers = tuple((str(m.get("name", "")), arc_length(m.get("waypointRelativePos"),
                                                         f"eventMarkers[{i}].waypointRelativePos"))
                     for i, m in enumerate(_objects(top, "eventMarkers")))
@@ -191,7 +205,8 @@ def parse_pathplanner(data: Any, alliance: str = "blue", symmetry: str = "rotati
     warnings += _hooks(segments)
     anchor = segments[0].start
     return PathPlannerPath(tuple(segments), tuple(keyframes), Pose2d(anchor[0], anchor[1], keyframes[0][1]),
-                           max_velocity, zones, start_velocity, end_velocity, markers, version, tuple(warnings))
+                           limits[0], zones, start_velocity, end_velocity, markers, version, tuple(warnings),
+                           *limits[1:])
 
 
 # -- pieces of the file ----------------------------------------------------------------
@@ -309,13 +324,22 @@ def _starting_state(top: dict, version: str, warnings: list[str]) -> tuple[float
     return _degrees(state, "rotation", name), _number(state, "velocity", name, 0.0)
 
 
-def _constraints(top: dict, arc_length, warnings: list[str]) -> tuple[float | None, tuple[SpeedZone, ...]]:
+#: globalConstraints' keys read, each with its factor to SI units (degrees to radians)
+GLOBAL_CONSTRAINTS = (("maxVelocity", 1.0), ("maxAcceleration", 1.0), ("maxAngularVelocity", math.pi / 180.0),
+                      ("maxAngularAcceleration", math.pi / 180.0))
+
+
+def _constraints(top: dict, arc_length, warnings: list[str]) -> tuple[tuple, tuple[SpeedZone, ...]]:
+    """((maxVelocity [m/s], maxAcceleration [m/s^2], maxAngularVelocity [rad/s],
+    maxAngularAcceleration [rad/s^2]), each None when absent or unlimited; the zones)."""
     glob = top.get("globalConstraints")
-    max_velocity = None
+    limits: tuple = (None,) * len(GLOBAL_CONSTRAINTS)
     if isinstance(glob, dict) and not glob.get("unlimited", False):
-        max_velocity = _number(glob, "maxVelocity", "globalConstraints")
-        warnings.append(f"globalConstraints (max velocity {max_velocity:g} m/s, acceleration and angular "
-                        "limits) are not applied: steerpath drives at the robot's wheel bounds")
+        limits = tuple(_positive(glob, name, "globalConstraints") * factor if name in glob else None
+                       for name, factor in GLOBAL_CONSTRAINTS)
+        if limits[3] is not None:
+            warnings.append(f"globalConstraints.maxAngularAcceleration ({math.degrees(limits[3]):g} deg/s^2) is "
+                            "not applied (no yaw-acceleration bound); the rest bound the chassis")
     zones = []
     for i, z in enumerate(_objects(top, "constraintZones")):
         key = f"constraintZones[{i}]"
@@ -326,7 +350,14 @@ def _constraints(top: dict, arc_length, warnings: list[str]) -> tuple[float | No
     if zones:
         listed = ", ".join(f"{z.max_velocity:g} m/s over s = {z.start:.3f}..{z.end:.3f} m" for z in zones)
         warnings.append(f"constraint zones are not applied ({listed})")
-    return max_velocity, tuple(zones)
+    return limits, tuple(zones)
+
+
+def _positive(table: dict, name: str, prefix: str) -> float:
+    value = _number(table, name, prefix)
+    if not value > 0.0:
+        raise PathPlannerError(f"{prefix}.{name}", "a number > 0", describe(table[name]))
+    return value
 
 
 def _warn_ignored(top: dict, markers, start_velocity: float, end_velocity: float, warnings: list[str]) -> None:

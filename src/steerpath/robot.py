@@ -10,6 +10,12 @@ from .constraints import robot_constraints
 from .errors import InvalidParameter, check_bool, check_number, check_numbers, check_points, describe
 
 
+#: the optional limits of a Robot, each None or a number > 0, in order of the fields
+OPTIONAL_LIMITS = ("max_drive_accel", "max_steer_accel", "max_base_speed", "max_yaw_rate", "max_base_accel")
+#: those of them that bound an acceleration
+ACCELERATION_LIMITS = ("max_drive_accel", "max_steer_accel", "max_base_accel")
+
+
 @dataclass(frozen=True)
 class Robot:
     """A rigid body on n >= 2 independently steered wheels.
@@ -23,6 +29,9 @@ class Robot:
         steering half a turn; False is the paper's v_i >= 0 behaviour.
     max_drive_accel: [m/s^2] > 0, bound on each wheel's |d v_i / dt|; None: unbounded.
     max_steer_accel: [rad/s^2] > 0, bound on each wheel's |d phi_dot_i / dt|; None: unbounded.
+    max_base_speed, max_yaw_rate, max_base_accel: chassis limits, each > 0 or None (none):
+        the speed v of Q [m/s], the body's yaw rate |omega| [rad/s], |dv/dt| of Q [m/s^2]
+        (e.g. a PathPlanner file's global constraints).
     steer_angle_limits: [rad] each wheel's steering angle stays in [min, max] (body frame,
         unwrapped): one (min, max) for every wheel, or one per wheel; None: unlimited. The
         range must hold every direction: max - min >= pi with wheel reversal, 2 pi without.
@@ -43,6 +52,9 @@ class Robot:
     max_steer_accel: float | None = None
     steer_angle_limits: tuple[tuple[float, float], ...] | None = None
     footprint: tuple[tuple[float, float], ...] | None = None
+    max_base_speed: float | None = None
+    max_yaw_rate: float | None = None
+    max_base_accel: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "wheels", _wheels(self.wheels))
@@ -54,7 +66,7 @@ class Robot:
         for name in ("wheel_radius", "max_drive_speed", "max_steer_rate"):
             object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
         object.__setattr__(self, "wheel_reversal", check_bool(self.wheel_reversal, "wheel_reversal"))
-        for name in ("max_drive_accel", "max_steer_accel"):
+        for name in OPTIONAL_LIMITS:
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
         if self.steer_angle_limits is not None:
@@ -62,19 +74,21 @@ class Robot:
                                                                          self.wheel_reversal))
             if self.has_acceleration_bounds:
                 raise InvalidParameter("steer_angle_limits", "no acceleration bounds beside them (not supported "
-                                       "yet: unwinding at a limit stops the wheels in a period)", "max_drive_accel or "
-                                       "max_steer_accel given too")
+                                       "yet: unwinding at a limit stops the wheels in a period)", "max_drive_accel, "
+                                       "max_steer_accel or max_base_accel given too")
 
     @property
     def constraints(self) -> tuple:
         """The robot's limits as constraint objects: DriveSpeed(max_drive_speed),
-        SteerRate(max_steer_rate), and DriveAccel / SteerAccel when those are given."""
+        SteerRate(max_steer_rate), and DriveAccel, SteerAccel, BaseSpeed, YawRate and
+        BaseAccel for the optional limits given."""
         return robot_constraints(self)
 
     @property
     def has_acceleration_bounds(self) -> bool:
-        """True when the robot bounds a wheel's drive or steering acceleration."""
-        return self.max_drive_accel is not None or self.max_steer_accel is not None
+        """True when the robot bounds a wheel's drive or steering acceleration, or the
+        chassis's."""
+        return any(getattr(self, name) is not None for name in ACCELERATION_LIMITS)
 
     @property
     def n_wheels(self) -> int:

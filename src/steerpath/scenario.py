@@ -53,7 +53,7 @@ import difflib
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path as FilePath
 from typing import Any, Callable
 
@@ -82,15 +82,18 @@ _PHYSICS_KEYS = {"mass": ranges.MASS, "inertia": ranges.YAW_INERTIA, "wheel_mass
                  "friction": ranges.FRICTION, "timestep": ranges.PHYSICS_STEP}
 _PLANT_TYPES, _FEEDBACKS = ("kinematic", "mujoco"), ("truth", "odometry")
 _ROBOT_KEYS = ("wheels", "wheel_radius", "max_drive_speed", "max_steer_rate", "wheel_reversal",
-               "max_drive_accel", "max_steer_accel", "steer_angle_limits", "footprint")
+               "max_drive_accel", "max_steer_accel", "steer_angle_limits", "footprint", "max_base_speed",
+               "max_yaw_rate", "max_base_accel")
 #: optional robot keys (in the spec only when given) and their ranges
-_ROBOT_OPTIONAL = {"max_drive_accel": ranges.DRIVE_ACCEL, "max_steer_accel": ranges.STEER_ACCEL}
+_ROBOT_OPTIONAL = {"max_drive_accel": ranges.DRIVE_ACCEL, "max_steer_accel": ranges.STEER_ACCEL,
+                   "max_base_speed": ranges.DRIVE_SPEED, "max_yaw_rate": ranges.STEER_RATE,
+                   "max_base_accel": ranges.DRIVE_ACCEL}
 _SEGMENT_KEYS = {
     "line": ("type", "from", "to"),
     "arc": ("type", "from", "direction", "direction_deg", "radius", "angle", "angle_deg"),
     "bezier": ("type", "points"),
     "spline": ("type", "points", "start_direction", "start_direction_deg", "end_direction", "end_direction_deg"),
-    "pathplanner": ("type", "file", "alliance", "symmetry", "field_size"),
+    "pathplanner": ("type", "file", "alliance", "symmetry", "field_size", "apply_constraints"),
 }
 _HEADING_KEYS = {
     "constant": ("type", "value", "value_deg"),
@@ -272,6 +275,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
     path, path_spec, imports = _path(ctx, ctx.require(data, "path", "path", "one or more [[path]] tables"))
     heading, heading_spec = _heading(ctx, ctx.require(data, "heading", "heading", "a table [heading]"), path,
                                      imports)
+    robot, robot_spec = _imported_limits(ctx, robot, robot_spec, data["path"], imports)
 
     spec: dict[str, Any] = {"name": name, "robot": robot_spec, "path": path_spec, "heading": heading_spec}
     start = None
@@ -402,6 +406,29 @@ def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
     if robot.footprint is not None:
         spec["footprint"] = [list(p) for p in robot.footprint]
     return robot, spec
+
+
+def _imported_limits(ctx: _Context, robot: Robot, spec: dict, tables: list, imports: list[_Import]
+                     ) -> tuple[Robot, dict]:
+    """The robot with the global constraints of its PathPlanner files as chassis limits
+    (max_base_speed, max_base_accel, max_yaw_rate; each the tightest of the robot's own and
+    the files'), but of a file whose [[path]] table says ``apply_constraints = false``; the
+    spec with them, so that the scenario as run needs no file."""
+    limits: dict[str, float] = {}
+    for imp in imports:
+        key = f"path[{imp.table}]"
+        apply = tables[imp.table].get("apply_constraints", True)
+        if not isinstance(apply, bool):
+            raise ctx.error(f"{key}.apply_constraints", "true or false", apply)
+        if not apply:
+            continue
+        for name, value in imp.path.chassis_limits().items():
+            ctx.limit(value, f"{key}.file globalConstraints ({name})", _ROBOT_OPTIONAL[name])
+            limits[name] = min(value, limits.get(name, math.inf), getattr(robot, name) or math.inf)
+    if not limits:
+        return robot, spec
+    robot = ctx.build("robot", lambda: replace(robot, **limits))
+    return robot, {**spec, **limits}
 
 
 @dataclass(frozen=True)

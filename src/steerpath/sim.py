@@ -20,7 +20,7 @@ from .geometry import Pose2d, wrap_angle
 from .heading import HeadingProfile
 from .paths import Path
 from .plant import KinematicPlant, Plant, PlantState
-from .robot import Robot
+from .robot import OPTIONAL_LIMITS, Robot
 
 #: grid spacing [m] of the lower bound T* reported with every run (on paths up to 200 m)
 LOWER_BOUND_DS = 1e-3
@@ -364,9 +364,10 @@ class SimulationResult:
 def robot_limits(robot: Robot) -> dict:
     """The robot's limits that the summary's ratios refer to, by their scenario keys
     (max_drive_speed [m/s], max_steer_rate [rad/s], and when given max_drive_accel [m/s^2],
-    max_steer_accel [rad/s^2], steer_angle_limits [rad] per wheel)."""
+    max_steer_accel [rad/s^2], max_base_speed [m/s], max_yaw_rate [rad/s], max_base_accel
+    [m/s^2], steer_angle_limits [rad] per wheel)."""
     out = {"max_drive_speed": robot.max_drive_speed, "max_steer_rate": robot.max_steer_rate}
-    for key in ("max_drive_accel", "max_steer_accel"):
+    for key in OPTIONAL_LIMITS:
         if getattr(robot, key) is not None:
             out[key] = getattr(robot, key)
     if robot.steer_angle_limits is not None:

@@ -1,0 +1,114 @@
+"""Chassis limits (robot.max_base_speed, max_yaw_rate, max_base_accel): one constraint object
+each, kept in the closed loop and counted by T* and T*_acc, against closed forms; and a
+PathPlanner file's global constraints taking that shape."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from steerpath import Arc, ConstantHeading, Gains, Line, Path, Pose2d, Robot, TangentHeading, simulate
+from steerpath.constraints import BaseAccel, BaseSpeed, YawRate
+from steerpath.scenario import ScenarioError, parse_scenario
+
+IMORO = [[0.3275, 0.1675], [-0.3275, 0.1675], [-0.3275, -0.1675], [0.3275, -0.1675]]
+
+
+def test_each_limit_is_one_constraint_object():
+    robot = Robot(IMORO, 0.105, 0.05, 0.4, max_base_speed=0.03, max_yaw_rate=0.2, max_base_accel=0.01)
+    kinds = {type(c): c.limit for c in robot.constraints}
+    assert kinds[BaseSpeed] == 0.03 and kinds[YawRate] == 0.2 and kinds[BaseAccel] == 0.01
+    assert robot.has_acceleration_bounds and not Robot(IMORO, 0.105, 0.05, 0.4, max_base_speed=0.03).has_acceleration_bounds
+    with pytest.raises(Exception, match="max_yaw_rate"):
+        Robot(IMORO, 0.105, 0.05, 0.4, max_yaw_rate=0.0)
+
+
+def test_base_speed_cap_in_the_loop_and_in_t_star():
+    """A 3 m line at a cap below the wheels' bound: v <= cap in every period, T* = L / cap."""
+    robot = Robot(IMORO, 0.105, 0.05, 0.4, max_base_speed=0.02)
+    path = Path([Line((0.0, 0.0), (3.0, 0.0))])
+    r = simulate(robot, path, ConstantHeading(0.4), Gains(), Pose2d(0.0, 0.0, 0.4), 0.01, 400)
+    assert r.reached_end and r.column("v").max() <= 0.02 * (1 + 1e-12)
+    assert r.summary()["lower_bound_time"] == pytest.approx(3.0 / 0.02, rel=1e-9)
+    assert r.traversal_time == pytest.approx(3.0 / 0.02, abs=0.02)
+
+
+def test_yaw_rate_cap_with_a_tangent_heading():
+    """On an arc of radius 1 m with a tangent heading omega = v / R: a yaw-rate cap of
+    0.02 rad/s (below the wheels' own limit) makes v <= 0.02 m/s there, T* = L / 0.02 on it."""
+    robot = Robot(IMORO, 0.105, 0.05, 0.4, max_yaw_rate=0.02)
+    path = Path([Arc((0.0, 0.0), 0.0, 1.0, 1.2)])
+    heading = TangentHeading(path)
+    r = simulate(robot, path, heading, Gains(), Pose2d(0.0, 0.0, 0.0), 0.01, 400)
+    assert r.reached_end
+    assert np.abs(r.column("omega")).max() <= 0.02 * (1 + 1e-9)
+    assert r.summary()["lower_bound_time"] == pytest.approx(1.2 / 0.02, rel=1e-9)
+
+
+@pytest.mark.parametrize("heading", [ConstantHeading(0.0), "tangent"])
+def test_base_acceleration_from_rest_to_rest(heading):
+    """A line into an arc: the chassis speed measured from the poses changes by at most 1.01 x
+    the bound per second, the run starts and ends at rest, and on the line alone T*_acc is
+    the trapezoid L / v + v / a."""
+    path = Path([Line((0.0, 0.0), (3.0, 0.0)), Arc((3.0, 0.0), 0.0, 1.0, 1.5)])
+    heading = TangentHeading(path) if heading == "tangent" else heading
+    robot = Robot(IMORO, 0.105, 0.05, 0.4, max_base_accel=0.01)
+    r = simulate(robot, path, heading, Gains(), Pose2d(0.0, 0.0, 0.0), 0.01, 400)
+    assert r.reached_end
+    speed = np.hypot(np.diff(r.column("x")), np.diff(r.column("y"))) / 0.01
+    assert speed[0] <= 0.01 * 0.01 * 1.01 and np.abs(np.diff(speed)).max() / 0.01 <= 0.01 * 1.01
+    assert r.traversal_time <= 1.01 * r.summary()["lower_bound_time_accel"]
+    from steerpath.lower_bound import lower_bound_accel
+
+    line = Path([Line((0.0, 0.0), (3.0, 0.0))])
+    assert lower_bound_accel(robot, line, ConstantHeading(0.0), 1e-3).time == pytest.approx(3.0 / 0.05 + 0.05 / 0.01,
+                                                                                            rel=1e-6)
+
+
+def _pathplanner_file(tmp_path, glob):
+    data = {"version": "2025.0", "waypoints": [
+        {"anchor": {"x": 1.0, "y": 1.0}, "prevControl": None, "nextControl": {"x": 2.0, "y": 1.0}},
+        {"anchor": {"x": 4.0, "y": 1.5}, "prevControl": {"x": 3.0, "y": 1.5}, "nextControl": None}],
+        "rotationTargets": [], "constraintZones": [], "pointTowardsZones": [], "eventMarkers": [],
+        "globalConstraints": glob, "goalEndState": {"velocity": 0.0, "rotation": 30.0},
+        "reversed": False, "folder": None, "idealStartingState": {"velocity": 0.0, "rotation": 0.0},
+        "useDefaultConstraints": False}
+    (tmp_path / "a.path").write_text(json.dumps(data))
+
+
+def _scenario(tmp_path, extra="", robot_extra=""):
+    return parse_scenario(f'[robot]\nwheels = {IMORO}\nwheel_radius = 0.05\nmax_drive_speed = 4.0\n'
+                          f'max_steer_rate = 10.0\n{robot_extra}\n[[path]]\ntype = "pathplanner"\nfile = "a.path"\n{extra}\n'
+                          '[heading]\ntype = "pathplanner"\n', "x.toml", base_dir=tmp_path)
+
+
+def test_pathplanner_global_constraints_bound_the_chassis(tmp_path):
+    _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "maxAcceleration": 1.5, "maxAngularVelocity": 180.0,
+                                 "maxAngularAcceleration": 360.0, "nominalVoltage": 12.0, "unlimited": False})
+    s = _scenario(tmp_path, robot_extra="max_base_speed = 2.0")
+    assert s.robot.max_base_speed == 2.0  # the tighter of the robot's and the file's
+    assert s.robot.max_base_accel == 1.5 and s.robot.max_yaw_rate == pytest.approx(math.pi)
+    assert any("maxAngularAcceleration (360 deg/s^2) is not applied" in w for w in s.warnings)
+    again = parse_scenario(s.to_toml(), "again.toml")  # the scenario as run needs no file
+    assert again.robot == s.robot
+    r = s.run()
+    assert r.reached_end and r.column("v").max() <= 2.0 * (1 + 1e-12)
+    speed = np.hypot(np.diff(r.column("x")), np.diff(r.column("y"))) / s.dt
+    assert np.abs(np.diff(speed)).max() / s.dt <= 1.5 * 1.01
+    assert r.traversal_time <= 1.01 * r.summary()["lower_bound_time_accel"]
+    plain = _scenario(tmp_path, extra="apply_constraints = false")
+    assert plain.robot.max_base_speed is None and plain.robot.max_base_accel is None and plain.robot.max_yaw_rate is None
+
+
+def test_unlimited_and_bad_global_constraints(tmp_path):
+    _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "maxAcceleration": 1.5, "unlimited": True})
+    assert _scenario(tmp_path).robot.max_base_speed is None
+    _pathplanner_file(tmp_path, {"maxVelocity": 0.0, "maxAcceleration": 1.5, "unlimited": False})
+    with pytest.raises(ScenarioError, match=r"globalConstraints\.maxVelocity: expected a number > 0"):
+        _scenario(tmp_path)
+    _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "unlimited": False})
+    with pytest.raises(ScenarioError, match=r"path\[0\]\.apply_constraints: expected true or false"):
+        _scenario(tmp_path, extra='apply_constraints = "yes"')
