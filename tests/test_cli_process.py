@@ -177,8 +177,11 @@ def test_a_signal_while_loading(tmp_path, sig):
 
 def test_sigint_ends_bound(tmp_path):
     """`steerpath bound` on a long grid honours Ctrl-C at once."""
-    f = tmp_path / "long.toml"  # 10 km at 1e-4 m: 1e8 samples, the most accepted
-    f.write_text((ROOT / "examples" / "straight_crab.toml").read_text().replace("to = [2.0, 0.0]", "to = [10000.0, 0.0]"))
+    f = tmp_path / "long.toml"  # 10 km at 1e-4 m: 1e8 samples, the most accepted; a turning
+    text = (ROOT / "examples" / "straight_crab.toml").read_text()  # heading: every node evaluated
+    text = text.replace("to = [2.0, 0.0]", "to = [10000.0, 0.0]")
+    f.write_text(text.replace('type = "constant"\nvalue = 1.0', 'type = "linear"\nfrom = 0.0\nto = 1.0'))
+    assert 'type = "linear"' in f.read_text()
     proc = subprocess.Popen(CLI + ["bound", str(f), "--ds", "1e-4"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     time.sleep(2.0)

@@ -103,9 +103,9 @@ _POSITION_LIMIT, _ANGLE_LIMIT, _PERIODS = 1e9, 1e9, ranges.PERIOD
 JITTER_PERIODS = 50
 
 
-#: the approach to a stop the robot passes is aligned from this many times the plan's
-#: align_periods periods out (see _aligned)
-ALIGN_WINDOW = 8
+#: the most further periods the landing on a stop the robot passes is looked for over (see
+#: _landing_speed)
+LANDING_PERIODS = 64
 
 
 def _angle(value: object, key: str) -> float:
@@ -138,18 +138,26 @@ def nearest_point(path: Path, x: float, y: float, samples: int = 2000) -> float:
     return 0.5 * (lo + hi)
 
 
-def _aligned(v: float, lo: float, remaining: float, dt: float, periods: int) -> float:
-    """The speed [m/s] of the approach to a stop the robot passes (acceleration bounds): the
-    target lands on every stop exactly, so the last period before it is short; from
-    ``periods`` periods out the remaining distance ``remaining`` [m] is split into equal
-    periods of at most ``v`` [m/s] (the speed change is then at most v / periods, and none
-    once aligned), never below ``lo`` [m/s], the slowest the last command allows (then it is
-    left to later periods). The window: :meth:`PathFollower._align_window`."""
-    if v <= 0.0 or remaining > periods * v * dt:
+def _landing_speed(v: float, lo: float, remaining: float, dt: float, delta: float) -> float:
+    """The speed [m/s] of this period on the way to a stop the robot passes (acceleration
+    bounds) ``remaining`` [m] ahead: the largest in [``lo``, ``v``] after which the target can
+    still land on the stop exactly at the end of a period, its speed falling by at most
+    ``delta`` [m/s] a period meanwhile. With K more periods from a speed u the distance left
+    must lie in [dt sum_i=1..K (u - i delta), dt K u], i.e. u in [a_K, a_K + delta K / 2],
+    a_K = remaining / ((K + 1) dt) (K = 0: the landing itself, v_land). So far out it is ``v``,
+    near a stop a speed a little below it (none of the old equal periods: the speed still
+    rises towards the stop); ``v`` too where no such speed is found (the landing is then left
+    to a short last period)."""
+    if v <= 0.0 or not delta > 0.0:
         return v
-    periods = math.ceil(remaining / (v * dt))
-    equal = remaining / (periods * dt)
-    return equal if equal >= lo else v
+    first = max(math.ceil(remaining / (v * dt)) - 1, 0)  # (a_K <= v from here on)
+    for k in range(first, first + LANDING_PERIODS):
+        top = min(v, remaining / ((k + 1) * dt) + 0.5 * delta * k)
+        if k * delta > top:  # beyond the braking distance: any speed can still land
+            return v
+        if top >= lo:
+            return top
+    return v
 
 
 class PathFollower:
@@ -480,6 +488,7 @@ class PathFollower:
         v_land = (stop - s) / (ks * dt) if ks > 0.0 else math.inf  # lands exactly on the stop
         v_bound = v
         halts = self.horizon is not None and self._halts[st.stop_index]
+        cross = False
         if self.horizon is not None:
             self._track_jitter(wheels.signs, drive, dt)
         if self.horizon is not None and v > 0.0:  # the plan and the step from the last command
@@ -499,9 +508,12 @@ class PathFollower:
             # the last command allows, that before the plan
             v_means = self.constraints.speed_from_peaks(unit.drive, unit.steer, max(map(abs, unit.drive)),
                                                         max(map(abs, unit.steer)), kb)
-            v = min(max(min(v, hi), lo), v_bound, v_land, v_means if v_means > 0.0 else v_bound)
-            if ks > 0.0 and not halts:
-                v = _aligned(v, lo, (stop - s) / ks, dt, self._align_window(v, unit, v >= hi))
+            # a stop the robot passes that it cannot land on within the bounds is passed
+            # within the period (its rates jump a little late), not landed on by a jump of v
+            cross = ks > 0.0 and not halts and v_land < lo
+            v = min(max(min(v, hi), lo), v_bound, math.inf if cross else v_land, v_means if v_means > 0.0 else v_bound)
+            if ks > 0.0 and not halts and not cross:
+                v = _landing_speed(v, lo, (stop - s) / ks, dt, self.horizon.room * self._rest_speed(unit))
             elif v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
                 rest = self._rest_speed(unit)  # else it lands a period later
                 if v_land > rest and lo <= rest:
@@ -509,7 +521,7 @@ class PathFollower:
             if st.stop_requested:  # braking on request: the slowest the last command allows
                 v = lo if lo < v else v
         s_new = s + ks * v * dt
-        landed = ks > 0.0 and (v >= v_land or s_new >= stop)
+        landed = ks > 0.0 and not cross and (v >= v_land or s_new >= stop)
         if landed:
             v, s_new = v_land, stop
         elif s_new < st.floor:
@@ -535,8 +547,12 @@ class PathFollower:
                 st.at_end = True
             else:
                 st.at_junction = True
-        elif s_new >= self._segment_end[st.segment]:
-            st.segment = self.path.segment_index(s_new)
+        else:
+            if cross and s_new >= stop:
+                st.floor = stop
+                st.stop_index += 1
+            if s_new >= self._segment_end[st.segment]:
+                st.segment = self.path.segment_index(s_new)
         return command
 
     def _admissible_speed(self, wheels: WheelPass, yaw: float) -> float:
@@ -613,20 +629,6 @@ class PathFollower:
         per = max(remaining, 0.0) / (dt * delta)  # in units of delta dt
         k = max(math.ceil(0.5 * (math.sqrt(1.0 + 8.0 * per) - 3.0)), 0)  # (k+1)(k+2)/2 >= per
         return delta * (per / (k + 1) + 0.5 * k)
-
-    def _align_window(self, v: float, unit: UnitRates, rising: bool) -> int:
-        """The periods out from which a stop the robot passes is approached in equal periods
-        (:func:`_aligned`): ALIGN_WINDOW times the plan's align_periods; or, where the bounds
-        are tighter and the speed ``v`` [m/s] is not ``rising`` (at the most the last command
-        allows), as many as the change
-        v / periods needs to keep within one period's room (:meth:`_rest_speed`: without
-        them, an unlucky fraction of the distance in periods, constant at a constant v, would
-        be left to a short last period)."""
-        window = ALIGN_WINDOW * self.horizon.config.align_periods
-        if rising:  # (the equal periods would hold it back)
-            return window
-        rest = self._rest_speed(unit)
-        return window if rest == math.inf or v <= window * rest else math.ceil(v / rest)
 
     def _rest_speed(self, unit: UnitRates) -> float:
         """The largest v [m/s] from which every wheel's speed and steering rate at the rates

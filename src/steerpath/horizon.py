@@ -45,7 +45,7 @@ class HorizonConfig:
         the speed bound).
     align_periods: a stop the robot passes (where the rates jump) is approached at its
         capped speed from this many periods out, so that the target lands on it in equal
-        periods (the follower splits the remaining distance, see ``follower._aligned``).
+        periods (the follower then lands on it, see ``follower._landing_speed``).
     """
 
     margin: float = 0.02
