@@ -43,14 +43,10 @@ from .errors import InvalidParameter, check_number, describe, is_number
 from .files import FileRefused, read_regular_file
 from .geometry import Pose2d
 from .heading import KeyframesHeading
-from .paths import Path
+from .paths import HOOK_LENGTH, HOOK_TURN, Path, end_turn
 
 #: PathPlannerLib's default field size (FlippingUtil.fieldSizeX, fieldSizeY) [m]
 FIELD_SIZE = (16.54, 8.07)
-
-#: a hook: the tangent turns by more than HOOK_TURN [rad] within HOOK_LENGTH [m] of an end
-HOOK_LENGTH = 0.05
-HOOK_TURN = math.radians(30.0)
 
 SYMMETRIES = ("rotational", "mirrored")
 ALLIANCES = ("blue", "red")
@@ -379,21 +375,15 @@ def _hooks(segments: list[Bezier]) -> list[str]:
     """A warning for each end of the path whose tangent turns by more than HOOK_TURN within
     HOOK_LENGTH of it."""
     out = []
-    for where, seg, a, b, control in (
-            ("start", segments[0], 0.0, min(HOOK_LENGTH, segments[0].length), "first waypoint's nextControl"),
-            ("end", segments[-1], max(segments[-1].length - HOOK_LENGTH, 0.0), segments[-1].length,
-             "last waypoint's prevControl")):
-        n = 200
-        frames = [seg.local(a + (b - a) * k / n) for k in range(n + 1)]
-        turn = abs(frames[-1].tangent_angle - frames[0].tangent_angle)
-        if turn > HOOK_TURN:
-            peak = max(abs(f.curvature) for f in frames)
-            out.append(f"{where} hook: the path turns {math.degrees(turn):.0f} deg within {100 * (b - a):.0f} cm "
-                       f"of its {where} (curvature up to {peak:.3g} 1/m): the {control} lies beside or "
-                       "behind its anchor; the robot follows that turn (set the rotation with the "
-                       "start or end state instead)")
+    for where, seg, at_end, control in (("start", segments[0], False, "first waypoint's nextControl"),
+                                        ("end", segments[-1], True, "last waypoint's prevControl")):
+        turn = end_turn(seg, at_end)
+        if turn.hook:
+            out.append(f"{where} hook: the path turns {math.degrees(turn.turn):.0f} deg within "
+                       f"{100 * turn.length:.0f} cm of its {where} (curvature up to {turn.peak_curvature:.3g} 1/m): "
+                       f"the {control} lies beside or behind its anchor; the robot follows that turn (set the "
+                       "rotation with the start or end state instead)")
     return out
-
 
 __all__ = ["ALLIANCES", "FIELD_SIZE", "HOOK_LENGTH", "HOOK_TURN", "PathPlannerError", "PathPlannerPath",
            "SYMMETRIES", "SpeedZone", "load_pathplanner", "parse_pathplanner"]

@@ -249,5 +249,33 @@ class Path:
         return f"Path({list(self.segments)!r})"
 
 
-__all__ = ["Arc", "Bezier", "JUNCTION_ANGLE_TOLERANCE", "JUNCTION_CURVATURE_TOLERANCE", "Junction", "Line",
-           "MIN_SEGMENT_LENGTH", "Path", "PathFrame", "Point", "Segment", "Spline", "TWO_PI"]
+#: a hook: the tangent turns by more than HOOK_TURN [rad] within HOOK_LENGTH [m] of an end
+HOOK_LENGTH = 0.05
+HOOK_TURN = math.radians(30.0)
+
+
+class EndTurn(NamedTuple):
+    """How the tangent turns near one end of a segment: ``turn`` [rad] (magnitude) over
+    ``length`` [m], the largest ``|Cc|`` there [1/m]; ``hook``: turn > HOOK_TURN."""
+
+    turn: float
+    length: float
+    peak_curvature: float
+
+    @property
+    def hook(self) -> bool:
+        return self.turn > HOOK_TURN
+
+
+def end_turn(segment: Segment, at_end: bool = True, length: float = HOOK_LENGTH, samples: int = 200) -> EndTurn:
+    """The tangent's turn over the last (``at_end``) or first ``length`` [m] of ``segment``
+    (all of it when shorter), sampled at ``samples`` + 1 points."""
+    a, b = (max(segment.length - length, 0.0), segment.length) if at_end else (0.0, min(length, segment.length))
+    frames = [segment.local(a + (b - a) * k / samples) for k in range(samples + 1)]
+    return EndTurn(abs(frames[-1].tangent_angle - frames[0].tangent_angle), b - a,
+                   max(abs(f.curvature) for f in frames))
+
+
+__all__ = ["Arc", "Bezier", "EndTurn", "HOOK_LENGTH", "HOOK_TURN", "JUNCTION_ANGLE_TOLERANCE",
+           "JUNCTION_CURVATURE_TOLERANCE", "Junction", "Line", "MIN_SEGMENT_LENGTH", "Path", "PathFrame", "Point",
+           "Segment", "Spline", "TWO_PI", "end_turn"]
