@@ -98,6 +98,7 @@ class FollowerState:
 #: their edge can still move; floats there still resolve 0.1 um), dt in [1e-6, 10] s (the
 #: scenario's range of periods)
 _POSITION_LIMIT, _ANGLE_LIMIT, _PERIODS = 1e9, 1e9, ranges.PERIOD
+_DT_LO, _DT_HI = _PERIODS.lo, _PERIODS.hi
 
 #: the jitter of the drive rates is smoothed over about this many periods (see _track_jitter)
 JITTER_PERIODS = 50
@@ -226,7 +227,7 @@ class PathFollower:
         self._drive_accels = self.constraints.limits("drive", 2)
         self._steer_accels = self.constraints.limits("steer", 2)
         self._spot_accel = spot_turn_accel(self._wheels, self.constraints)
-        self._dt = self._steps = self._track_limit = self._rooms = None  # see _set_period (all set
+        self._dt = self._steps = self._track_limit = self._rooms = self._jitter_rooms = None  # see _set_period (all set
         # here: attributes first set later would leave the instance's dict unshared, slower to read)
         self._last_v = 0.0
         self._coefficients = (None, None)  # the drive rates per unit v of the last two periods
@@ -404,7 +405,7 @@ class PathFollower:
             pose = Pose2d(*pose)
         try:  # (NaN fails every comparison)
             usable = (-_POSITION_LIMIT <= pose[0] <= _POSITION_LIMIT and -_POSITION_LIMIT <= pose[1] <= _POSITION_LIMIT
-                      and -_ANGLE_LIMIT <= pose[2] <= _ANGLE_LIMIT and _PERIODS.lo <= dt <= _PERIODS.hi)
+                      and -_ANGLE_LIMIT <= pose[2] <= _ANGLE_LIMIT and _DT_LO <= dt <= _DT_HI)
         except TypeError:
             raise InvalidParameter("pose, dt", "numbers (m, m, rad; s)", (pose, dt)) from None
         if not usable:
@@ -412,6 +413,9 @@ class PathFollower:
         st = self.state
         if wheels is not None:
             self._measured(wheels)
+        if not (st.finished or st.stopped or st.approach is not None or st.manoeuvres or st.at_end
+                or st.at_junction):  # tracking (one test of every other case)
+            return self._track(pose, dt)
         if st.finished:
             return self._hold(pose, Mode.DONE, dt)
         if st.stopped and st.approach is None:
@@ -466,7 +470,10 @@ class PathFollower:
         alpha = psi_v - pose[2]
         ca, sa = math.cos(alpha), math.sin(alpha)
         dk = kv - kb
-        prev, limit, slow = self._angle_rule(terms, pose[2], dt)
+        if st.angles is not None and not st.align:  # tracking: _angle_rule's last case, inline
+            prev, limit, slow = st.angles, self._track_limit, self.slow_wheel
+        else:
+            prev, limit, slow = self._angle_rule(terms, pose[2], dt)
         geometry = (self._wheels, ca, sa, kb, dk * ca, dk * sa, kbp, prev, self._reversal, limit, slow)
         look_ahead, catch_up = self.look_ahead, self.catch_up
         guess = self.speed.guess(dt) if look_ahead and catch_up else None
@@ -479,32 +486,34 @@ class PathFollower:
         v = self._admissible_speed(wheels, kb)
         stop, stop_segment = self._stops[st.stop_index]
         v_land = (stop - s) / (ks * dt) if ks > 0.0 else math.inf  # lands exactly on the stop
-        v_bound = v
-        halts = self.horizon is not None and self._halts[st.stop_index]
-        if self.horizon is not None:
-            self._track_jitter(wheels.signs, drive, dt)
-        if self.horizon is not None and v > 0.0:  # the plan and the step from the last command
-            v = min(v, self.horizon.cap((pose, s, st.floor, st.segment, st.stop_index, prev), errors, v,
-                                        drive, steer, dt),
-                    self._step_range(wheels.signs, drive, steer)[1])
-            if ks > 0.0 and halts:  # and braking to the stop itself
-                v = min(v, self._braking_speed((stop - s) / ks, _new(UnitRates, (drive, steer, kb)), dt))
+        horizon = self.horizon
+        if horizon is not None:
+            v_bound = v
+            halts = self._halts[st.stop_index]
+            signed = list(map(operator.mul, wheels.signs, drive))  # (map: a comprehension costs 0.1 us more)
+            self._track_jitter(signed, dt)
+            if v > 0.0:  # the plan and the step from the last command
+                v = min(v, horizon.cap((pose, s, st.floor, st.segment, st.stop_index, prev), errors, v,
+                                       drive, steer, dt),
+                        self._step_range(signed, steer)[1])
+                if ks > 0.0 and halts:  # and braking to the stop itself
+                    v = min(v, self._braking_speed((stop - s) / ks, drive, steer, dt))
         if v > 0.0 and (look_ahead or catch_up):
             unit, v = self.speed.period(pose, terms, geometry, wheels, guess is not None, steps, v, dt,
                                         v_land, look_ahead)
         else:
             unit = _new(UnitRates, (drive, steer, kb))
-        if self.horizon is not None:
-            lo, hi = self._step_range(wheels.signs, unit.drive, unit.steer)
+        if horizon is not None:
+            lo, hi = self._step_range(list(map(operator.mul, wheels.signs, unit.drive)), unit.steer)
             # the velocity bounds (at the start and over the period) before the slowest step
             # the last command allows, that before the plan
             v_means = self.constraints.speed_from_peaks(unit.drive, unit.steer, max(map(abs, unit.drive)),
                                                         max(map(abs, unit.steer)), kb)
             v = min(max(min(v, hi), lo), v_bound, v_land, v_means if v_means > 0.0 else v_bound)
             if ks > 0.0 and not halts:
-                v = _aligned(v, lo, (stop - s) / ks, dt, ALIGN_WINDOW * self.horizon.config.align_periods)
+                v = _aligned(v, lo, (stop - s) / ks, dt, ALIGN_WINDOW * horizon.config.align_periods)
             elif v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
-                rest = self._rest_speed(unit)  # else it lands a period later
+                rest = self._rest_speed(unit.drive, unit.steer)  # else it lands a period later
                 if v_land > rest and lo <= rest:
                     v = rest
             if st.stop_requested:  # braking on request: the slowest the last command allows
@@ -521,11 +530,10 @@ class PathFollower:
         st.angles = [a + r * dt for a, r in zip(angles, steer_rates)]  # where the set-points end
         st.last_speeds, st.last_rates = speeds, steer_rates
         self._last_v = v
-        if self.horizon is not None:
-            st.last_feedforward = [v * r for r in unit.steer]
         self.speed.record(drive, steer, v * dt, dt, wheels.signs)
-        if self.horizon is not None:
-            self.horizon.advance(v * dt, dt)
+        if horizon is not None:
+            st.last_feedforward = [v * r for r in unit.steer]
+            horizon.advance(v * dt, dt)
             if st.stop_requested and v == 0.0:
                 st.stopped = True
         if landed:
@@ -551,15 +559,17 @@ class PathFollower:
         """The constants of a period of ``dt`` [s], kept while dt stays: each wheel's steering
         step [rad] (its steering-rate limit times dt), the angle beyond which a tracking wheel
         must stop to steer [rad] (:meth:`_angle_rule`), and each wheel's drive and steering
-        accelerations times dt [m/s, rad/s] (inf: none)."""
+        accelerations times dt [m/s, rad/s] (inf: none; and twice the drive ones for the jitter)."""
         self._dt = dt
         self._steps = tuple(cap * dt for cap in self._steer_caps)
         step = self._jump_step * dt
         self._track_limit = step if step > self.angle_tolerance else self.angle_tolerance
         self._rooms = (tuple(lim * dt for lim in self._drive_accels), tuple(lim * dt for lim in self._steer_accels))
+        self._jitter_rooms = tuple(2.0 * lim * dt for lim in self._drive_accels)  # (see _track_jitter)
 
-    def _step_range(self, signs, drive, steer) -> tuple[float, float]:
-        """The v [m/s] at which every wheel's commanded speed (signs x v x ``drive``) and
+    def _step_range(self, signed, steer) -> tuple[float, float]:
+        """The v [m/s] at which every wheel's commanded speed (v x ``signed``, the drive rates
+        per unit v with their drive signs) and
         steering rate (its feed-forward v ``steer``; a lag's correction is ramped apart, see
         :func:`~steerpath.wheels.setpoints`) stay within one period's change of the last
         command under the acceleration bounds: (lowest, highest); the drive bounds alone
@@ -567,56 +577,60 @@ class PathFollower:
         st = self.state
         zeros = self._zeros
         drive_rooms, steer_rooms = self._rooms  # (_track set them for dt)
-        # (map: a comprehension costs 0.1 us more)
-        lo, hi = step_interval(list(map(operator.mul, signs, drive)), st.last_speeds or zeros, drive_rooms)
+        lo, hi = step_interval(signed, st.last_speeds or zeros, drive_rooms)
         if lo > hi:  # no v keeps every drive: as close as the bounds allow, the set-points clamp
             return 0.0, math.inf
         slo, shi = step_interval(steer, st.last_feedforward or zeros, steer_rooms)
-        if slo <= shi and max(lo, slo) <= min(hi, shi):
-            return max(lo, slo), min(hi, shi)
+        # max(lo, slo) and min(hi, shi) as comparisons (the same values)
+        low = slo if slo > lo else lo
+        high = shi if shi < hi else hi
+        if slo <= shi and low <= high:
+            return low, high
         return lo, hi
 
-    def _track_jitter(self, signs, drive, dt: float) -> None:
+    def _track_jitter(self, now: list[float], dt: float) -> None:
         """Update the plan's jitter: the share of a drive-acceleration limit that the noise in
-        the wheels' drive rates per unit v c_i uses from one period to the next at the last
+        the wheels' signed drive rates per unit v c_i (``now``) uses from one period to the next at the last
         speed v: max over wheels of v |c_i - 2 c_i,last + c_i,before| / (2 limit_i dt) (a second
         difference: the rates' smooth change along the path cancels, a noise of the pose does
         not), smoothed over about JITTER_PERIODS periods (it rises at once). The plan then
         brakes earlier, by the deceleration the noise leaves (without noise it stays about 0)."""
         plan = self.horizon
-        now = [g * q for g, q in zip(signs, drive)]
         last, before = self._coefficients
         v = self._last_v
         frac = 0.0
         if last is not None and before is not None and v > 0.0:
-            for c, c1, c2, lim in zip(now, last, before, self._drive_accels):
-                if lim < math.inf:
-                    frac = max(frac, v * abs(c - 2.0 * c1 + c2) / (2.0 * lim * dt))
+            for c, c1, c2, room in zip(now, last, before, self._jitter_rooms):  # (2 limit dt, _set_period)
+                if room < math.inf:
+                    share = v * abs(c - 2.0 * c1 + c2) / room
+                    if share > frac:  # (max, as a comparison)
+                        frac = share
         self._coefficients = (now, last)
         plan.jitter = frac if frac > plan.jitter else plan.jitter + (frac - plan.jitter) / JITTER_PERIODS
 
-    def _braking_speed(self, remaining: float, unit: UnitRates, dt: float) -> float:
-        """The largest v [m/s] from which braking by the steps the rates per unit v ``unit``
-        allow (delta = a dt, with the plan's margin) lands exactly on a stop ``remaining``
+    def _braking_speed(self, remaining: float, drive: Sequence[float], steer: Sequence[float],
+                       dt: float) -> float:
+        """The largest v [m/s] from which braking by the steps the rates per unit v ``drive``,
+        ``steer`` allow (delta = a dt, with the plan's margin) lands exactly on a stop ``remaining``
         [m] ahead, in discrete time: the periods at v, v - delta, ..., down to a last one of
         at most delta cover dt (K + 1) (v - delta K / 2), K = ceil(v / delta) - 1, which must
         not pass ``remaining``. The target's own distance to a stop where the robot halts,
         beside the plan, which predicts it (its condition v^2 <= 2 a (d - v dt / 2) is this one
         at multiples of delta and up to a dt^2 / 8 optimistic between them)."""
-        delta = self.horizon.room * self._rest_speed(unit)
+        delta = self.horizon.room * self._rest_speed(drive, steer)
         if delta == math.inf:
             return math.inf
         per = max(remaining, 0.0) / (dt * delta)  # in units of delta dt
         k = max(math.ceil(0.5 * (math.sqrt(1.0 + 8.0 * per) - 3.0)), 0)  # (k+1)(k+2)/2 >= per
         return delta * (per / (k + 1) + 0.5 * k)
 
-    def _rest_speed(self, unit: UnitRates) -> float:
+    def _rest_speed(self, drive: Sequence[float], steer: Sequence[float]) -> float:
         """The largest v [m/s] from which every wheel's speed and steering rate at the rates
-        per unit v ``unit`` can stop within one period of its accelerations (the period's
+        per unit v ``drive``, ``steer`` can stop within one period of its accelerations (the period's
         rooms, :meth:`_set_period`)."""
         rest = math.inf
         drive_rooms, steer_rooms = self._rooms  # (_track set them for its dt)
-        for values, rooms in ((unit.drive, drive_rooms), (unit.steer, steer_rooms)):
+        for values, rooms in ((drive, drive_rooms), (steer, steer_rooms)):
             for c, room in zip(values, rooms):
                 if c != 0.0 and room < rest * abs(c):
                     rest = room / abs(c)

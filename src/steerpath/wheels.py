@@ -15,7 +15,6 @@ import itertools
 import math
 from typing import NamedTuple, Sequence
 
-from .constraints import within_step
 from .feedback import ControlTerms
 from .geometry import _new
 from .planner import ramp_rate
@@ -31,7 +30,7 @@ _PI, _TWO_PI = math.pi, 2.0 * math.pi
 #: the values of an input not given (no set-points, no other state, no catch-up)
 _ZEROS = itertools.repeat(0.0)
 #: no steering-angle limits
-_NO_LIMITS = itertools.repeat((-math.inf, math.inf))
+_NO_LIMITS = itertools.repeat(None)
 
 
 def within_limits(angle: float, sign: float, lo: float, hi: float, reversal: bool) -> tuple[float, float]:
@@ -130,8 +129,9 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
         wa = wb = 0.0
     else:
         other_drive, other_steer, third_drive, third_steer, wa, wb = ahead
-    sqrt, atan2 = math.sqrt, math.atan2
-    for (lx, ly), p, po, ro, pt, rt, step, (lo, hi) in zip(
+    sqrt, atan2, pi, two_pi, quarter = math.sqrt, math.atan2, _PI, _TWO_PI, _QUARTER
+    # (each wheel's limits as one item, looked at only when the robot has them)
+    for (lx, ly), p, po, ro, pt, rt, step, lim in zip(
             wheels, prev if choose else _ZEROS, other_drive, other_steer, third_drive, third_steer,
             steps or _ZEROS, angle_limits or _NO_LIMITS):
         wx = ca - kb * ly
@@ -151,16 +151,16 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
                 peak_steer = -r
             if choose:  # kinematics.nearest_wheel_direction, written out (a call per wheel
                 # cost 0.5 us of 4 per pass; tests/test_wheels.py checks it by brute force)
-                a = p + ((atan2(wy, wx) - p + _PI) % _TWO_PI - _PI)
+                a = p + ((atan2(wy, wx) - p + pi) % two_pi - pi)
                 if reversal:
-                    if a - p > _QUARTER:
-                        a, sign = a - _PI, -1.0
-                    elif a - p < -_QUARTER:
-                        a, sign = a + _PI, -1.0
-                if a > hi or a < lo:
-                    a, sign = within_limits(a, sign, lo, hi, reversal)
+                    if a - p > quarter:
+                        a, sign = a - pi, -1.0
+                    elif a - p < -quarter:
+                        a, sign = a + pi, -1.0
+                if lim is not None and (a > lim[1] or a < lim[0]):
+                    a, sign = within_limits(a, sign, lim[0], lim[1], reversal)
                 lag = a - p
-                if (lag > limit or -lag > limit) and (q >= slow or lag > _QUARTER or -lag > _QUARTER):
+                if (lag > limit or -lag > limit) and (q >= slow or lag > quarter or -lag > quarter):
                     jumped = True
                 angles.append(a)
             else:
@@ -265,21 +265,23 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
     itself ramped at the steering acceleration (:func:`~steerpath.planner.ramp_rate`, from the
     last period's correction), not in one period: a one-period catch-up would ask for more
     than the bound allows, and its clamping would let the lag grow."""
-    # one loop over the wheels for every case, not one per quantity (4 wheels: 1.4 -> 1.3 us
+    # one loop over the wheels per case, not one per quantity (4 wheels: 1.4 -> 1.3 us
     # without a window, 4.9 -> 3.9 us with one)
+    speeds, rates = [], []
+    if window is None:  # the loop without the window's four inputs (1.4 -> 1.0 us)
+        if prev is None:
+            for sg, d, r in zip(signs, mean_drive, mean_steer):
+                speeds.append(sg * v * d)
+                rates.append(v * r)
+            return tuple(angles), tuple(speeds), tuple(rates)
+        inv_dt = 1.0 / dt
+        for sg, d, a, p, r, cap in zip(signs, mean_drive, angles, prev, mean_steer, caps):
+            w = (a - p) * inv_dt + v * r
+            speeds.append(sg * v * d)
+            rates.append(cap if w > cap else -cap if w < -cap else w)
+        return tuple(prev), tuple(speeds), tuple(rates)
     first = prev is None
     start = angles if first else prev
-    inv_dt = 1.0 / dt
-    speeds, rates = [], []
-    if window is None:  # the same loop without the window's four inputs (1.4 -> 1.0 us)
-        for sg, d, a, p, r, cap in zip(signs, mean_drive, angles, start, mean_steer, caps):
-            w = v * r
-            if not first:
-                w = (a - p) * inv_dt + w
-                w = cap if w > cap else -cap if w < -cap else w
-            speeds.append(sg * v * d)
-            rates.append(w)
-        return tuple(start), tuple(speeds), tuple(rates)
     for sg, d, a, p, r, cap, last_speed, drive_accel, last, acc in zip(
             signs, mean_drive, angles, start, mean_steer, caps, *window):
         speed = sg * v * d
@@ -288,8 +290,12 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
             sign = 1.0 if a >= p else -1.0  # the lag's correction, ramped from the last one (last - v r)
             w += sign * ramp_rate(sign * (a - p), sign * (last - w), cap, acc, dt)
             w = cap if w > cap else -cap if w < -cap else w
-        speed = within_step(speed, last_speed, drive_accel * dt)
-        w = within_step(w, last, acc * dt)
+        # each within one period's change of the last (within_step, written out: 5.3 -> 4.9 us)
+        room = drive_accel * dt
+        speed = (last_speed + room if speed > last_speed + room else
+                 last_speed - room if speed < last_speed - room else speed)
+        room = acc * dt
+        w = last + room if w > last + room else last - room if w < last - room else w
         speeds.append(speed)
         rates.append(w)
     return tuple(start), tuple(speeds), tuple(rates)
