@@ -23,6 +23,7 @@ over an explicit :class:`FollowerState`.
 
 from __future__ import annotations
 
+import itertools
 import math
 import operator
 
@@ -527,12 +528,13 @@ class PathFollower:
         angles, speeds, steer_rates = self._setpoints(terms, pose, wheels.angles, wheels.signs, unit, v, dt)
         command = _new(WheelCommands, (angles, speeds, steer_rates, v, psi_v, v * kb, s, errors, Mode.TRACK))
         st.s = s_new
-        st.angles = [a + r * dt for a, r in zip(angles, steer_rates)]  # where the set-points end
+        # where the set-points end, a + r dt (map: a comprehension costs 0.2 us more)
+        st.angles = list(map(operator.add, angles, map(operator.mul, steer_rates, itertools.repeat(dt))))
         st.last_speeds, st.last_rates = speeds, steer_rates
         self._last_v = v
         self.speed.record(drive, steer, v * dt, dt, wheels.signs)
         if horizon is not None:
-            st.last_feedforward = [v * r for r in unit.steer]
+            st.last_feedforward = list(map(operator.mul, unit.steer, itertools.repeat(v)))  # v r, as above
             horizon.advance(v * dt, dt)
             if st.stop_requested and v == 0.0:
                 st.stopped = True

@@ -151,7 +151,8 @@ class LookAhead:
         if guessed and wheels.signs == self.last[4]:
             rescale = self.config.rescale
             distance = self.last[2]
-            v_mean = self.speed(wheels)
+            v_mean = self.constraints.speed_from_peaks(wheels.mean_drive, wheels.mean_steer, wheels.peak_mean_drive,
+                                                       wheels.peak_mean_steer)  # (self.speed, inline)
             v_out = v_mean if v_mean < v else v
             gap = v_out * dt - distance
             if (v * dt <= self._rise * distance and v_mean >= self._keep * v

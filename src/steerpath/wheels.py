@@ -152,14 +152,17 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
             if choose:  # kinematics.nearest_wheel_direction, written out (a call per wheel
                 # cost 0.5 us of 4 per pass; tests/test_wheels.py checks it by brute force)
                 a = p + ((atan2(wy, wx) - p + pi) % two_pi - pi)
+                lag = a - p  # (taken again only where a changes)
                 if reversal:
-                    if a - p > quarter:
+                    if lag > quarter:
                         a, sign = a - pi, -1.0
-                    elif a - p < -quarter:
+                        lag = a - p
+                    elif lag < -quarter:
                         a, sign = a + pi, -1.0
+                        lag = a - p
                 if lim is not None and (a > lim[1] or a < lim[0]):
                     a, sign = within_limits(a, sign, lim[0], lim[1], reversal)
-                lag = a - p
+                    lag = a - p
                 if (lag > limit or -lag > limit) and (q >= slow or lag > quarter or -lag > quarter):
                     jumped = True
                 angles.append(a)
