@@ -2,7 +2,10 @@
 
 Records the poses of one closed loop (4 wheels, cubic Bezier, smoothstep heading), then
 replays them into fresh followers: once back to back, once with a KinematicPlant.step between
-the calls (its result unused). Prints the median per-call cost of each, in microseconds.
+the calls (its result unused). Prints the median per-call cost of each, in microseconds,
+without acceleration bounds and with them (0.05 m/s^2, 0.5 rad/s^2, as
+benchmarks/acceleration.py's cost section; its replans are a few percent of the calls, so
+the median is that of a period without one).
 
     .venv/bin/python benchmarks/update_replay.py
 
@@ -23,7 +26,14 @@ IMORO = [[0.3275, 0.1675], [-0.3275, 0.1675], [-0.3275, -0.1675], [0.3275, -0.16
 
 
 def main() -> None:
-    robot = Robot(IMORO, 0.105, 0.05, 0.4)
+    for label, accel in (("without acceleration bounds", False), ("with acceleration bounds", True)):
+        print(label)
+        replay(Robot(IMORO, 0.105, 0.05, 0.4, max_drive_accel=0.05 if accel else None,
+                     max_steer_accel=0.5 if accel else None))
+
+
+def replay(robot: Robot) -> None:
+    """Print the medians of update() on the replayed poses of one closed loop of ``robot``."""
     path = Path([Bezier([[0, 0], [1, 0], [1, 2], [2, 2]])])
     heading = SmoothstepHeading(0.0, 2 * math.pi, path.length)
 
@@ -34,7 +44,7 @@ def main() -> None:
     while not f.finished:
         poses.append(pose)
         cmd = f.update(pose, 0.01)
-        state = state or PlantState(pose, cmd.angles)
+        state = state or PlantState(pose, cmd.angles, (0.0,) * robot.n_wheels)
         state = plant.step(state, cmd, 0.01)
         pose = state.pose
     clock = time.perf_counter_ns
