@@ -112,3 +112,77 @@ def test_unlimited_and_bad_global_constraints(tmp_path):
     _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "unlimited": False})
     with pytest.raises(ScenarioError, match=r"path\[0\]\.apply_constraints: expected true or false"):
         _scenario(tmp_path, extra='apply_constraints = "yes"')
+
+
+def _zone_closed_form(length, zone, vmax, accel):
+    """Rest-to-rest time on a straight translation at vmax with a slower zone [a, b] at cap:
+    velocity bounds only (accel None), or trapezoids at ``accel`` between the speed levels."""
+    (a, b), cap = zone[:2], zone[2]
+    if accel is None:
+        return a / vmax + (b - a) / cap + (length - b) / vmax
+    ramp = lambda v0, v1: ((v1 - v0) / accel, (v1 * v1 - v0 * v0) / (2 * accel))  # noqa: E731
+    (t_up, d_up), (t_down, d_down) = ramp(0.0, vmax), ramp(cap, vmax)
+    return (t_up + (a - d_up - d_down) / vmax + t_down + (b - a) / cap + t_down
+            + (length - b - d_down - d_up) / vmax + t_up)
+
+
+@pytest.mark.parametrize("accel", [None, 0.01])
+def test_a_speed_zone_in_the_loop_and_in_both_minimum_times(accel):
+    """A 3 m line with a zone at 0.02 m/s over s = 1.0003..2.0007 (off the 1 mm grid): T*
+    and T*_acc against their closed forms; in the loop v <= the cap in every period whose
+    travel enters the zone, the poses move no faster in it, and T is within 1 % of the bound
+    (with a base acceleration bound also the poses' dv/dt within 1.01 of it)."""
+    zone = (1.0003, 2.0007, 0.02)
+    robot = Robot(IMORO, 0.105, 0.05, 0.4, max_base_accel=accel, speed_zones=[zone])
+    path = Path([Line((0.0, 0.0), (3.0, 0.0))])
+    r = simulate(robot, path, ConstantHeading(0.3), Gains(), Pose2d(0.0, 0.0, 0.3), 0.01, 400)
+    summary = r.summary()
+    assert r.reached_end
+    assert summary["lower_bound_time"] == pytest.approx(_zone_closed_form(3.0, zone, 0.05, None), rel=1e-9)
+    bound = summary["lower_bound_time"]
+    if accel is not None:
+        assert summary["lower_bound_time_accel"] == pytest.approx(_zone_closed_form(3.0, zone, 0.05, accel),
+                                                                  rel=1e-4)
+        bound = summary["lower_bound_time_accel"]
+    s, v = r.column("s"), r.column("v")
+    touching = (s[1:] > zone[0] + 1e-12) & (s[:-1] <= zone[1])  # (a period may end on its start)
+    assert v[:-1][touching].max() <= zone[2] * (1 + 1e-12)
+    x, y = r.column("x"), r.column("y")
+    speed = np.hypot(np.diff(x), np.diff(y)) / 0.01
+    inside = (x[:-1] >= zone[0]) & (x[1:] <= zone[1])  # (the robot on the line: x is its arc length)
+    assert speed[inside].max() <= zone[2] * (1 + 1e-6)
+    assert r.traversal_time <= 1.01 * bound
+    if accel is not None:
+        assert np.abs(np.diff(speed)).max() / 0.01 <= 1.01 * accel
+
+
+def test_pathplanner_constraint_zones_are_speed_zones(tmp_path):
+    """The file's zone (waypoint-relative 0.25..0.75 of its one cubic) at its arc lengths,
+    shifted by a line before the file's path; apply_constraints = false leaves it out."""
+    from steerpath.pathplanner import load_pathplanner
+
+    _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "unlimited": False})
+    data = json.loads((tmp_path / "a.path").read_text())
+    data["constraintZones"] = [{"name": "slow", "minWaypointRelativePos": 0.25, "maxWaypointRelativePos": 0.75,
+                                "constraints": {"maxVelocity": 0.8, "maxAcceleration": 1.0}},
+                               {"name": "none", "minWaypointRelativePos": 0.5, "maxWaypointRelativePos": 0.5,
+                                "constraints": {"maxVelocity": 0.5}}]
+    (tmp_path / "a.path").write_text(json.dumps(data))
+    pp = load_pathplanner(tmp_path / "a.path")
+    cubic = pp.segments[0]
+    assert [(z.start, z.end, z.max_velocity) for z in pp.zones] == [
+        pytest.approx((cubic.arc_length_at(0.25), cubic.arc_length_at(0.75), 0.8))]
+    text = " | ".join(pp.warnings)
+    assert "constraintZones[1] is ignored: it covers no stretch" in text and "limit the speed only" in text
+    s = parse_scenario(f'[robot]\nwheels = {IMORO}\nwheel_radius = 0.05\nmax_drive_speed = 4.0\nmax_steer_rate = 10.0\n'
+                       '[[path]]\ntype = "line"\nfrom = [0.0, 1.0]\nto = [1.0, 1.0]\n'
+                       '[[path]]\ntype = "pathplanner"\nfile = "a.path"\n[heading]\ntype = "constant"\nvalue = 0.0\n',
+                       "x.toml", base_dir=tmp_path)
+    assert s.robot.speed_zones == (pytest.approx((1.0 + cubic.arc_length_at(0.25), 1.0 + cubic.arc_length_at(0.75),
+                                                  0.8)),)
+    assert parse_scenario(s.to_toml(), "again.toml").robot == s.robot
+    r = s.run()
+    ss, v = r.column("s"), r.column("v")
+    z0, z1, cap = s.robot.speed_zones[0]
+    assert r.reached_end and v[:-1][(ss[1:] > z0 + 1e-12) & (ss[:-1] <= z1)].max() <= cap * (1 + 1e-12)
+    assert _scenario(tmp_path, extra="apply_constraints = false").robot.speed_zones is None

@@ -139,7 +139,7 @@ def test_red_alliance_is_the_blue_path_flipped(symmetry):
 def test_warnings_name_what_is_ignored_and_the_hook():
     hooked = load_pathplanner(HOOKED).warnings
     text = " | ".join(hooked)
-    assert "end hook" in text and "constraint zones are not applied (2 m/s over s = " in text
+    assert "end hook" in text and "constraint zones limit the speed only (2 m/s over s = " in text
     assert "'intake' at s = " in text and "globalConstraints.maxAngularAcceleration (720 deg/s^2) is not applied" in text
     old = " | ".join(load_pathplanner(OLD).warnings)
     assert "hook" not in old and "'shoot' at s = " in old

@@ -308,6 +308,9 @@ def test_the_documented_table_is_the_codes():
               "arc radius": ranges.ARC_RADIUS, "arc angle": ranges.ARC_ANGLE, "arc angle_deg": ranges.ARC_ANGLE_DEG,
               "pathplanner field_size (length and width)": ranges.FIELD_SIZE,
               "robot.max_drive_accel": ranges.DRIVE_ACCEL, "robot.max_steer_accel": ranges.STEER_ACCEL,
+              "robot.max_base_speed, robot.speed_zones max_speed": ranges.DRIVE_SPEED,
+              "robot.max_yaw_rate": ranges.STEER_RATE, "robot.max_base_accel": ranges.DRIVE_ACCEL,
+              "robot.speed_zones start and end": ranges.COORDINATE,
               "controller.k1, controller.k3": ranges.GAIN, "controller.epsilon": ranges.BOUNDARY_LAYER,
               "faults.position_noise": ranges.POSITION_NOISE, "faults.heading_noise": ranges.HEADING_NOISE,
               "faults.actuator_lag": ranges.ACTUATOR_LAG, "faults.pose_jumps t, faults.invalid_poses": ranges.EVENT_TIME}

@@ -175,6 +175,30 @@ class BaseAccel(Constraint):
     quantity, order = "base", 2
 
 
+class ZoneSpeed:
+    """v <= ``limit`` [m/s] while the virtual target is on [``start``, ``end``] (arc length s
+    [m] of the path; e.g. a PathPlanner constraint zone). A first-order bound that depends on
+    where the target is, so it is not one of the position-free ones (``max_base_speed`` sets
+    no limit); consumers ask the set's :meth:`ConstraintSet.zone_cap` and
+    :meth:`ConstraintSet.interval_caps`."""
+
+    quantity, order = "base", 1
+
+    def __init__(self, limit: float, start: float, end: float):
+        self.limit = check_number(limit, "limit", "> 0")
+        self.start = check_number(start, "start")
+        self.end = check_number(end, "end")
+        if not self.end > self.start:
+            raise InvalidParameter("end", f"an arc length > start ({self.start!r})", describe(end))
+
+    def max_base_speed(self, rates: UnitRates) -> float:
+        """inf: where the target is is not known from the rates (see the class docstring)."""
+        return math.inf
+
+    def __repr__(self) -> str:
+        return f"ZoneSpeed({self.limit}, start={self.start}, end={self.end})"
+
+
 #: the names of earlier releases
 DriveSpeedBound, SteerRateBound, BaseSpeedBound = DriveSpeed, SteerRate, BaseSpeed
 
@@ -234,7 +258,8 @@ class ConstraintSet:
                                        describe(c))
             if isinstance(c, Constraint):
                 c.per_element(self.n_wheels)  # checks a per-wheel limit's length
-        self.first = tuple(c for c in self.constraints if getattr(c, "order", 1) == 1)
+        self.zones = tuple(c for c in self.constraints if isinstance(c, ZoneSpeed))
+        self.first = tuple(c for c in self.constraints if getattr(c, "order", 1) == 1 and not isinstance(c, ZoneSpeed))
         self.second = tuple(c for c in self.constraints if getattr(c, "order", 1) == 2)
         (self.drive_limit, self.steer_limit, self.base_limit,
          self.others) = uniform_limits(self.first)
@@ -280,11 +305,63 @@ class ConstraintSet:
                 v = min(v, c.max_base_speed(rates))
         return v if v < math.inf else 0.0
 
+    # -- speed zones: limits by where the target is ----------------------------------
+    def zone_cap(self, s0: float, s1: float) -> float:
+        """The tightest :class:`ZoneSpeed` limit [m/s] of a zone that [``s0``, ``s1``] [m]
+        (the target's travel over a period) touches; inf when none does."""
+        cap = math.inf
+        for z in self.zones:
+            if s1 >= z.start and s0 <= z.end and z.limit < cap:
+                cap = z.limit
+        return cap
+
+    def zone_speed(self, s: float, v: float, rate: float, dt: float) -> float:
+        """The largest speed [m/s] up to ``v`` for a period of ``dt`` [s] with the target at
+        ``s`` [m] advancing ``rate`` metres per metre of Q: within a zone's limit wherever
+        the target is in the zone or gets into it during the period, unless it would stop
+        short of it (then as far as the zone's start at most)."""
+        for z in self.zones:
+            if v > z.limit and s <= z.end and s + rate * v * dt >= z.start:
+                short = (z.start - s) / (rate * dt) if s < z.start and rate > 0.0 else 0.0
+                v = max(z.limit, short) if short < v else v
+        return v
+
+    def zone_times(self, s: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """The least times [s] of the intervals between consecutive nodes ``s`` [m] whose
+        least ``times`` [s] without the speed zones are given: the part of an interval inside
+        a zone taken at no more than its limit (where that is slower), the rest as before."""
+        step = np.diff(s)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            pace = np.where(step > 0.0, times / step, 0.0)  # [s/m] without the zones
+        extra = np.zeros(len(step))
+        for z in self.zones:
+            inside = np.clip(np.minimum(s[1:], z.end) - np.maximum(s[:-1], z.start), 0.0, None)
+            extra = np.maximum(extra, inside * np.clip(1.0 / z.limit - pace, 0.0, None))
+        return times + extra
+
+    def node_caps(self, s: np.ndarray, widen: bool = False) -> np.ndarray:
+        """The zone cap [m/s] at every node ``s`` [m] (inf outside every zone); with
+        ``widen`` also at a node whose interval to a neighbour enters a zone, so that a speed
+        planned on the nodes keeps the cap through all of it."""
+        caps = np.full(len(s), math.inf)
+        for z in self.zones:
+            hit = (s >= z.start) & (s <= z.end)
+            if widen and len(s) > 1:
+                enters = (s[1:] > z.start) & (s[:-1] < z.end)
+                hit[:-1] |= enters
+                hit[1:] |= enters
+            caps = np.where(hit, np.minimum(caps, z.limit), caps)
+        return caps
+
     # -- the canonical form along a grid ---------------------------------------------
-    def canonical(self, profile: RateProfile) -> Canonical:
-        """Every constraint in canonical form on the nodes of ``profile``."""
+    def canonical(self, profile: RateProfile, s: np.ndarray | None = None, widen: bool = False) -> Canonical:
+        """Every constraint in canonical form on the nodes of ``profile``; the speed zones
+        too when the target's arc length ``s`` [m] at each node is given (``widen``: as
+        :meth:`node_caps`)."""
         k = len(profile.d)
         x_max = np.full(k, math.inf)
+        if self.zones and s is not None:
+            x_max = self.node_caps(np.asarray(s, dtype=float), widen) ** 2
         for c in self.first:
             if isinstance(c, Constraint):
                 values, _ = profile.values(c.quantity)
@@ -320,12 +397,13 @@ class ConstraintSet:
 def robot_constraints(robot) -> tuple[Constraint, ...]:
     """The constraints of a :class:`~steerpath.robot.Robot`: its drive-speed and steering-rate
     bounds, then each optional limit it has (wheel drive and steering accelerations, chassis
-    speed, yaw rate and acceleration)."""
+    speed, yaw rate and acceleration, a :class:`ZoneSpeed` per speed zone)."""
     out: list[Constraint] = [DriveSpeed(robot.max_drive_speed), SteerRate(robot.max_steer_rate)]
     for key, kind in (("max_drive_accel", DriveAccel), ("max_steer_accel", SteerAccel), ("max_base_speed", BaseSpeed),
                       ("max_yaw_rate", YawRate), ("max_base_accel", BaseAccel)):
         if getattr(robot, key, None) is not None:
             out.append(kind(getattr(robot, key)))
+    out += [ZoneSpeed(limit, start, end) for start, end, limit in getattr(robot, "speed_zones", None) or ()]
     return tuple(out)
 
 
@@ -398,5 +476,5 @@ def admissible_speed(bounds: Sequence[object], rates: UnitRates) -> float:
 
 __all__ = ["ActuatorBound", "BaseAccel", "BaseSpeed", "BaseSpeedBound", "Canonical", "Constraint",
            "ConstraintSet", "DriveAccel", "DriveSpeed", "DriveSpeedBound", "RateProfile", "SteerAccel",
-           "SteerRate", "SteerRateBound", "UnitRates", "YawRate", "admissible_speed", "robot_constraints",
+           "SteerRate", "SteerRateBound", "UnitRates", "YawRate", "ZoneSpeed", "admissible_speed", "robot_constraints",
            "spot_turn_accel", "spot_turn_rate", "uniform_limits", "within_step"]

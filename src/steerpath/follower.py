@@ -492,6 +492,8 @@ class PathFollower:
             return self._manoeuvre(pose, dt)
         drive, steer = wheels.drive, wheels.steer
         v = self._admissible_speed(wheels, kb)
+        if self.constraints.zones:  # a speed zone the target is in or gets into in the period
+            v = self.constraints.zone_speed(s, v, ks, dt)
         stop, stop_segment = self._stops[st.stop_index]
         v_land = (stop - s) / (ks * dt) if ks > 0.0 else math.inf  # lands exactly on the stop
         cross = False

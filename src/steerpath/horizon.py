@@ -178,7 +178,7 @@ class HorizonPlan:
         step = max(length / cfg.nodes, v_ref * dt, 1e-9)
         pred = self.predictor.run(pose, s, floor, segment, stop_index, angles, length, step,
                                   self.constraints.speed_from_peaks)
-        canonical = self._planned(self.constraints.canonical(pred.profile))
+        canonical = self._planned(self.constraints.canonical(pred.profile, pred.s, widen=True))
         d = pred.profile.d
         for k, index in reversed(pred.stops):  # a jump of the rates: at most dt / jump through
             jump = self.jumps[index]  # it, from align_periods periods before it (or as many as

@@ -91,13 +91,15 @@ def _chunks(path: Path, index: int, n: int):
         yield start + length * (k / n)
 
 
-def _congruent(path: Path, heading: HeadingProfile, index: int) -> bool:
+def _congruent(path: Path, heading: HeadingProfile, index: int, cs: ConstraintSet) -> bool:
     """Whether all intervals of segment ``index``'s grid are congruent: a piece of constant
     curvature Cc (a line, an arc) under a heading affine in s at the rate 0 or Cc, so that the
     robot translates along it or turns with it rigidly, and every wheel's chord and steering
-    change are the same on each interval."""
+    change are the same on each interval; and no speed zone of ``cs`` touches it."""
     seg = path.segments[index]
     start = path.segment_start(index)
+    if cs.zone_cap(start, start + seg.length) < math.inf:
+        return False
     rate = heading.affine_rate(start, start + seg.length, seg) if seg.curvature is not None else None
     return rate is not None and rate in (0.0, seg.curvature)
 
@@ -186,7 +188,7 @@ def _interval_times(cs: ConstraintSet, s: np.ndarray, r: np.ndarray, phi_steps: 
                 rates = UnitRates((chord[k] / step[k]).tolist(), (phi_steps[k] / step[k]).tolist(),
                                   float(turn[k] / step[k]))
                 cost[k] = max(cost[k], step[k] / c.max_base_speed(rates))
-    return cost
+    return cs.zone_times(s, cost) if cs.zones else cost  # (a zone's limit on the part inside it)
 
 
 def _coarse(s: np.ndarray, speed: np.ndarray, limit: int) -> tuple[np.ndarray, np.ndarray]:
@@ -217,7 +219,7 @@ def lower_bound(robot: Robot, path: Path, heading: HeadingProfile, ds: float = 1
     for index, n in enumerate(counts):
         carry = np.full(robot.n_wheels, np.nan)
         start = None
-        congruent = n > 3 and _congruent(path, heading, index)
+        congruent = n > 3 and _congruent(path, heading, index, cs)
         for s in _congruent_nodes(path, index, n) if congruent else _chunks(path, index, n):
             frames, head = _samples(path, heading, index, s)
             r, d, _, th = _wheel_geometry(robot, frames, head, second=False)
@@ -390,7 +392,7 @@ def lower_bound_accel(robot: Robot, path: Path, heading: HeadingProfile, ds: flo
     for (profile, s), after in _pieces(robot, path, heading, cs, ds, period):
         if after is not None:
             junction_time += _junction_time(robot, cs, *after, period, yaw_accel)
-        sp = plan(cs.canonical(profile), profile.d)
+        sp = plan(cs.canonical(profile, s), profile.d)
         total += sp.time
         mids.append(0.5 * (s[1:] + s[:-1]))
         speeds.append(0.5 * (sp.speed[1:] + sp.speed[:-1]))
@@ -414,6 +416,9 @@ def _pieces(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet
     parts, before = [], None
     for index, a, b, stop, cut in spans:
         s = np.linspace(a, b, max(2, int(math.ceil((b - a) / ds))) + 1)
+        edges = [x for z in cs.zones for x in (z.start, z.end) if a < x < b]
+        if edges:  # a node on each speed zone's ends, where the cap starts and stops
+            s = np.union1d(s, edges)
         if cut:  # a heading breakpoint answers its left side at s: start just past it
             s[0] = math.nextafter(a, math.inf)
         profile, phi = zero_error_profile(robot, path, heading, index, s)

@@ -14,9 +14,9 @@ keyframes (s, theta) blended by cosine in distance, the short way (PathPlanner's
 ``cosineInterpolate`` of ``Rotation2d.interpolate``); the first anchor and the starting
 rotation -> the default start pose; ``globalConstraints`` -> chassis limits of the robot
 (:meth:`PathPlannerPath.chassis_limits`: maxVelocity, maxAcceleration and maxAngularVelocity as
-max_base_speed, max_base_accel and max_yaw_rate). Parsed and returned, but not applied by a
-run: maxAngularAcceleration, constraint zones (as arc-length ranges), end and start
-velocities, event markers (names at arc lengths), point-towards zones; each one present
+max_base_speed, max_base_accel and max_yaw_rate); constraint zones (their maxVelocity, as
+arc-length ranges) -> the robot's speed zones. Parsed and returned, but not applied by a
+run: maxAngularAcceleration, the zones' other constraints, end and start velocities, event markers (names at arc lengths), point-towards zones; each one present
 gives a warning. A hook (the tangent turning by more than
 :data:`HOOK_TURN` within :data:`HOOK_LENGTH` of an end, the control point beside or behind
 the anchor) gives a warning too. Warnings are returned as strings (``warnings``), not
@@ -61,7 +61,7 @@ class PathPlannerError(InvalidParameter):
 @dataclass(frozen=True)
 class SpeedZone:
     """A constraint zone of the file: from ``start`` to ``end`` [m] of arc length, the
-    robot's speed limited to ``max_velocity`` [m/s] (not applied by steerpath)."""
+    robot's speed limited to ``max_velocity`` [m/s]."""
 
     start: float
     end: float
@@ -77,7 +77,8 @@ class PathPlannerPath:
         goal end rotation, in order (see :meth:`heading`).
     start_pose: the first anchor with the starting rotation.
     max_velocity: ``globalConstraints.maxVelocity`` [m/s], None when unlimited or absent.
-    zones: the constraint zones as :class:`SpeedZone` ranges of arc length (not applied).
+    zones: the constraint zones as :class:`SpeedZone` ranges of arc length (a scenario
+        applies them as speed zones).
     start_velocity, end_velocity: the ideal starting and goal end velocities [m/s].
     markers: (name, s [m]) of each event marker.
     version: the file's format, ``"2025"`` or ``"1.0"``.
@@ -340,12 +341,17 @@ def _constraints(top: dict, arc_length, warnings: list[str]) -> tuple[tuple, tup
     for i, z in enumerate(_objects(top, "constraintZones")):
         key = f"constraintZones[{i}]"
         c = _object(z.get("constraints"), f"{key}.constraints")
-        zones.append(SpeedZone(arc_length(z.get("minWaypointRelativePos"), f"{key}.minWaypointRelativePos"),
-                               arc_length(z.get("maxWaypointRelativePos"), f"{key}.maxWaypointRelativePos"),
-                               _number(c, "maxVelocity", f"{key}.constraints")))
+        zone = SpeedZone(arc_length(z.get("minWaypointRelativePos"), f"{key}.minWaypointRelativePos"),
+                         arc_length(z.get("maxWaypointRelativePos"), f"{key}.maxWaypointRelativePos"),
+                         _positive(c, "maxVelocity", f"{key}.constraints"))
+        if zone.end > zone.start:
+            zones.append(zone)
+        else:
+            warnings.append(f"{key} is ignored: it covers no stretch of the path (s = {zone.start:.3f}..{zone.end:.3f} m)")
     if zones:
-        listed = ", ".join(f"{z.max_velocity:g} m/s over s = {z.start:.3f}..{z.end:.3f} m" for z in zones)
-        warnings.append(f"constraint zones are not applied ({listed})")
+        warnings.append("constraint zones limit the speed only (" + ", ".join(
+            f"{z.max_velocity:g} m/s over s = {z.start:.3f}..{z.end:.3f} m" for z in zones)
+            + "): their acceleration and angular limits are not applied")
     return limits, tuple(zones)
 
 

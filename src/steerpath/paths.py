@@ -256,7 +256,7 @@ HOOK_TURN = math.radians(30.0)
 
 class EndTurn(NamedTuple):
     """How the tangent turns near one end of a segment: ``turn`` [rad] (magnitude) over
-    ``length`` [m], the largest ``|Cc|`` there [1/m]; ``hook``: turn > HOOK_TURN."""
+    ``length`` [m], ``peak_curvature`` the largest |Cc| there [1/m]."""
 
     turn: float
     length: float
@@ -264,6 +264,7 @@ class EndTurn(NamedTuple):
 
     @property
     def hook(self) -> bool:
+        """Whether it is a hook: turn > HOOK_TURN."""
         return self.turn > HOOK_TURN
 
 

@@ -37,12 +37,14 @@ class Prediction(NamedTuple):
     differences within each stretch between stops), ``errors`` (K, 3) the predicted xe, ye
     [m] and theta_e [rad], ``stops`` the node indices where the target stands on a stop it
     passes (a jump of the rates: the speed is capped there), ``end`` the stop index the
-    prediction ended on (None: it ended at its horizon)."""
+    prediction ended on (None: it ended at its horizon), ``s`` (K,) the target's arc length
+    [m] at each node."""
 
     profile: RateProfile
     errors: np.ndarray
     stops: list[tuple[int, int]]
     end: int | None
+    s: np.ndarray
 
 
 class Predictor:
@@ -87,7 +89,7 @@ class Predictor:
         prev = list(angles)
         d = 0.0
         h_next, v_last = step, None
-        nodes, drive, steer, yaw, errors, stops = [], [], [], [], [], []
+        nodes, drive, steer, yaw, errors, stops, targets = [], [], [], [], [], [], []
         end = None
         while True:
             rates, terms = self._rates((x, y, th), s, segment, floor)
@@ -98,6 +100,7 @@ class Predictor:
                             self.reversal, angle_limits=self.angle_limits)
             prev = wp.angles
             nodes.append(d)
+            targets.append(s)
             drive.append(list(map(operator.mul, wp.signs, wp.drive)))  # signed along each wheel's axis
             steer.append(wp.steer)
             yaw.append(terms.yaw)
@@ -137,7 +140,7 @@ class Predictor:
         cuts = [k for k, _ in stops]
         profile = RateProfile(d_arr, drive_arr, steer_arr, yaw_arr, _slopes(d_arr, drive_arr, cuts),
                               _slopes(d_arr, steer_arr, cuts), _slopes(d_arr, yaw_arr, cuts))
-        return Prediction(profile, np.array(errors), stops, end)
+        return Prediction(profile, np.array(errors), stops, end, np.array(targets))
 
 
 def _heun(p: Predictor, state, rates, h: float, segment: int, floor: float):

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from .constraints import robot_constraints
-from .errors import InvalidParameter, check_bool, check_number, check_numbers, check_points, describe
+from .errors import InvalidParameter, check_array, check_bool, check_number, check_numbers, check_points, describe
 
 
 #: the optional limits of a Robot, each None or a number > 0, in order of the fields
@@ -32,6 +32,9 @@ class Robot:
     max_base_speed, max_yaw_rate, max_base_accel: chassis limits, each > 0 or None (none):
         the speed v of Q [m/s], the body's yaw rate |omega| [rad/s], |dv/dt| of Q [m/s^2]
         (e.g. a PathPlanner file's global constraints).
+    speed_zones: ((start, end, max_speed), ...): v <= max_speed [m/s] while the virtual
+        target is on [start, end] (arc length of the path [m], start < end; e.g. a
+        PathPlanner file's constraint zones); None: none.
     steer_angle_limits: [rad] each wheel's steering angle stays in [min, max] (body frame,
         unwrapped): one (min, max) for every wheel, or one per wheel; None: unlimited. The
         range must hold every direction: max - min >= pi with wheel reversal, 2 pi without.
@@ -55,6 +58,7 @@ class Robot:
     max_base_speed: float | None = None
     max_yaw_rate: float | None = None
     max_base_accel: float | None = None
+    speed_zones: tuple[tuple[float, float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "wheels", _wheels(self.wheels))
@@ -69,6 +73,8 @@ class Robot:
         for name in OPTIONAL_LIMITS:
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
+        if self.speed_zones is not None:
+            object.__setattr__(self, "speed_zones", _speed_zones(self.speed_zones))
         if self.steer_angle_limits is not None:
             object.__setattr__(self, "steer_angle_limits", _angle_limits(self.steer_angle_limits, len(self.wheels),
                                                                          self.wheel_reversal))
@@ -123,6 +129,17 @@ class Robot:
                 upper.pop()
             upper.append(p)
         return lower[:-1] + upper[:-1]
+
+
+def _speed_zones(value) -> tuple[tuple[float, float, float], ...]:
+    items = check_array(value, "speed_zones", "an array of [start, end, max_speed]")
+    out = []
+    for i, item in enumerate(items):
+        start, end, limit = check_numbers(item, f"speed_zones[{i}]", 3, "[start, end, max_speed] (three numbers)")
+        if not end > start:
+            raise InvalidParameter(f"speed_zones[{i}]", "an end > its start (arc lengths [m])", describe(list(item)))
+        out.append((start, end, check_number(limit, f"speed_zones[{i}] max_speed", "> 0")))
+    return tuple(out)
 
 
 def _angle_limits(value, n: int, reversal: bool) -> tuple[tuple[float, float], ...]:

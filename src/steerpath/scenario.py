@@ -83,7 +83,7 @@ _PHYSICS_KEYS = {"mass": ranges.MASS, "inertia": ranges.YAW_INERTIA, "wheel_mass
 _PLANT_TYPES, _FEEDBACKS = ("kinematic", "mujoco"), ("truth", "odometry")
 _ROBOT_KEYS = ("wheels", "wheel_radius", "max_drive_speed", "max_steer_rate", "wheel_reversal",
                "max_drive_accel", "max_steer_accel", "steer_angle_limits", "footprint", "max_base_speed",
-               "max_yaw_rate", "max_base_accel")
+               "max_yaw_rate", "max_base_accel", "speed_zones")
 #: optional robot keys (in the spec only when given) and their ranges
 _ROBOT_OPTIONAL = {"max_drive_accel": ranges.DRIVE_ACCEL, "max_steer_accel": ranges.STEER_ACCEL,
                    "max_base_speed": ranges.DRIVE_SPEED, "max_yaw_rate": ranges.STEER_RATE,
@@ -275,7 +275,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
     path, path_spec, imports = _path(ctx, ctx.require(data, "path", "path", "one or more [[path]] tables"))
     heading, heading_spec = _heading(ctx, ctx.require(data, "heading", "heading", "a table [heading]"), path,
                                      imports)
-    robot, robot_spec = _imported_limits(ctx, robot, robot_spec, data["path"], imports)
+    robot, robot_spec = _imported_limits(ctx, robot, robot_spec, path, data["path"], imports)
 
     spec: dict[str, Any] = {"name": name, "robot": robot_spec, "path": path_spec, "heading": heading_spec}
     start = None
@@ -391,30 +391,47 @@ def _robot(ctx: _Context, value: object) -> tuple[Robot, dict]:
                 for v in pair:
                     ctx.limit(v, "robot.steer_angle_limits", ranges.ANGLE)
         args["steer_angle_limits"] = limits
+    if "speed_zones" in t:
+        zones = args["speed_zones"] = t["speed_zones"]
+        if isinstance(zones, list):
+            for i, zone in enumerate(zones):
+                ctx.limit_items(zone, f"robot.speed_zones[{i}]", (ranges.COORDINATE, ranges.COORDINATE, ranges.DRIVE_SPEED),
+                                f"[start, end, max_speed] with start, end in {ranges.COORDINATE.bounds} m and "
+                                f"max_speed in {ranges.DRIVE_SPEED.bounds} m/s")
     if "footprint" in t:
         args["footprint"] = t["footprint"]
         if isinstance(t["footprint"], list):
             for i, p in enumerate(t["footprint"]):
                 ctx.limit_items(p, f"robot.footprint[{i}]", (ranges.WHEEL_COORDINATE,) * 2, _WHEEL_IN_RANGE)
     robot = ctx.build("robot", lambda: Robot(wheel_reversal=t.get("wheel_reversal", True), **args))
+    return robot, _robot_spec(robot, [key for key in _ROBOT_OPTIONAL if key in t])
+
+
+def _robot_spec(robot: Robot, optional: list[str]) -> dict:
+    """The [robot] table as run: every key, the ``optional`` limits among _ROBOT_OPTIONAL
+    (those given), in one order."""
     spec = {"wheels": [list(w) for w in robot.wheels], "wheel_radius": robot.wheel_radius,
             "max_drive_speed": robot.max_drive_speed, "max_steer_rate": robot.max_steer_rate,
             "wheel_reversal": robot.wheel_reversal}
-    spec.update({key: getattr(robot, key) for key in _ROBOT_OPTIONAL if key in t})
+    spec.update({key: getattr(robot, key) for key in _ROBOT_OPTIONAL if key in optional})
     if robot.steer_angle_limits is not None:
         spec["steer_angle_limits"] = [list(pair) for pair in robot.steer_angle_limits]
     if robot.footprint is not None:
         spec["footprint"] = [list(p) for p in robot.footprint]
-    return robot, spec
+    if robot.speed_zones is not None:
+        spec["speed_zones"] = [list(z) for z in robot.speed_zones]
+    return spec
 
 
-def _imported_limits(ctx: _Context, robot: Robot, spec: dict, tables: list, imports: list[_Import]
+def _imported_limits(ctx: _Context, robot: Robot, spec: dict, path: Path, tables: list, imports: list[_Import]
                      ) -> tuple[Robot, dict]:
     """The robot with the global constraints of its PathPlanner files as chassis limits
     (max_base_speed, max_base_accel, max_yaw_rate; each the tightest of the robot's own and
-    the files'), but of a file whose [[path]] table says ``apply_constraints = false``; the
-    spec with them, so that the scenario as run needs no file."""
-    limits: dict[str, float] = {}
+    the files') and their constraint zones as speed zones (at the arc lengths of ``path``),
+    but of a file whose [[path]] table says ``apply_constraints = false``; the spec with
+    them, so that the scenario as run needs no file."""
+    limits: dict[str, Any] = {}
+    zones = list(robot.speed_zones or ())
     for imp in imports:
         key = f"path[{imp.table}]"
         apply = tables[imp.table].get("apply_constraints", True)
@@ -425,10 +442,16 @@ def _imported_limits(ctx: _Context, robot: Robot, spec: dict, tables: list, impo
         for name, value in imp.path.chassis_limits().items():
             ctx.limit(value, f"{key}.file globalConstraints ({name})", _ROBOT_OPTIONAL[name])
             limits[name] = min(value, limits.get(name, math.inf), getattr(robot, name) or math.inf)
+        offset = path.segment_start(imp.first)
+        zones += [(offset + z.start, offset + z.end, z.max_velocity) for z in imp.path.zones]
+    if len(zones) > len(robot.speed_zones or ()):
+        for i, (_, _, limit) in enumerate(zones):
+            ctx.limit(limit, f"path: constraintZones[{i}] maxVelocity", ranges.DRIVE_SPEED)
+        limits["speed_zones"] = tuple(zones)
     if not limits:
         return robot, spec
     robot = ctx.build("robot", lambda: replace(robot, **limits))
-    return robot, {**spec, **limits}
+    return robot, _robot_spec(robot, [key for key in _ROBOT_OPTIONAL if key in spec or key in limits])
 
 
 @dataclass(frozen=True)
