@@ -186,3 +186,19 @@ def test_pathplanner_constraint_zones_are_speed_zones(tmp_path):
     z0, z1, cap = s.robot.speed_zones[0]
     assert r.reached_end and v[:-1][(ss[1:] > z0 + 1e-12) & (ss[:-1] <= z1)].max() <= cap * (1 + 1e-12)
     assert _scenario(tmp_path, extra="apply_constraints = false").robot.speed_zones is None
+
+
+def test_pathplanner_limits_beside_steering_angle_limits_and_odd_files(tmp_path):
+    """A file's maxAcceleration beside robot.steer_angle_limits (not supported together yet):
+    the error names the file and the way out; apply_constraints = false runs. A string
+    'unlimited' is refused; a maxAngularAcceleration of 0 (never applied) is not."""
+    _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "maxAcceleration": 1.5, "unlimited": False})
+    with pytest.raises(ScenarioError, match=r"path\[0\]\.file: .*maxAcceleration.*apply_constraints = false"):
+        _scenario(tmp_path, robot_extra="steer_angle_limits = [-3.2, 3.2]")
+    s = _scenario(tmp_path, extra="apply_constraints = false", robot_extra="steer_angle_limits = [-3.2, 3.2]")
+    assert s.robot.max_base_accel is None and s.robot.steer_angle_limits is not None
+    _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "unlimited": "false"})
+    with pytest.raises(ScenarioError, match=r"globalConstraints\.unlimited: expected true or false"):
+        _scenario(tmp_path)
+    _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "maxAngularAcceleration": 0.0, "unlimited": False})
+    assert _scenario(tmp_path).robot.max_base_speed == 2.5

@@ -469,7 +469,8 @@ def test_junctions_land_only_where_the_wheels_see_a_jump(accel):
     """One rule with and without acceleration bounds: a curvature-continuous (G2) junction,
     here a line into a spline leaving along it and out into a line again, is crossed at the
     bound v*(s) (before, the period landing on it ran at 0.41 v*); a line into an arc at a
-    constant heading (the steering rates jump) is still landed on exactly."""
+    constant heading (the steering rates jump) is landed on exactly without acceleration
+    bounds, and passed within a period at the speed the plan caps with them."""
     from steerpath import Spline
 
     robot = Robot(IMORO, 0.105, 0.05, 0.4, max_drive_accel=0.05 if accel else None,
@@ -490,4 +491,8 @@ def test_junctions_land_only_where_the_wheels_see_a_jump(accel):
 
     kinked = Path([Line((0.0, 0.0), (1.0, 0.0)), Arc((1.0, 0.0), 0.0, 1.0, 0.5)])
     r = simulate(robot, kinked, heading, Gains(), Pose2d(0.0, 0.0, 0.3), 0.01, 300)
-    assert r.reached_end and np.min(np.abs(r.column("s") - 1.0)) < 1e-12
+    landed = np.min(np.abs(r.column("s") - 1.0)) < 1e-12
+    assert r.reached_end and landed == (not accel)  # (with them it is passed at the capped speed)
+    if accel:
+        summary = r.summary()
+        assert summary["max_drive_accel_ratio"] <= 1.0 + 1e-9 and summary["max_steer_accel_ratio"] <= 1.0 + 1e-9

@@ -55,3 +55,20 @@ def test_the_command_line_warns_of_a_hook_not_followed(tmp_path):
     assert "the robot did not follow the path's end hook: up to" in proc.stderr
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["end_hook"]["followed"] is False and math.isfinite(summary["end_hook"]["max_cross_track_error"])
+
+
+def test_a_hook_over_two_segments_and_one_never_reached():
+    """An arc of radius 3 cm then 1 cm of line: the last 5 cm turn by 0.04 / 0.03 rad, over
+    both; a run that ends before the target gets onto it reports neither an error nor
+    'not followed' (None, JSON null)."""
+    from steerpath.paths import path_end_turn
+
+    arc = Arc((1.0, 0.0), 0.0, 0.03, 1.5)
+    e = arc.end
+    path = Path([Line((0.0, 0.0), (1.0, 0.0)), arc, Line(e, (e[0] + 0.01 * math.cos(1.5), e[1] + 0.01 * math.sin(1.5)))])
+    turn = path_end_turn(path)
+    assert turn.turn == pytest.approx(0.04 / 0.03, rel=1e-12) and turn.length == pytest.approx(HOOK_LENGTH)
+    short = simulate(ROBOT, path, ConstantHeading(0.0), Gains(), Pose2d(0.0, 0.0, 0.0), 0.01, 0.5)
+    hook = short.summary()["end_hook"]
+    assert hook["max_cross_track_error"] is None and hook["followed"] is None
+    assert json.loads(json.dumps(short.summary(), allow_nan=False))["end_hook"]["followed"] is None

@@ -274,7 +274,7 @@ def _run(scenario, folder, args, signals: console.Signals):
     summary = result.summary()
     write_json(summary, folder.path("summary.json"))
     hook = summary.get("end_hook")
-    if hook and not hook["followed"]:
+    if hook and hook["followed"] is False:
         console.say(f"steerpath: warning: {scenario.name}: the robot did not follow the path's end hook: up to "
                     f"{1000 * hook['max_cross_track_error']:.1f} mm off it over its last {100 * hook['length']:.0f} cm "
                     "(summary.json: end_hook)", err=True)

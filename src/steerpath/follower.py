@@ -105,9 +105,6 @@ _DT_LO, _DT_HI = _PERIODS.lo, _PERIODS.hi
 JITTER_PERIODS = 50
 
 
-#: the most further periods the landing on a stop the robot passes is looked for over (see
-#: _landing_speed)
-LANDING_PERIODS = 64
 
 
 def _angle(value: object, key: str) -> float:
@@ -138,28 +135,6 @@ def nearest_point(path: Path, x: float, y: float, samples: int = 2000) -> float:
         else:
             lo = a
     return 0.5 * (lo + hi)
-
-
-def _landing_speed(v: float, lo: float, remaining: float, dt: float, delta: float) -> float:
-    """The speed [m/s] of this period on the way to a stop the robot passes (acceleration
-    bounds) ``remaining`` [m] ahead: the largest in [``lo``, ``v``] after which the target can
-    still land on the stop exactly at the end of a period, its speed falling by at most
-    ``delta`` [m/s] a period meanwhile. With K more periods from a speed u the distance left
-    must lie in [dt sum_i=1..K (u - i delta), dt K u], i.e. u in [a_K, a_K + delta K / 2],
-    a_K = remaining / ((K + 1) dt) (K = 0: the landing itself, v_land). So far out it is ``v``,
-    near a stop a speed a little below it (none of the old equal periods: the speed still
-    rises towards the stop); ``v`` too where no such speed is found (the landing is then left
-    to a short last period)."""
-    if v <= 0.0 or not delta > 0.0:
-        return v
-    first = max(math.ceil(remaining / (v * dt)) - 1, 0)  # (a_K <= v from here on)
-    for k in range(first, first + LANDING_PERIODS):
-        top = min(v, remaining / ((k + 1) * dt) + 0.5 * delta * k)
-        if k * delta > top:  # beyond the braking distance: any speed can still land
-            return v
-        if top >= lo:
-            return top
-    return v
 
 
 class PathFollower:
@@ -501,6 +476,10 @@ class PathFollower:
         if horizon is not None:
             v_bound = v
             halts = self._halts[st.stop_index]
+            # a stop the robot passes is passed within a period, as any other point: its rates
+            # jump between two periods (at the speed the plan caps for that), and no period is
+            # cut short to land on it, which would step v
+            cross = ks > 0.0 and not halts
             signed = list(map(operator.mul, wheels.signs, drive))  # (map: a comprehension costs 0.1 us more)
             self._track_jitter(signed, dt)
             if v > 0.0:  # the plan and the step from the last command
@@ -511,7 +490,7 @@ class PathFollower:
                     v = min(v, self._braking_speed((stop - s) / ks, drive, steer, dt))
         if v > 0.0 and (look_ahead or catch_up):
             unit, v = self.speed.period(pose, terms, geometry, wheels, guess is not None, steps, v, dt,
-                                        v_land, look_ahead)
+                                        math.inf if cross else v_land, look_ahead)
         else:
             unit = _new(UnitRates, (drive, steer, kb))
         if horizon is not None:
@@ -520,13 +499,8 @@ class PathFollower:
             # the last command allows, that before the plan
             v_means = self.constraints.speed_from_peaks(unit.drive, unit.steer, max(map(abs, unit.drive)),
                                                         max(map(abs, unit.steer)), kb)
-            # a stop the robot passes that it cannot land on within the bounds is passed
-            # within the period (its rates jump a little late), not landed on by a jump of v
-            cross = ks > 0.0 and not halts and v_land < lo
             v = min(max(min(v, hi), lo), v_bound, math.inf if cross else v_land, v_means if v_means > 0.0 else v_bound)
-            if ks > 0.0 and not halts and not cross:
-                v = _landing_speed(v, lo, (stop - s) / ks, dt, horizon.room * self._rest_speed(unit.drive, unit.steer))
-            elif v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
+            if not cross and v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
                 rest = self._rest_speed(unit.drive, unit.steer)  # else it lands a period later
                 if v_land > rest and lo <= rest:
                     v = rest

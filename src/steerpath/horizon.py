@@ -44,8 +44,7 @@ class HorizonConfig:
     nodes: the most planning nodes over a horizon (their spacing is at least one period at
         the speed bound).
     align_periods: a stop the robot passes (where the rates jump) is approached at its
-        capped speed from this many periods out, so that the target lands on it in equal
-        periods (the follower then lands on it, see ``follower._landing_speed``).
+        capped speed from this many periods out (the follower passes it within a period).
     """
 
     margin: float = 0.02
@@ -181,11 +180,10 @@ class HorizonPlan:
         canonical = self._planned(self.constraints.canonical(pred.profile, pred.s, widen=True))
         d = pred.profile.d
         for k, index in reversed(pred.stops):  # a jump of the rates: at most dt / jump through
-            jump = self.jumps[index]  # it, from align_periods periods before it (or as many as
-            if jump > 0.0:  # the equal periods of the landing need, each a change cap / periods)
+            jump = self.jumps[index]  # it, from align_periods periods before it
+            if jump > 0.0:
                 cap = self.room * dt / jump
-                periods = cfg.align_periods if accel * dt * cfg.align_periods >= cap else math.ceil(cap / (accel * dt))
-                d, canonical = _capped_before(d, canonical, k, periods * cap * dt, cap * cap)
+                d, canonical = _capped_before(d, canonical, k, cfg.align_periods * cap * dt, cap * cap)
         canonical = interpolated(canonical, d)
         ends = controllable_ends(canonical, d, 0.0)  # at rest on a stop or the horizon's end
         self.grid, self.ends = d.tolist(), ends.tolist()

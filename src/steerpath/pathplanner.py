@@ -331,9 +331,12 @@ def _constraints(top: dict, arc_length, warnings: list[str]) -> tuple[tuple, tup
     maxAngularAcceleration [rad/s^2]), each None when absent or unlimited; the zones)."""
     glob = top.get("globalConstraints")
     limits: tuple = (None,) * len(GLOBAL_CONSTRAINTS)
-    if isinstance(glob, dict) and not glob.get("unlimited", False):
-        limits = tuple(_positive(glob, name, "globalConstraints") * factor if name in glob else None
-                       for name, factor in GLOBAL_CONSTRAINTS)
+    unlimited = glob.get("unlimited", False) if isinstance(glob, dict) else True
+    if not isinstance(unlimited, bool):
+        raise PathPlannerError("globalConstraints.unlimited", "true or false", describe(unlimited))
+    if not unlimited:
+        limits = tuple((_positive if name != "maxAngularAcceleration" else _number)(glob, name, "globalConstraints")
+                       * factor if name in glob else None for name, factor in GLOBAL_CONSTRAINTS)
         if limits[3] is not None:
             warnings.append(f"globalConstraints.maxAngularAcceleration ({math.degrees(limits[3]):g} deg/s^2) is "
                             "not applied (no yaw-acceleration bound); the rest bound the chassis")

@@ -277,6 +277,22 @@ def end_turn(segment: Segment, at_end: bool = True, length: float = HOOK_LENGTH,
                    max(abs(f.curvature) for f in frames))
 
 
+def path_end_turn(path: "Path", length: float = HOOK_LENGTH) -> EndTurn:
+    """The tangent's turn over the last ``length`` [m] of ``path`` (all of it when shorter),
+    over as many segments as that spans: the signed turns within the segments summed (a
+    corner between them is not a turn of the tangent along a curve), as a magnitude."""
+    turn, peak, left = 0.0, 0.0, length
+    for seg in reversed(path.segments):
+        part = end_turn(seg, True, min(left, seg.length))
+        a = seg.local(seg.length - part.length).tangent_angle
+        turn += seg.local(seg.length).tangent_angle - a
+        peak = max(peak, part.peak_curvature)
+        left -= part.length
+        if left <= 1e-12:
+            break
+    return EndTurn(abs(turn), length - max(left, 0.0), peak)
+
+
 __all__ = ["Arc", "Bezier", "EndTurn", "HOOK_LENGTH", "HOOK_TURN", "JUNCTION_ANGLE_TOLERANCE",
            "JUNCTION_CURVATURE_TOLERANCE", "Junction", "Line", "MIN_SEGMENT_LENGTH", "Path", "PathFrame", "Point",
-           "Segment", "Spline", "TWO_PI", "end_turn"]
+           "Segment", "Spline", "TWO_PI", "end_turn", "path_end_turn"]

@@ -18,7 +18,7 @@ from .errors import InvalidParameter, check_number
 from .follower import PathFollower
 from .geometry import Pose2d, wrap_angle
 from .heading import HeadingProfile
-from .paths import EndTurn, Path, end_turn
+from .paths import EndTurn, Path, path_end_turn
 from .plant import KinematicPlant, Plant, PlantState
 from .robot import OPTIONAL_LIMITS, Robot
 
@@ -351,7 +351,7 @@ class SimulationResult:
             if r.max_steer_accel is not None:
                 out["max_steer_accel_ratio"] = st["steer_accel"] / r.max_steer_accel
             out["lower_bound_time_accel"] = self.lower_bound_accel.time
-        hook = end_turn(self.path.segments[-1])
+        hook = path_end_turn(self.path)
         if hook.hook:
             out["end_hook"] = self._end_hook(hook)
         out.update(self.extra)
@@ -361,12 +361,12 @@ class SimulationResult:
         """summary.json's ``end_hook`` for a path ending in a hook (:func:`steerpath.paths.end_turn`):
         its ``turn`` [rad] and ``length`` [m], the largest |ye| [m] while the target was on
         it (``max_cross_track_error``), and whether the robot followed it (``followed``: that
-        within the position tolerance)."""
+        within the position tolerance); both None when the target never got onto it."""
         s, ye = self.data[:, 4], self.data[:, self.columns.index("ye")]
         on = (s >= self.path.length - hook.length) & np.isfinite(ye)
-        worst = float(np.max(np.abs(ye[on]))) if on.any() else math.nan
+        worst = float(np.max(np.abs(ye[on]))) if on.any() else None
         return {"turn": hook.turn, "length": hook.length, "max_cross_track_error": worst,
-                "followed": bool(worst <= self.position_tolerance)}
+                "followed": None if worst is None else bool(worst <= self.position_tolerance)}
 
     def plot(self, out_dir) -> list:
         """Write the standard figures (:func:`steerpath.plots.write_figures`) into ``out_dir``; returns their paths."""
