@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from steerpath import Arc, ConstantHeading, Gains, Line, Path, Pose2d, Robot, TangentHeading, simulate
+from steerpath import Arc, ConstantHeading, Gains, Line, LinearHeading, Path, Pose2d, Robot, TangentHeading, simulate
 from steerpath.constraints import BaseAccel, BaseSpeed, YawRate
 from steerpath.scenario import ScenarioError, parse_scenario
 
@@ -202,3 +202,32 @@ def test_pathplanner_limits_beside_steering_angle_limits_and_odd_files(tmp_path)
         _scenario(tmp_path)
     _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "maxAngularAcceleration": 0.0, "unlimited": False})
     assert _scenario(tmp_path).robot.max_base_speed == 2.5
+
+
+@pytest.mark.parametrize("limit", ["max_base_accel", "max_drive_accel"])
+def test_a_cusp_is_a_stop_under_acceleration_bounds(limit):
+    """Out along a line and straight back, wheel reversal on: the wheels need not steer, but
+    the velocity reverses, so under an acceleration bound the robot stops at the cusp. T*_acc
+    is two rest-to-rest legs, 2 (L / v + v / a) = 2.0 s, and the loop takes it."""
+    robot = Robot([[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]], 0.05, 1.0, 2.0, **{limit: 2.0})
+    path = Path([Line((0.0, 0.0), (0.5, 0.0)), Line((0.5, 0.0), (0.0, 0.0))])
+    r = simulate(robot, path, ConstantHeading(0.0), Gains(), Pose2d(0.0, 0.0, 0.0), 0.01, 20)
+    summary = r.summary()
+    assert summary["lower_bound_time_accel"] == pytest.approx(2 * (0.5 / 1.0 + 1.0 / 2.0), rel=1e-6)
+    assert r.reached_end and r.traversal_time <= 1.01 * summary["lower_bound_time_accel"]
+    speed = np.hypot(np.diff(r.column("x")), np.diff(r.column("y"))) / 0.01
+    assert np.abs(np.diff(speed)).max() / 0.01 <= 2.0 * 1.01
+
+
+def test_a_heading_breakpoint_is_a_stop_of_t_star_accel():
+    """theta_d' jumps at s = 1 (a linear heading ending mid-line): the wheels must stop and
+    re-steer there, so T*_acc is at least two rest-to-rest legs of 1 m, each a triangle at
+    a = 0.5 m/s^2 (1 m/s is not reached): 2 x 2 sqrt(1 / a);
+    the loop halts there too and ends within 1 % of T*_acc."""
+    robot = Robot([[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]], 0.05, 1.0, 2.0, max_base_accel=0.5)
+    path = Path([Line((0.0, 0.0), (2.0, 0.0))])
+    r = simulate(robot, path, LinearHeading(0.0, 1.0, 1.0), Gains(), Pose2d(0.0, 0.0, 0.0), 0.01, 60)
+    t_acc = r.summary()["lower_bound_time_accel"]
+    legs = 2 * 2 * math.sqrt(1.0 / 0.5)
+    assert legs < t_acc < legs + 1.0  # (plus the re-orientation)
+    assert "reorient" in r.modes and r.reached_end and r.traversal_time <= 1.01 * t_acc

@@ -260,7 +260,8 @@ class PathFollower:
         for s, right in self._stops:
             if right is not None:
                 left = self._left_of(s, right)
-                if (not configuration_jumps(self.robot, self.path, self.heading, left, right, s)
+                if (not configuration_jumps(self.robot, self.path, self.heading, left, right, s,
+                                            reversals=self.constraints.has_acceleration)
                         and rates_continuous(self.robot, self.path, self.heading, left, right, s)):
                     continue
             out.append((s, right))
@@ -277,7 +278,8 @@ class PathFollower:
         configuration jumps there (a corner, a jump of theta_d)."""
         if right is None:
             return True
-        return configuration_jumps(self.robot, self.path, self.heading, self._left_of(s, right), right, s)
+        return configuration_jumps(self.robot, self.path, self.heading, self._left_of(s, right), right, s,
+                                   reversals=self.constraints.has_acceleration)
 
     def _horizon(self, config: HorizonConfig | None) -> HorizonPlan:
         """The speed plan for acceleration bounds, with each stop's kind: whether the robot

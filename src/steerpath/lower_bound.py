@@ -320,12 +320,13 @@ def _fill(values: np.ndarray) -> np.ndarray:
 
 def _cuts(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet, index: int) -> list[float]:
     """The s [m] inside segment ``index`` where the profile must stop: heading breakpoints and
-    kinks at which a second-order quantity jumps."""
+    kinks at which a second-order quantity or the wheel configuration jumps."""
     start, end = path.segment_start(index), path.segment_start(index) + path.segments[index].length
     inside = sorted({s for s in (*getattr(heading, "breakpoints", ()), *getattr(heading, "kinks", ()))
                      if start + 1e-12 < s < end - 1e-12})
     inside = [s for k, s in enumerate(inside) if k == 0 or s - inside[k - 1] > 1e-12]  # (a breakpoint is a kink too)
-    return [s for s in inside if _jumps(robot, path, heading, cs, index, index, s)]
+    return [s for s in inside if _jumps(robot, path, heading, cs, index, index, s)
+            or configuration_jumps(robot, path, heading, index, index, s, reversals=True)]
 
 
 def _jumps(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet, left: int, right: int,
@@ -419,13 +420,14 @@ def _pieces(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet
         edges = [x for z in cs.zones for x in (z.start, z.end) if a < x < b]
         if edges:  # a node on each speed zone's ends, where the cap starts and stops
             s = np.union1d(s, edges)
-        if cut:  # a heading breakpoint answers its left side at s: start just past it
+        if cut or index > 0:  # a heading breakpoint answers its left side at s: start just past it
             s[0] = math.nextafter(a, math.inf)
         profile, phi = zero_error_profile(robot, path, heading, index, s)
         left = (phi[0], float(heading.evaluate(s[0], path.frame(s[0], index)).theta))
         right = (phi[-1], float(heading.evaluate(b, path.frame(b, index)).theta))
-        if before is not None and (stop or _config_jumps(before, left, period)):
-            yield _joined(parts), (before, left) if _config_jumps(before, left, period) else None
+        jumps = before is not None and _config_jumps(before, left, 2.0 * math.pi)  # (a wheel reversing: a stop)
+        if before is not None and (stop or jumps):
+            yield _joined(parts), (before, left) if jumps else None
             parts = []
         parts.append((profile, s))
         before = right
@@ -444,11 +446,13 @@ def _joined(parts: list) -> tuple[RateProfile, np.ndarray]:
 
 
 def configuration_jumps(robot: Robot, path: Path, heading: HeadingProfile, left: int, right: int,
-                        s: float) -> bool:
+                        s: float, reversals: bool = False) -> bool:
     """Whether the wheel configuration (wheel angles, theta_d) of ``robot`` at zero error on
     ``path`` with ``heading`` differs across s [m] between segment ``left``'s left limit and segment ``right``'s right one (a corner,
-    a jump of theta_d or theta_d'): the robot must stop there to steer."""
-    period = math.pi if robot.wheel_reversal else 2.0 * math.pi
+    a jump of theta_d or theta_d'): the robot must stop there to steer. With wheel reversal
+    a wheel turning by pi is no jump, unless ``reversals`` (under acceleration bounds, where
+    its drive speed must pass through 0: an exact cusp of the path, say)."""
+    period = math.pi if robot.wheel_reversal and not reversals else 2.0 * math.pi
     sides = []
     for index, at in ((left, s), (right, math.nextafter(s, math.inf))):
         _, phi = zero_error_profile(robot, path, heading, index, np.array([at, at + 1e-9]))
