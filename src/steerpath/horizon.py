@@ -115,6 +115,7 @@ class HorizonPlan:
         self.grid: list[float] = []
         self.ends: list[float] = []
         self.errors: list | None = None  # the prediction's (xe, ye, theta_e) per node
+        self.error_grid: list[float] = []  # ... and its nodes (the plan's grid may have more)
         self.distance = 0.0   # [m] travelled since the plan's start
         self.age = 0.0        # [s] since the plan was made
         self.usable = 0.0     # [m] of the plan that can be followed before a new one is due
@@ -129,7 +130,7 @@ class HorizonPlan:
         cfg = self.config
         if not self.grid or self.age >= cfg.replan_period or self.distance >= self.usable:
             return True
-        k = min(bisect.bisect_right(self.grid, self.distance), len(self.grid) - 1)
+        k = min(bisect.bisect_right(self.error_grid, self.distance), len(self.errors) - 1)
         xe, ye, theta_e = self.errors[k]
         jump = cfg.error_jump
         return abs(errors[0] - xe) > jump or abs(errors[1] - ye) > jump or abs(errors[2] - theta_e) > jump
@@ -188,6 +189,7 @@ class HorizonPlan:
         ends = controllable_ends(canonical, d, 0.0)  # at rest on a stop or the horizon's end
         self.grid, self.ends = d.tolist(), ends.tolist()
         self.errors = pred.errors.tolist()  # (read every period: floats, not numpy scalars)
+        self.error_grid = pred.profile.d.tolist()
         self.distance = self.age = 0.0
         # the plan is followed until the distance of one replan period at the speed bound is
         # used up, unless it reaches a stop (then to the end)
