@@ -231,3 +231,19 @@ def test_a_heading_breakpoint_is_a_stop_of_t_star_accel():
     legs = 2 * 2 * math.sqrt(1.0 / 0.5)
     assert legs < t_acc < legs + 1.0  # (plus the re-orientation)
     assert "reorient" in r.modes and r.reached_end and r.traversal_time <= 1.01 * t_acc
+
+
+@pytest.mark.parametrize("dt", [0.02, 0.005])
+def test_yaw_rate_cap_holds_over_each_period(dt):
+    """A spline under a tangent heading: kb changes along every period, so the cap is kept on
+    its mean over the period, not just at the start; the yaw rate measured from the poses
+    stays within 1.001 of the cap (it reached 1.058 at dt = 0.02 when only the period's start
+    was bounded)."""
+    from steerpath import Spline
+
+    robot = Robot([[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]], 0.05, 1.0, 6.0, max_yaw_rate=0.3)
+    path = Path([Spline([(0, 0), (1, 0.5), (2, 0), (3, 0.5)])])
+    r = simulate(robot, path, TangentHeading(path), Gains(), None, dt, 100)
+    omega = np.abs(np.diff(np.unwrap(r.column("theta")))) / dt
+    assert r.reached_end and omega.max() <= 0.3 * 1.001
+    assert r.traversal_time <= 1.01 * r.summary()["lower_bound_time"] + 2 * dt

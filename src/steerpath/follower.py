@@ -203,6 +203,7 @@ class PathFollower:
         self._steer_caps = self.constraints.limits("steer")
         self._jump_step = self.jump_factor * min(self._steer_caps)  # [rad/s]
         self._spot_rate = spot_turn_rate(self._wheels, self.constraints)
+        self._yaw_limit = self.constraints.limit("yaw")
         self._angle_limits = robot.steer_angle_limits
         self.speed = LookAhead(self.constraints, self._steer_caps, robot.wheel_reversal,
                                robot.max_wheel_distance, self._probe, speed_config, self._angle_limits)
@@ -495,6 +496,11 @@ class PathFollower:
                                         math.inf if cross else v_land, look_ahead)
         else:
             unit = _new(UnitRates, (drive, steer, kb))
+        if self._yaw_limit < math.inf and v > 0.0:  # the yaw rate over the period, not just at its
+            for _ in range(2):  # start: v |kb + kb' v dt / 2|, the mean of kb along it
+                mean = abs(kb + 0.5 * kbp * v * dt)
+                if mean * v > self._yaw_limit:
+                    v = self._yaw_limit / mean
         if horizon is not None:
             lo, hi = self._step_range(list(map(operator.mul, wheels.signs, unit.drive)), unit.steer)
             # the velocity bounds (at the start and over the period) before the slowest step
