@@ -105,8 +105,6 @@ _DT_LO, _DT_HI = _PERIODS.lo, _PERIODS.hi
 JITTER_PERIODS = 50
 
 
-
-
 def _angle(value: object, key: str) -> float:
     """``value`` as a wheel angle [rad]: a finite number within the scenario's range of
     angles, else InvalidParameter naming ``key``."""
@@ -496,18 +494,21 @@ class PathFollower:
                                         math.inf if cross else v_land, look_ahead)
         else:
             unit = _new(UnitRates, (drive, steer, kb))
-        if self._yaw_limit < math.inf and v > 0.0:  # the yaw rate over the period, not just at its
-            for _ in range(2):  # start: v |kb + kb' v dt / 2|, the mean of kb along it
-                mean = abs(kb + 0.5 * kbp * v * dt)
-                if mean * v > self._yaw_limit:
-                    v = self._yaw_limit / mean
+        v_yaw = math.inf  # the yaw rate over the period, not just at its start: v |kb + kb' v dt / 2|,
+        if self._yaw_limit < math.inf and v > 0.0:  # the mean of kb along it
+            for _ in range(2):
+                mean = abs(kb + 0.5 * kbp * min(v, v_yaw) * dt)
+                if mean * min(v, v_yaw) > self._yaw_limit:
+                    v_yaw = self._yaw_limit / mean
+            v = min(v, v_yaw)
         if horizon is not None:
             lo, hi = self._step_range(list(map(operator.mul, wheels.signs, unit.drive)), unit.steer)
             # the velocity bounds (at the start and over the period) before the slowest step
             # the last command allows, that before the plan
             v_means = self.constraints.speed_from_peaks(unit.drive, unit.steer, max(map(abs, unit.drive)),
                                                         max(map(abs, unit.steer)), kb)
-            v = min(max(min(v, hi), lo), v_bound, math.inf if cross else v_land, v_means if v_means > 0.0 else v_bound)
+            v = min(max(min(v, hi), lo), v_bound, v_yaw, math.inf if cross else v_land,
+                    v_means if v_means > 0.0 else v_bound)
             if not cross and v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
                 rest = self._rest_speed(unit.drive, unit.steer)  # else it lands a period later
                 if v_land > rest and lo <= rest:
