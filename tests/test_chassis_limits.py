@@ -247,3 +247,19 @@ def test_yaw_rate_cap_holds_over_each_period(dt):
     omega = np.abs(np.diff(np.unwrap(r.column("theta")))) / dt
     assert r.reached_end and omega.max() <= 0.3 * 1.001
     assert r.traversal_time <= 1.01 * r.summary()["lower_bound_time"] + 2 * dt
+
+
+def test_the_baselines_take_the_chassis_limits():
+    """WPILib-style desaturation drives at the chassis speed limit when it is below the wheels'
+    (a trajectory generator's max velocity), and the trapezoid baseline is compared for a
+    robot whose only acceleration bound is the chassis's, at that bound."""
+    from steerpath.baselines import DesaturateFollower, TrapezoidFollower
+    from steerpath.compare import methods_for
+
+    robot = Robot(IMORO, 0.105, 0.05, 0.4, max_base_speed=0.03, max_base_accel=0.01)
+    path = Path([Arc((0.0, 0.0), 0.0, 2.0, 1.0)])
+    follower = DesaturateFollower(robot, path, ConstantHeading(0.0), Gains())
+    r = simulate(robot, path, ConstantHeading(0.0), Gains(), Pose2d(0.0, 0.0, 0.0), 0.01, 300, controller=follower)
+    assert r.column("v").max() <= 0.03 * (1 + 1e-12) and r.column("v").max() >= 0.03 * (1 - 1e-9)
+    assert "trapezoid" in methods_for(robot) and "trapezoid" not in methods_for(Robot(IMORO, 0.105, 0.05, 0.4))
+    assert TrapezoidFollower(robot, path, ConstantHeading(0.0)).max_accel == 0.01

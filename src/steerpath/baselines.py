@@ -154,7 +154,7 @@ class DesaturateFollower(PathFollower):
     robot, path, heading, gains: as :class:`~steerpath.follower.PathFollower` (the same
     feedback: errors, approach angle, heading law).
     nominal_speed: the chassis speed [m/s] asked for before desaturation (default the
-        robot's drive-speed limit).
+        robot's drive-speed limit, or its max_base_speed when lower).
 
     The drive-speed limit it desaturates to, and the steering-rate limits of the slew-limited
     variant, are those of the robot's constraint set (:attr:`Robot.constraints`).
@@ -166,7 +166,9 @@ class DesaturateFollower(PathFollower):
                  nominal_speed: float | None = None, prefer_wpimath: bool = True):
         self.limits = ConstraintSet(robot.constraints, robot.n_wheels)
         self.max_speed = self.limits.limit("drive")
-        self.nominal_speed = self.max_speed if nominal_speed is None else float(nominal_speed)
+        # a trajectory generator's max velocity: the drive limit, or the chassis's when lower
+        self.nominal_speed = (min(self.max_speed, self.limits.limit("base")) if nominal_speed is None
+                              else float(nominal_speed))
         super().__init__(robot, path, heading, gains,
                          bounds=[BaseSpeed(self.nominal_speed), DriveSpeed(self.limits.limits("drive"))],
                          jump_factor=math.inf, look_ahead=False, catch_up=False, stop_at_junctions=False,
@@ -206,15 +208,16 @@ class TrapezoidFollower(DesaturateFollower):
     docstring): the chassis speed of the period starting t seconds into the run, with the
     target at s, is min(v_max, a (t + dt), sqrt(2 a (L - s))) (accelerating in time as a
     sampled trajectory does, braking to rest at the path end), with ``max_speed`` [m/s]
-    (default the robot's drive-speed limit) and ``max_accel`` [m/s^2] (default its
-    drive-acceleration limit, or unbounded); the wheels' speeds are then desaturated to the
+    (default as :class:`DesaturateFollower`'s nominal speed) and ``max_accel`` [m/s^2]
+    (default the lower of its drive and base acceleration limits, or unbounded); the wheels' speeds are then desaturated to the
     drive limit, their steering left to the module servos.
     robot, path, heading, gains, prefer_wpimath: as :class:`DesaturateFollower`."""
 
     def __init__(self, robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | None = None,
                  max_speed: float | None = None, max_accel: float | None = None, prefer_wpimath: bool = True):
         super().__init__(robot, path, heading, gains, max_speed, prefer_wpimath)
-        self.max_accel = (robot.max_drive_accel or math.inf) if max_accel is None else float(max_accel)
+        accels = [a for a in (robot.max_drive_accel, robot.max_base_accel) if a is not None]
+        self.max_accel = min(accels, default=math.inf) if max_accel is None else float(max_accel)
         self.clock = 0.0  # [s] since the first update
         self._speed = 0.0
 

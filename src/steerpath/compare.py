@@ -29,14 +29,16 @@ METHODS: dict[str, tuple[Callable | None, str]] = {
     "slew_limit": (lambda sc: SlewLimitedFollower(sc.robot, sc.path, sc.heading, sc.gains),
                    "PathPlanner-style: as desaturate, each angle set-point slewed at max_steer_rate"),
     "trapezoid": (lambda sc: TrapezoidFollower(sc.robot, sc.path, sc.heading, sc.gains),
-                  "WPILib TrajectoryGenerator: a trapezoid in max_drive_speed and max_drive_accel, desaturated"),
+                  "WPILib TrajectoryGenerator: a trapezoid in the drive (or chassis) speed and acceleration "
+                  "limits, desaturated"),
 }
 
 
 def methods_for(robot) -> list[str]:
     """The methods compared for ``robot``: all of METHODS, the trapezoid only for a robot
-    with a drive-acceleration bound (without one it is the desaturation baseline)."""
-    return [m for m in METHODS if m != "trapezoid" or robot.max_drive_accel is not None]
+    with a drive or base acceleration bound (without one it is the desaturation baseline)."""
+    return [m for m in METHODS if m != "trapezoid" or robot.max_drive_accel is not None
+            or robot.max_base_accel is not None]
 
 
 def max_cross_track_error(result) -> float:
