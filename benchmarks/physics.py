@@ -65,7 +65,7 @@ def row(path: Path) -> str:
     accel = "–"
     if sc.robot.has_acceleration_bounds:
         accel = " / ".join(f"{s[k]:.3f}" for k in ("joint_max_drive_accel_ratio", "joint_max_steer_accel_ratio")
-                           if k in s)
+                           if k in s) or "–"  # (a chassis bound only: no joint ratio)
     return (f"| {path.stem} | {kin.traversal_time:.2f} | {res.traversal_time:.2f} | "
             f"{res.traversal_time / kin.traversal_time:.4f} | {'yes' if res.reached_end else 'NO'} | "
             f"{1000 * late_cross_track(kin):.3f} | {1000 * late_cross_track(res):.3f} | "
