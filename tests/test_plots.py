@@ -82,7 +82,7 @@ def test_write_figures_files(curve_run, tmp_path):
         assert p.parent == out
         assert p.read_bytes()[:8] == PNG_MAGIC
         img = imread(p)
-        assert img.shape[:2] == (5 * 120, 8 * 120)  # 8 x 5 in at 120 dpi
+        assert img.shape[:2] == (5 * 100, 8 * 100)  # 8 x 5 in at 100 dpi
         assert img[..., :3].std() > 0.05  # something was drawn
 
 

@@ -35,9 +35,12 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 FIGURE_NAMES = ("footprint.png", "steer_rates.png", "drive_speeds.png", "speed.png", "errors.png")
 ACCEL_FIGURE = "accelerations.png"
 
-#: figure size [in] and resolution [dpi] of new figures
+#: figure size [in] and resolution [dpi] of new figures (100 dpi and a fast PNG compression:
+#: the five figures of a 1 s path rendered in 0.77 of the time they took at 120 dpi, level 6)
 FIGSIZE = (8.0, 5.0)
-DPI = 120
+DPI = 100
+#: zlib level of the PNGs (1: fastest; the files are larger, the pixels the same)
+PNG_COMPRESSION = 1
 
 #: lines with more samples than this are decimated (keeping each bucket's min and max)
 MAX_POINTS = 5000
@@ -708,7 +711,7 @@ def save_png(fig: "Figure", target) -> pathlib.Path:
 
     target = pathlib.Path(target)
     with atomic_open(target, "wb") as fh:
-        fig.savefig(fh, format="png", dpi=DPI)
+        fig.savefig(fh, format="png", dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
     return target
 
 
