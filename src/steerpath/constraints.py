@@ -179,8 +179,9 @@ class ZoneSpeed:
     """v <= ``limit`` [m/s] while the virtual target is on [``start``, ``end``] (arc length s
     [m] of the path; e.g. a PathPlanner constraint zone). A first-order bound that depends on
     where the target is, so it is not one of the position-free ones (``max_base_speed`` sets
-    no limit); consumers ask the set's :meth:`ConstraintSet.zone_cap` and
-    :meth:`ConstraintSet.interval_caps`."""
+    no limit); consumers ask the set's :meth:`ConstraintSet.zone_speed` (a period),
+    :meth:`ConstraintSet.zone_times` (T*), :meth:`ConstraintSet.node_caps` (a planning grid)
+    and :meth:`ConstraintSet.zone_cap` (a stretch)."""
 
     quantity, order = "base", 1
 
