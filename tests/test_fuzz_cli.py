@@ -128,9 +128,16 @@ def robots(draw) -> dict:
     if draw(st.booleans()):
         robot["wheel_reversal"] = draw(rarely(st.booleans(), odd_value()))
     for key, rng, typical in (("max_drive_accel", ranges.DRIVE_ACCEL, (0.5, 20.0)),
-                              ("max_steer_accel", ranges.STEER_ACCEL, (5.0, 100.0))):
+                              ("max_steer_accel", ranges.STEER_ACCEL, (5.0, 100.0)),
+                              ("max_base_speed", ranges.DRIVE_SPEED, (0.02, 5.0)),
+                              ("max_yaw_rate", ranges.STEER_RATE, (0.2, 10.0)),
+                              ("max_base_accel", ranges.DRIVE_ACCEL, (0.5, 20.0))):
         if draw(st.integers(0, 3)) == 0:
             robot[key] = draw(number(rng, typical))
+    if draw(st.integers(0, 5)) == 0:  # speed zones: [start, end, max_speed]
+        zone = [draw(number(ranges.COORDINATE, (0.0, 3.0))), draw(number(ranges.COORDINATE, (0.5, 6.0))),
+                draw(number(ranges.DRIVE_SPEED, (0.02, 2.0)))]
+        robot["speed_zones"] = draw(rarely(st.just([zone]), st.one_of(odd_value(), st.just(zone)), 15))
     return robot
 
 
