@@ -32,6 +32,7 @@ def test_base_speed_cap_in_the_loop_and_in_t_star():
     path = Path([Line((0.0, 0.0), (3.0, 0.0))])
     r = simulate(robot, path, ConstantHeading(0.4), Gains(), Pose2d(0.0, 0.0, 0.4), 0.01, 400)
     assert r.reached_end and r.column("v").max() <= 0.02 * (1 + 1e-12)
+    assert r.summary()["max_base_speed_ratio"] == pytest.approx(1.0, rel=1e-12)
     assert r.summary()["lower_bound_time"] == pytest.approx(3.0 / 0.02, rel=1e-9)
     assert r.traversal_time == pytest.approx(3.0 / 0.02, abs=0.02)
 
@@ -45,6 +46,7 @@ def test_yaw_rate_cap_with_a_tangent_heading():
     r = simulate(robot, path, heading, Gains(), Pose2d(0.0, 0.0, 0.0), 0.01, 400)
     assert r.reached_end
     assert np.abs(r.column("omega")).max() <= 0.02 * (1 + 1e-9)
+    assert r.summary()["max_yaw_rate_ratio"] == pytest.approx(1.0, rel=1e-9)
     assert r.summary()["lower_bound_time"] == pytest.approx(1.2 / 0.02, rel=1e-9)
 
 
@@ -60,6 +62,9 @@ def test_base_acceleration_from_rest_to_rest(heading):
     assert r.reached_end
     speed = np.hypot(np.diff(r.column("x")), np.diff(r.column("y"))) / 0.01
     assert speed[0] <= 0.01 * 0.01 * 1.01 and np.abs(np.diff(speed)).max() / 0.01 <= 0.01 * 1.01
+    ratio = r.summary()["max_base_accel_ratio"]  # (from the commands, start from rest included)
+    assert ratio == pytest.approx(max(np.abs(np.diff(np.concatenate([[0.0], r.column("v")])))) / 0.01 / 0.01)
+    assert 0.98 < ratio <= 1.0 + 1e-9
     assert r.traversal_time <= 1.01 * r.summary()["lower_bound_time_accel"]
     from steerpath.lower_bound import lower_bound_accel
 

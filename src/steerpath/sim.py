@@ -351,10 +351,27 @@ class SimulationResult:
             if r.max_steer_accel is not None:
                 out["max_steer_accel_ratio"] = st["steer_accel"] / r.max_steer_accel
             out["lower_bound_time_accel"] = self.lower_bound_accel.time
+        out.update(self._chassis_ratios())
         hook = path_end_turn(self.path)
         if hook.hook:
             out["end_hook"] = self._end_hook(hook)
         out.update(self.extra)
+        return out
+
+    def _chassis_ratios(self) -> dict:
+        """summary.json's ratios of the chassis limits the robot has: the commands' largest v
+        (``max_base_speed_ratio``), |omega| (``max_yaw_rate_ratio``) and |dv/dt| between rows
+        (``max_base_accel_ratio``, the first row's from rest a period before it), over them."""
+        r, out = self.robot, {}
+        t, v, omega = self.data[:, 0], self.data[:, 5], self.data[:, 6]
+        peak = lambda values: float(np.nanmax(np.abs(values))) if np.isfinite(values).any() else 0.0  # noqa: E731
+        if r.max_base_speed is not None:
+            out["max_base_speed_ratio"] = peak(v) / r.max_base_speed
+        if r.max_yaw_rate is not None:
+            out["max_yaw_rate_ratio"] = peak(omega) / r.max_yaw_rate
+        if r.max_base_accel is not None:
+            steps = np.diff(np.concatenate([[0.0], v])) / np.diff(np.concatenate([[t[0] - self.dt], t]))
+            out["max_base_accel_ratio"] = peak(steps) / r.max_base_accel
         return out
 
     def _end_hook(self, hook: EndTurn) -> dict:
