@@ -268,26 +268,31 @@ class EndTurn(NamedTuple):
         return self.turn > HOOK_TURN
 
 
+def _turn(segment: Segment, a: float, b: float, samples: int) -> tuple[float, float]:
+    """(the signed turn of the tangent [rad], the largest |Cc| [1/m]) over [``a``, ``b``] [m]
+    of ``segment``, sampled at ``samples`` + 1 points."""
+    frames = [segment.local(a + (b - a) * k / samples) for k in range(samples + 1)]
+    return frames[-1].tangent_angle - frames[0].tangent_angle, max(abs(f.curvature) for f in frames)
+
+
 def end_turn(segment: Segment, at_end: bool = True, length: float = HOOK_LENGTH, samples: int = 200) -> EndTurn:
     """The tangent's turn over the last (``at_end``) or first ``length`` [m] of ``segment``
     (all of it when shorter), sampled at ``samples`` + 1 points."""
     a, b = (max(segment.length - length, 0.0), segment.length) if at_end else (0.0, min(length, segment.length))
-    frames = [segment.local(a + (b - a) * k / samples) for k in range(samples + 1)]
-    return EndTurn(abs(frames[-1].tangent_angle - frames[0].tangent_angle), b - a,
-                   max(abs(f.curvature) for f in frames))
+    turn, peak = _turn(segment, a, b, samples)
+    return EndTurn(abs(turn), b - a, peak)
 
 
-def path_end_turn(path: "Path", length: float = HOOK_LENGTH) -> EndTurn:
+def path_end_turn(path: "Path", length: float = HOOK_LENGTH, samples: int = 200) -> EndTurn:
     """The tangent's turn over the last ``length`` [m] of ``path`` (all of it when shorter),
     over as many segments as that spans: the signed turns within the segments summed (a
-    corner between them is not a turn of the tangent along a curve), as a magnitude."""
+    corner between them is not a turn of the tangent along a curve), as a magnitude;
+    ``samples`` + 1 points on each segment's part."""
     turn, peak, left = 0.0, 0.0, length
     for seg in reversed(path.segments):
-        part = end_turn(seg, True, min(left, seg.length))
-        a = seg.local(seg.length - part.length).tangent_angle
-        turn += seg.local(seg.length).tangent_angle - a
-        peak = max(peak, part.peak_curvature)
-        left -= part.length
+        part = min(left, seg.length)
+        t, p = _turn(seg, seg.length - part, seg.length, samples)
+        turn, peak, left = turn + t, max(peak, p), left - part
         if left <= 1e-12:
             break
     return EndTurn(abs(turn), length - max(left, 0.0), peak)

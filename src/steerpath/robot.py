@@ -12,8 +12,6 @@ from .errors import InvalidParameter, check_array, check_bool, check_number, che
 
 #: the optional limits of a Robot, each None or a number > 0, in order of the fields
 OPTIONAL_LIMITS = ("max_drive_accel", "max_steer_accel", "max_base_speed", "max_yaw_rate", "max_base_accel")
-#: those of them that bound an acceleration
-ACCELERATION_LIMITS = ("max_drive_accel", "max_steer_accel", "max_base_accel")
 
 
 @dataclass(frozen=True)
@@ -94,7 +92,7 @@ class Robot:
     def has_acceleration_bounds(self) -> bool:
         """True when the robot bounds a wheel's drive or steering acceleration, or the
         chassis's."""
-        return any(getattr(self, name) is not None for name in ACCELERATION_LIMITS)
+        return any(c.order == 2 for c in self.constraints)
 
     @property
     def n_wheels(self) -> int:

@@ -443,10 +443,10 @@ def _imported_limits(ctx: _Context, robot: Robot, spec: dict, path: Path, tables
             ctx.limit(value, f"{key}.file globalConstraints ({name})", _ROBOT_OPTIONAL[name])
             limits[name] = min(value, limits.get(name, math.inf), getattr(robot, name) or math.inf)
         offset = path.segment_start(imp.first)
-        zones += [(offset + z.start, offset + z.end, z.max_velocity) for z in imp.path.zones]
+        for z in imp.path.zones:
+            ctx.limit(z.max_velocity, f"{key}.file constraintZones (maxVelocity)", ranges.DRIVE_SPEED)
+            zones.append((offset + z.start, offset + z.end, z.max_velocity))
     if len(zones) > len(robot.speed_zones or ()):
-        for i, (_, _, limit) in enumerate(zones):
-            ctx.limit(limit, f"path: constraintZones[{i}] maxVelocity", ranges.DRIVE_SPEED)
         limits["speed_zones"] = tuple(zones)
     if not limits:
         return robot, spec
