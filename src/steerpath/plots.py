@@ -41,6 +41,9 @@ FIGSIZE = (8.0, 5.0)
 DPI = 100
 #: zlib level of the PNGs (1: fastest; the files are larger, the pixels the same)
 PNG_COMPRESSION = 1
+#: most tick intervals per axis (matplotlib's default, "auto", puts up to 9 on a tall axis;
+#: every tick is a text to lay out and draw, the larger share of a figure's cost)
+TICK_BINS = 5
 
 #: lines with more samples than this are decimated (keeping each bucket's min and max)
 MAX_POINTS = 5000
@@ -79,10 +82,14 @@ def new_figure(nrows: int = 1, sharex: bool = True, layout: str | None = "constr
     require_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     fig = Figure(figsize=FIGSIZE, dpi=DPI, layout=layout)
     FigureCanvasAgg(fig)
     axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)[:, 0]
+    for ax in axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_locator(MaxNLocator(nbins=TICK_BINS, steps=[1, 2, 2.5, 5, 10]))
     return fig, list(axes)
 
 
@@ -150,25 +157,35 @@ def fit_layout(fig: "Figure") -> None:
         x0, _, w, _ = ax.get_position().bounds
         ax.set_position([x0, y0 / height, w, hh / height])
     # horizontal: y labels and tick labels on the left; legends, secondary axes on the right
-    left = max(extent(ax.yaxis.label)[0] + labelpad + ytick_width(ax) for ax in axes) + edge
-    right = width - edge
-    for ax in axes:
-        need = right
-        for child in getattr(ax, "child_axes", []):
-            extra = ytick_width(child) + (extent(child.yaxis.label)[0] + labelpad
-                                          if child.yaxis.label.get_text() else 0.0)
-            need = min(need, width - edge - extra)
-        legend = ax.get_legend()
-        if legend is not None:
-            frame = ax.get_window_extent(renderer)
-            anchor = (legend.get_bbox_to_anchor().x0 - frame.x0) / max(frame.width, 1.0)
-            lw = legend.get_window_extent(renderer).width
-            if anchor >= 1.0:  # the legend starts anchor - 1 axes widths right of the axes
-                need = min(need, (width - edge - lw + (anchor - 1.0) * left) / anchor)
-        right = min(right, need)
-    right = max(right, left + 0.3 * width)
-    for ax, (y0, hh) in zip(axes, boxes):
-        ax.set_position([left / width, y0 / height, (right - left) / width, hh / height])
+    def horizontal() -> tuple[float, float]:
+        left = max(extent(ax.yaxis.label)[0] + labelpad + ytick_width(ax) for ax in axes) + edge
+        right = width - edge
+        for ax in axes:
+            need = right
+            for child in getattr(ax, "child_axes", []):
+                extra = ytick_width(child) + (extent(child.yaxis.label)[0] + labelpad
+                                              if child.yaxis.label.get_text() else 0.0)
+                need = min(need, width - edge - extra)
+            legend = ax.get_legend()
+            if legend is not None:
+                frame = ax.get_window_extent(renderer)
+                anchor = (legend.get_bbox_to_anchor().x0 - frame.x0) / max(frame.width, 1.0)
+                lw = legend.get_window_extent(renderer).width
+                if anchor >= 1.0:  # the legend starts anchor - 1 axes widths right of the axes
+                    need = min(need, (width - edge - lw + (anchor - 1.0) * left) / anchor)
+            right = min(right, need)
+        return left, max(right, left + 0.3 * width)
+
+    def place(left: float, right: float) -> None:
+        for ax, (y0, hh) in zip(axes, boxes):
+            ax.set_position([left / width, y0 / height, (right - left) / width, hh / height])
+
+    place(*horizontal())
+    fixed = [ax for ax in axes if ax.get_aspect() != "auto"]
+    for _ in range(2 if fixed else 0):  # an equal aspect moves the limits, hence the tick labels
+        for ax in fixed:
+            ax.apply_aspect()
+        place(*horizontal())
 
 
 def _name(result: "SimulationResult") -> str:
@@ -670,21 +687,38 @@ def figure_names(result: "SimulationResult") -> list[str]:
 
 
 def _figure(result: "SimulationResult", name: str) -> "Figure":
-    """The figure ``name`` (a key of _BUILDERS) of ``result``."""
+    """The figure ``name`` (a key of _BUILDERS) of ``result``. Titles sit at the top of their
+    axes (``axes.titley`` = 1), where matplotlib would place them anyway: the x tick labels
+    are below; this spares its search for the room above each axis when drawing."""
+    require_matplotlib()
+    from matplotlib import rc_context
+
     panels, sharex, title = _BUILDERS[name]
     counts = [_PANELS.get(plot, 1) for plot in panels]
-    fig, axes = new_figure(sum(counts), sharex=sharex, layout=None)
-    k = 0
-    for plot, count in zip(panels, counts):
-        plot(result, axes[k] if count == 1 else axes[k:k + count])
-        k += count
-    if title is not None:  # one title above the panels, the shared x label below them
-        axes[0].set_xlabel("")
-        axes[0].set_title(title.format(_name(result)))
-        for ax in axes[1:]:
-            ax.set_title("")
+    with rc_context({"axes.titley": 1.0}):
+        fig, axes = new_figure(sum(counts), sharex=sharex, layout=None)
+        k = 0
+        for plot, count in zip(panels, counts):
+            plot(result, axes[k] if count == 1 else axes[k:k + count])
+            k += count
+        if title is not None:  # one title above the panels, the shared x label below them
+            axes[0].set_xlabel("")
+            axes[0].set_title(title.format(_name(result)))
+            for ax in axes[1:]:
+                ax.set_title("")
+    _drop_repeated_legends(axes)
     fit_layout(fig)
     return fig
+
+
+def _drop_repeated_legends(axes: Sequence["Axes"]) -> None:
+    """Remove a panel's legend when another panel's legend shows every one of its entries
+    (steer_rates.png: the wheels above, the wheels and the bound below): fewer texts to lay out."""
+    legends = [ax.get_legend() for ax in axes]
+    labels = [{t.get_text() for t in leg.get_texts()} if leg else set() for leg in legends]
+    for i, leg in enumerate(legends):
+        if leg and any(j != i and labels[i] < labels[j] for j in range(len(axes))):
+            leg.remove()
 
 
 def _names(names: Sequence[str] | None, result: "SimulationResult") -> list[str]:
