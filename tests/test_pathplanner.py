@@ -243,3 +243,43 @@ def test_a_hooked_end_is_driven_not_skipped(file):
     t_star = lower_bound(s.robot, s.path, s.heading).time
     assert r.reached_end and r.summary()["final_position_error"] <= 0.01
     assert r.traversal_time >= t_star - 2.0 * s.dt
+
+
+def test_a_hook_is_driven_at_a_bound():
+    """Item 6 of the path issue, the rest of it: through the end hook of Hooked2025 without its
+    file's chassis limits (the tangent turns 38 deg within 5 cm, most of it in the last mm), each
+    period but the one landing on the end runs an actuator at >= 0.7 of its bound (median
+    >= 0.9), and the run ends within 3 periods of T* (the lower bound's exact minimum). The
+    look-ahead's means over a period taken at the state's own speed stalled the robot there
+    (0.14-0.66 of the bounds, T* + 8.6 periods): with ``refine_steps = 0`` (no search below
+    that speed) the crawl is back."""
+    from steerpath.follower import PathFollower
+    from steerpath.lower_bound import lower_bound
+    from steerpath.speed import SpeedConfig
+
+    s = parse_scenario(scenario_text(HOOKED.name, extra="apply_constraints = false"), "x.toml", base_dir=FIXTURES)
+    t_star = lower_bound(s.robot, s.path, s.heading).time
+    limits = s.robot.max_drive_speed, s.robot.max_steer_rate
+
+    def hook_ratios(result):
+        ratio = np.maximum(np.abs(result.wheel_columns("speed")).max(axis=1) / limits[0],
+                           np.abs(result.wheel_columns("steer_rate")).max(axis=1) / limits[1])
+        inside = np.nonzero((result.column("s") >= s.path.length - 0.05) & (ratio > 0.0))[0]
+        return ratio[inside[:-1]]  # (the period landing on the end left out)
+
+    r = s.run()
+    assert r.reached_end and t_star - 2 * s.dt <= r.traversal_time <= t_star + 3 * s.dt
+    ratios = hook_ratios(r)
+    assert len(ratios) >= 4 and ratios.min() >= 0.7 and np.median(ratios) >= 0.9
+    crawl = s.run(controller=PathFollower(s.robot, s.path, s.heading, s.gains, speed_config=SpeedConfig(refine_steps=0)))
+    assert crawl.traversal_time > t_star + 6 * s.dt and np.median(hook_ratios(crawl)) < 0.6
+
+
+@pytest.mark.parametrize("field,value", [("refine_steps", -1), ("refine_steps", 1.5), ("refine_steps", True),
+                                         ("refine", 0.0)])
+def test_speed_config_refuses_bad_refinement(field, value):
+    from steerpath.errors import InvalidParameter
+    from steerpath.speed import SpeedConfig
+
+    with pytest.raises(InvalidParameter, match=field):
+        SpeedConfig(**{field: value})

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 from .constraints import ConstraintSet, UnitRates
-from .errors import check_number
+from .errors import InvalidParameter, check_number
 from .geometry import _new
 from .wheels import Ahead, WheelPass, WheelRates, signed_drive, wheel_pass
 
@@ -37,6 +37,10 @@ class SpeedConfig:
     catch_up: a steering set-point lagging its desired angle by up to this many steering
         steps (max_steer_rate * dt) is caught up by slowing down; beyond, it is steered out
         while driving.
+    refine: where a probed period's means admit less than this fraction of the speed they
+        were taken at (the rates grow several-fold within the period: a hook at the path's
+        end, a tight bend entered fast), the speed is searched again between the two, each
+        candidate bounded by its own probe and means, in ``refine_steps`` geometric halvings.
     """
 
     fast_change: float = 0.05
@@ -46,10 +50,14 @@ class SpeedConfig:
     rise_floor: float = 1e-3
     disagree: float = 0.01
     catch_up: float = 1.5
+    refine: float = 0.5
+    refine_steps: int = 6
 
     def __post_init__(self) -> None:
-        for name in ("fast_change", "rescale", "fast_rise", "rise", "rise_floor", "disagree", "catch_up"):
+        for name in ("fast_change", "rescale", "fast_rise", "rise", "rise_floor", "disagree", "catch_up", "refine"):
             object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
+        if not isinstance(self.refine_steps, int) or isinstance(self.refine_steps, bool) or not 0 <= self.refine_steps <= 60:
+            raise InvalidParameter("refine_steps", "an integer in [0, 60]", self.refine_steps)
 
 
 def mean_weights(h: float, xa: float, xb: float | None) -> tuple[float, float]:
@@ -232,8 +240,11 @@ class LookAhead:
         v_out = v_mean if v_mean < v else v
         if probed and look_ahead:
             if corrector is None:  # (a correction is of the means only)
-                v_out = min(v_out, self.constraints.speed_from_peaks(
-                    other.drive, other.steer, max(other.drive), max(map(abs, other.steer))))
+                v_out = min(v_out, self._end_speed(other))
+                if v_out < cfg.refine * v:
+                    v_out, mean, other_drive, other_steer, xa = self._refined(
+                        pose, terms, geometry, steps, v_out, v, dt, third,
+                        (mean, other_drive, other_steer, xa))
             self.recheck = self._disagrees(geometry, wheels, mean, v, dt)
         if cap < v_out:
             v_out = cap
@@ -252,6 +263,37 @@ class LookAhead:
                     shorter.mean_drive, mean.mean_steer, shorter.peak_mean_drive, mean.peak_mean_steer))
         v_catch = mean.catch_up
         return _new(UnitRates, (mean_drive, mean.mean_steer, terms.yaw)), v_catch if v_catch < v_out else v_out
+
+    def _end_speed(self, other: WheelRates) -> float:
+        """The largest v [m/s] the first-order constraints admit at a probed end state's rates
+        per unit v ``other``."""
+        return self.constraints.speed_from_peaks(other.drive, other.steer, max(other.drive),
+                                                 max(map(abs, other.steer)))
+
+    def _refined(self, pose, terms, geometry: Geometry, steps, lo: float, hi: float, dt: float,
+                 third, found: tuple) -> tuple:
+        """The fastest speed in [``lo``, ``hi``] [m/s] found in ``refine_steps`` geometric
+        halvings whose period admits it: its own end state probed, the means of the quadratic
+        through it (and ``third``, the last period) at or above it, the end state's rates
+        too. ``lo``, with the means ``found`` (mean, drive, steer, distance of the other state),
+        when no faster one is admitted. Returns the speed and its means as ``found``."""
+        best = (lo, *found)
+        for _ in range(self.config.refine_steps):
+            u = math.sqrt(lo * hi)
+            if not lo < u < hi:
+                break
+            self.probes += 1
+            other = self.probe(pose, terms, u, dt)
+            other_drive = other.drive
+            if self.reversal:
+                other_drive = _signed_probe(wheel_pass(*geometry[:7]).directions, other)
+            mean = self.means(geometry, other_drive, other.steer, mean_weights(u * dt, u * dt, third and third[2]),
+                              third, steps, dt)
+            if self.speed(mean) >= u:
+                lo, best = u, (u, mean, other_drive, other.steer, u * dt)
+            else:
+                hi = u
+        return best
 
     def _disagrees(self, geometry: Geometry, wheels: WheelPass, mean: WheelPass, v: float, dt: float) -> bool:
         """In a period whose mean rates were interpolated towards the probed end state:
