@@ -44,6 +44,11 @@ PNG_COMPRESSION = 1
 #: most tick intervals per axis (matplotlib's default, "auto", puts up to 9 on a tall axis;
 #: every tick is a text to lay out and draw, the larger share of a figure's cost)
 TICK_BINS = 5
+#: matplotlib settings the standard figures are built and saved under: titles at the top of
+#: their axes (``axes.titley`` = 1, where matplotlib would place them anyway, the x tick labels
+#: being below: this spares its search for the room above each axis), and text unhinted
+#: (FreeType's autohinter is a tenth of the drawing; at 100 dpi the glyphs look alike)
+FIGURE_RC = {"axes.titley": 1.0, "text.hinting": "none"}
 
 #: lines with more samples than this are decimated (keeping each bucket's min and max)
 MAX_POINTS = 5000
@@ -687,15 +692,13 @@ def figure_names(result: "SimulationResult") -> list[str]:
 
 
 def _figure(result: "SimulationResult", name: str) -> "Figure":
-    """The figure ``name`` (a key of _BUILDERS) of ``result``. Titles sit at the top of their
-    axes (``axes.titley`` = 1), where matplotlib would place them anyway: the x tick labels
-    are below; this spares its search for the room above each axis when drawing."""
+    """The figure ``name`` (a key of _BUILDERS) of ``result``, built under FIGURE_RC."""
     require_matplotlib()
     from matplotlib import rc_context
 
     panels, sharex, title = _BUILDERS[name]
     counts = [_PANELS.get(plot, 1) for plot in panels]
-    with rc_context({"axes.titley": 1.0}):
+    with rc_context(FIGURE_RC):
         fig, axes = new_figure(sum(counts), sharex=sharex, layout=None)
         k = 0
         for plot, count in zip(panels, counts):
@@ -740,11 +743,14 @@ def make_figures(result: "SimulationResult", names: Sequence[str] | None = None)
 
 def save_png(fig: "Figure", target) -> pathlib.Path:
     """Write ``fig`` as a PNG to ``target`` atomically (temp file in the same folder, then
-    os.replace), so a reader never sees a half-written file."""
+    os.replace), so a reader never sees a half-written file; drawn under FIGURE_RC."""
+    require_matplotlib()
+    from matplotlib import rc_context
+
     from .record import atomic_open
 
     target = pathlib.Path(target)
-    with atomic_open(target, "wb") as fh:
+    with atomic_open(target, "wb") as fh, rc_context(FIGURE_RC):
         fig.savefig(fh, format="png", dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
     return target
 
@@ -764,6 +770,6 @@ def write_figures(result: "SimulationResult", out_dir, names: Sequence[str] | No
     return paths
 
 
-__all__ = ["FIGURE_NAMES", "FiguresUnavailable", "INSTALL_HINT", "require_matplotlib", "decimate_indices", "fit_layout", "make_figures", "mode_intervals", "new_figure",
+__all__ = ["FIGURE_NAMES", "FIGURE_RC", "FiguresUnavailable", "INSTALL_HINT", "require_matplotlib", "decimate_indices", "fit_layout", "make_figures", "mode_intervals", "new_figure",
            "outline_times", "plot_comparison", "plot_drive_speeds", "plot_errors", "plot_footprint", "plot_speed", "plot_speed_profile", "plot_steer_angles",
            "plot_steer_rates", "save_png", "shade_stops", "write_figures"]
