@@ -259,12 +259,13 @@ def main(argv=None) -> int:
     wpi = wpimath_cost()
     wall = run_wall_time()
     import acceleration
+    import angle_limits
     import noise
     import physics
     import short_runs
 
-    text = "\n".join([render(rows, upd, by_path, wpi, wall), acceleration.section(), noise.section(),
-                      short_runs.section(), physics.section()])
+    text = "\n".join([render(rows, upd, by_path, wpi, wall), acceleration.section(), angle_limits.section(),
+                      noise.section(), short_runs.section(), physics.section()])
     Path(args.out).write_text(text)
     print(text)
     return 0

@@ -1,7 +1,8 @@
-"""Steering-angle limits (issue 10, item 7, without acceleration bounds): every commanded
-steering angle, at the start and at the end of each period, stays inside [min, max]; the
-wheels unwind (stop and steer the other way round) where they must; every other bound
-holds, and the end is reached."""
+"""Steering-angle limits (issue 10, item 7): every commanded steering angle, at the start and
+at the end of each period, stays inside [min, max]; each wheel's branch is chosen ahead, so
+the wheels unwind (stop and steer the other way round) only where they must, and with
+acceleration bounds at stops planned ahead and braked for; every other bound holds, and the
+end is reached."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import dataclasses
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from steerpath import InvalidParameter, Robot, simulate
@@ -49,8 +51,8 @@ def test_limits_are_checked():
         assert err.value.key.startswith("steer_angle_limits")
     with pytest.raises(InvalidParameter):  # a full turn is needed without reversal
         Robot(wheels, 0.05, 1.0, 5.0, wheel_reversal=False, steer_angle_limits=(-3.0, 3.0))
-    with pytest.raises(InvalidParameter, match="acceleration"):
-        Robot(wheels, 0.05, 1.0, 5.0, max_drive_accel=1.0, steer_angle_limits=(-3.2, 3.2))
+    both = Robot(wheels, 0.05, 1.0, 5.0, max_drive_accel=1.0, steer_angle_limits=(-3.2, 3.2))  # (item 7 done)
+    assert both.has_acceleration_bounds and both.steer_angle_limits == ((-3.2, 3.2),) * 4
 
 
 def test_the_scenario_key_reads_back_and_names_bad_values():
@@ -63,3 +65,84 @@ def test_the_scenario_key_reads_back_and_names_bad_values():
         with pytest.raises(ScenarioError) as err:
             parse_scenario(text.replace("[-3.2, 3.2]", bad))
         assert "robot.steer_angle_limits" in str(err.value)
+
+
+def _fewest_unwinding_stops(robot, path, heading, halts, lo, hi, ds=1e-3):
+    """An independent count of the unwinding stops a path needs: each wheel's zero-error
+    angle from finite differences of its contact point track (the desired poses), unwrapped by
+    half turns; between two stops where the robot halts anyway, a stretch is driven without
+    one while every wheel's angle span fits [lo, hi] at some half-turn shift; greedily the
+    longest such stretches (the fewest cuts)."""
+    from steerpath.analysis import contact_points
+    from steerpath.sim import desired_poses
+
+    count = 0
+    for a, b in zip(halts[:-1], halts[1:]):
+        s = np.linspace(a, b, max(3, int((b - a) / ds)))
+        h = 1e-6
+        d = [desired_poses(path, heading, np.clip(s + e, a + 1e-12, b - 1e-12)) for e in (-h, h)]
+        r0, r1 = (contact_points(robot, q[:, 0], q[:, 1], q[:, 2]) for q in d)
+        step = r1 - r0
+        theta = 0.5 * (d[0][:, 2] + d[1][:, 2])
+        phi = np.unwrap(np.arctan2(step[..., 1], step[..., 0]) - theta[:, None], axis=0, period=math.pi)
+        start = 0
+        for k in range(1, len(s)):
+            span = phi[start:k + 1]
+            width = span.max(axis=0) - span.min(axis=0)
+            # fits at a half-turn shift: lo <= min + j pi and max + j pi <= hi for an integer j
+            fits = np.floor((hi - span.max(axis=0)) / math.pi) >= np.ceil((lo - span.min(axis=0)) / math.pi)
+            if not (fits.all() and (width <= hi - lo).all()):
+                count += 1
+                start = k - 1
+    return count
+
+
+@pytest.mark.parametrize("name, expected", [("imoro_demo", 2), ("corner", 0)])
+def test_branches_chosen_ahead_need_the_fewest_unwinding_stops(name, expected):
+    """Item 7, the branch chosen ahead: at the start and at every stop each wheel takes the
+    equivalent that lasts the longest, so the run stops to unwind exactly as often as the
+    fewest stops of an independent count (a greedy cover of spans that fit the limits). Before,
+    each wheel took the nearest equivalent: 4 unwinding stops on the demo (T 151.6 s), 1 on
+    corner (80.2 s); now 135.9 and 73.1 s (72.3 and 120.2 s without limits)."""
+    sc = load_scenario(ROOT / "examples" / f"{name}.toml")
+    robot = dataclasses.replace(sc.robot, steer_angle_limits=(-math.pi, math.pi))
+    res = simulate(robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, sc.t_max)
+    assert res.reached_end
+    s, modes = res.column("s"), res.modes
+    junctions = {round(j.s, 9) for j in sc.path.junctions if abs(j.turn) > 1e-9}
+    entries = [k for k in range(1, len(modes)) if modes[k] == "reorient" and modes[k - 1] != "reorient"]
+    unwinding = [k for k in entries if round(float(s[k]), 9) not in junctions]
+    halts = [0.0] + sorted(junctions) + [sc.path.length]
+    assert _fewest_unwinding_stops(robot, sc.path, sc.heading, halts, -math.pi, math.pi) == expected
+    assert len(unwinding) == expected
+
+
+@pytest.mark.parametrize("name, limits", [("straight_spin", (-2.0, 2.0)), ("corner", (-math.pi, math.pi)),
+                                          ("bezier_spin", (-1.0, 3.0))])
+def test_acceleration_bounds_beside_the_limits(name, limits):
+    """Item 7 with acceleration bounds (0.05 m/s^2, 0.5 rad/s^2): the unwinding stops are
+    planned ahead at zero error (steerpath.branches.unwinding_stops) and braked for like any
+    other stop, so the commands keep every acceleration bound (from the logged commands, start
+    and stops included) with the angles inside the limits; the robot unwinds only there, as
+    often as the independent count of the fewest stops (the limits narrowed by the margin)."""
+    from steerpath.branches import UNWIND_MARGIN, unwinding_stops
+
+    sc = load_scenario(ROOT / "examples" / f"{name}.toml")
+    robot = dataclasses.replace(sc.robot, steer_angle_limits=limits, max_drive_accel=0.05, max_steer_accel=0.5)
+    res = simulate(robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, sc.t_max)
+    s = res.summary()
+    assert res.reached_end and s["max_drive_ratio"] <= 1 + 1e-9 and s["max_steer_ratio"] <= 1 + 1e-9
+    assert s["max_drive_accel_ratio"] <= 1.01 and s["max_steer_accel_ratio"] <= 1.01
+    phi, rates = res.wheel_columns("phi"), res.wheel_columns("steer_rate")
+    lo, hi = limits
+    assert phi.min() >= lo - 1e-9 and phi.max() <= hi + 1e-9
+    assert (phi + rates * res.dt).min() >= lo - 1e-9 and (phi + rates * res.dt).max() <= hi + 1e-9
+    junctions = sorted(j.s for j in sc.path.junctions if abs(j.turn) > 1e-9)
+    planned = unwinding_stops(robot, sc.path, sc.heading, junctions + [sc.path.length])
+    modes, ss = res.modes, res.column("s")
+    entries = [float(ss[k]) for k in range(1, len(modes)) if modes[k] == "reorient" and modes[k - 1] != "reorient"]
+    unwinding = [x for x in entries if all(abs(x - j) > 1e-9 for j in junctions)]
+    assert len(unwinding) == len(planned) and all(min(abs(x - p) for p in planned) <= 1e-9 for x in unwinding)
+    fewest = _fewest_unwinding_stops(robot, sc.path, sc.heading, [0.0] + junctions + [sc.path.length],
+                                     lo + UNWIND_MARGIN, hi - UNWIND_MARGIN)
+    assert len(planned) == fewest

@@ -194,12 +194,17 @@ def test_pathplanner_constraint_zones_are_speed_zones(tmp_path):
 
 
 def test_pathplanner_limits_beside_steering_angle_limits_and_odd_files(tmp_path):
-    """A file's maxAcceleration beside robot.steer_angle_limits (not supported together yet):
-    the error names the file and the way out; apply_constraints = false runs. A string
+    """A file's maxAcceleration beside robot.steer_angle_limits: both apply (the unwinding
+    stops are planned, tests/test_angle_limits.py), the run keeps the wheels inside and the
+    base acceleration bound; apply_constraints = false leaves the file's limits out. A string
     'unlimited' is refused; a maxAngularAcceleration of 0 (never applied) is not."""
     _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "maxAcceleration": 1.5, "unlimited": False})
-    with pytest.raises(ScenarioError, match=r"path\[0\]\.file: .*maxAcceleration.*apply_constraints = false"):
-        _scenario(tmp_path, robot_extra="steer_angle_limits = [-3.2, 3.2]")
+    s = _scenario(tmp_path, robot_extra="steer_angle_limits = [-3.2, 3.2]")
+    assert s.robot.max_base_accel == 1.5 and s.robot.steer_angle_limits == ((-3.2, 3.2),) * s.robot.n_wheels
+    r = s.run()
+    phi = r.wheel_columns("phi")
+    assert r.reached_end and -3.2 - 1e-9 <= phi.min() and phi.max() <= 3.2 + 1e-9
+    assert r.summary()["max_base_accel_ratio"] <= 1.01
     s = _scenario(tmp_path, extra="apply_constraints = false", robot_extra="steer_angle_limits = [-3.2, 3.2]")
     assert s.robot.max_base_accel is None and s.robot.steer_angle_limits is not None
     _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "unlimited": "false"})

@@ -45,6 +45,7 @@ from .manoeuvres import Reorient, SpotTurn, plan_stops
 from .prediction import Predictor
 from .paths import Line, Path, PathFrame
 from .robot import Robot
+from .branches import choose_branches, unwinding_stops
 from .speed import LookAhead, SpeedConfig
 from .wheels import WheelPass, WheelRates, first_angles, setpoints, wheel_pass, wheel_rates, within_limits
 
@@ -227,6 +228,14 @@ class PathFollower:
         self.horizon = None
         self._stops = self._real_stops()
         self._halts = [self._halts_at(s, right) for s, right in self._stops]
+        self._unwinds = frozenset()
+        if self._angle_limits is not None and self.constraints.has_acceleration:
+            # the unwinding stops are known ahead (steerpath.branches): the plan brakes for them
+            halts = [s for (s, _), halt in zip(self._stops, self._halts) if halt]
+            self._unwinds = frozenset(unwinding_stops(self.robot, path, heading, halts))
+            self._stops = sorted(self._stops + [(s, path.segment_index(s)) for s in self._unwinds],
+                                 key=lambda stop: stop[0])
+            self._halts = [s in self._unwinds or self._halts_at(s, right) for s, right in self._stops]
         if self.constraints.has_acceleration:
             self.horizon = self._horizon(self._horizon_config)
 
@@ -464,7 +473,7 @@ class PathFollower:
         steps = self._steps if catch_up and st.angles is not None else None
         wheels = wheel_pass(*geometry, guess, steps, self._near, dt, self._angle_limits)
         if wheels.jumped:
-            st.manoeuvres = [self._reorient(wheels.angles)]
+            st.manoeuvres = [self._reorient(self._branched(wheels.angles))]
             return self._manoeuvre(pose, dt)
         drive, steer = wheels.drive, wheels.steer
         v = self._admissible_speed(wheels, kb)
@@ -657,7 +666,8 @@ class PathFollower:
         counts it)."""
         st = self.state
         if st.angles is None:
-            return first_angles(self._wheels, terms, theta, self._angle_limits, self._reversal), math.inf, self.slow_wheel
+            first = first_angles(self._wheels, terms, theta, self._angle_limits, self._reversal)
+            return self._branched(first), math.inf, self.slow_wheel
         if st.align:  # a slow wheel too: its angle jumps by the geometry, not by noise
             st.align = False
             step = self._jump_step * dt
@@ -789,6 +799,22 @@ class PathFollower:
         jump = self.heading.evaluate(self._heading_s(), right).theta - self.heading.evaluate(st.s, left).theta
         if abs(jump) > 1e-9:
             st.manoeuvres = self._spot_turn(jump, st.angles)
+        elif st.s in self._unwinds and st.angles is not None:  # a planned unwinding stop: flip what must
+            targets = self._branched(st.angles)
+            if targets != list(st.angles):
+                st.manoeuvres = [self._reorient(targets)]
+
+    def _branched(self, targets: Sequence[float]) -> list[float]:
+        """With steering-angle limits, each wheel's equivalent of ``targets`` [rad] (the
+        directions now) that lasts the longest until the next stop where the robot halts
+        (:func:`steerpath.branches.choose_branches`); else ``targets``."""
+        if self._angle_limits is None:
+            return list(targets)
+        st = self.state
+        stops, halts, unwinds = self._stops, self._halts, self._unwinds
+        ahead = next((j for j in range(st.stop_index, len(stops)) if halts[j] and stops[j][0] not in unwinds),
+                     len(stops) - 1)  # (the planned unwinding stops are this rule's own: not a horizon)
+        return choose_branches(self.robot, self.path, self.heading, st.s, self._stops[ahead][0], targets, st.angles)
 
     def _reorient(self, targets: Sequence[float]) -> Reorient:
         """Steer to ``targets`` [rad] at the steering limits, ramped from the last rates."""

@@ -76,10 +76,6 @@ class Robot:
         if self.steer_angle_limits is not None:
             object.__setattr__(self, "steer_angle_limits", _angle_limits(self.steer_angle_limits, len(self.wheels),
                                                                          self.wheel_reversal))
-            if self.has_acceleration_bounds:
-                raise InvalidParameter("steer_angle_limits", "no acceleration bounds beside them (not supported "
-                                       "yet: unwinding at a limit stops the wheels in a period)", "max_drive_accel, "
-                                       "max_steer_accel or max_base_accel given too")
 
     @property
     def constraints(self) -> tuple:

@@ -450,10 +450,6 @@ def _imported_limits(ctx: _Context, robot: Robot, spec: dict, path: Path, tables
         limits["speed_zones"] = tuple(zones)
     if not limits:
         return robot, spec
-    if robot.steer_angle_limits is not None and "max_base_accel" in limits:
-        raise ScenarioError(ctx.source, f"path[{imports[0].table}].file", message=(
-            "the file's globalConstraints.maxAcceleration is an acceleration bound, which robot.steer_angle_limits "
-            "do not support yet; set apply_constraints = false in its [[path]] table, or leave out the limits"))
     robot = ctx.build("robot", lambda: replace(robot, **limits))
     return robot, _robot_spec(robot, [key for key in _ROBOT_OPTIONAL if key in spec or key in limits])
 

@@ -1,0 +1,156 @@
+"""Choosing each wheel's branch ahead of time under steering-angle limits.
+
+A wheel's direction is the same at φ + k·P (P = π with wheel reversal, the drive sign
+flipping with each half turn; else 2π). Inside [min, max] there are one or more such
+equivalents, and which one the wheel takes decides how far it can follow the path before its
+angle runs into a limit and the robot must stop to unwind it. At a stop (the first command, a
+junction, an unwinding) the follower therefore takes, for each wheel, the equivalent whose
+zero-error angle trajectory φ_i(s) stays inside the limits the longest, up to the next stop
+where the robot halts anyway (ties: the one nearest the wheel's current set-point, the least
+steering). Taken at every stop, this furthest-reach rule needs the fewest unwinding stops a
+fixed path allows.
+
+Pure functions over numpy arrays; the follower calls :func:`choose_branches`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from .heading import HeadingProfile
+from .paths import Path
+from .robot import Robot
+
+#: spacing of the zero-error samples [m] (at most MAX_NODES of them over a stretch)
+NODE_SPACING = 1e-3
+MAX_NODES = 20_000
+#: with acceleration bounds, the robot stops to unwind where a wheel's zero-error angle comes
+#: this close [rad] to its limit (room for the tracking errors until it halts there)
+UNWIND_MARGIN = 0.02
+#: how far [rad] a predicted angle may stand past a limit before it counts as outside (the
+#: rounding of the samples; the tracking itself clamps each set-point inside)
+LIMIT_SLACK = 1e-9
+
+
+def zero_error_angles(robot: Robot, path: Path, heading: HeadingProfile, s: np.ndarray) -> np.ndarray:
+    """Each wheel's body-frame angle [rad] of its zero-error direction dr_i/ds (``robot`` on
+    ``path`` at the ``heading``) at the increasing path parameters ``s`` (m, n), unwrapped along s (by P: π with wheel reversal,
+    else 2π) so that it changes continuously where the wheel does; a sample exactly at a
+    wheel's singularity repeats the one before it."""
+    from .lower_bound import _node_angles, _samples, _wheel_geometry
+
+    s = np.asarray(s, dtype=float)
+    index = np.array([path.segment_index(float(x)) for x in s[[0, -1]]])
+    parts = []
+    for k in range(int(index[0]), int(index[1]) + 1):
+        lo, hi = path.segment_start(k), path.segment_start(k + 1) if k + 1 < len(path.segments) else math.inf
+        on = s[(s >= lo) & (s < hi)] if k < index[1] else s[s >= lo]
+        if len(on):
+            frames, head = _samples(path, heading, k, on)
+            _, d, _, th = _wheel_geometry(robot, frames, head, second=False)
+            parts.append(_node_angles(d, th))
+    phi = np.concatenate(parts)
+    for i in range(phi.shape[1]):  # a singular sample repeats the one before (the first: after)
+        col = phi[:, i]
+        bad = np.isnan(col)
+        if bad.all():
+            col[:] = 0.0
+        elif bad.any():
+            good = np.flatnonzero(~bad)
+            col[bad] = col[good[np.clip(np.searchsorted(good, np.flatnonzero(bad)) - 1, 0, None)]]
+    period = math.pi if robot.wheel_reversal else 2.0 * math.pi
+    return np.unwrap(phi, axis=0, period=period)
+
+
+def reach(start: float, relative: np.ndarray, s: np.ndarray, lo: float, hi: float) -> float:
+    """How far [m of s] a wheel starting at ``start`` [rad] and turning by ``relative`` (its
+    angle minus the first sample's, at ``s``) stays inside [``lo``, ``hi``]: the last sample
+    before it first leaves, or s[-1] (and inf) when it never does."""
+    path = start + relative
+    out = np.flatnonzero((path < lo - LIMIT_SLACK) | (path > hi + LIMIT_SLACK))
+    if not len(out):
+        return math.inf
+    return float(s[max(out[0] - 1, 0)])
+
+
+def _samples(s0: float, s_end: float) -> np.ndarray:
+    """The sample parameters [m] of the stretch [s0, s_end): its last one just left of s_end."""
+    n = int(min(MAX_NODES, max(2, math.ceil((s_end - s0) / NODE_SPACING) + 1)))
+    s = np.linspace(s0, s_end, n)
+    s[-1] = math.nextafter(s_end, -math.inf)  # the left side of the stop
+    return s
+
+
+def choose_branches(robot: Robot, path: Path, heading: HeadingProfile, s0: float, s_end: float,
+                    targets: Sequence[float], current: Sequence[float] | None = None) -> list[float]:
+    """Each wheel's equivalent of ``targets`` [rad] (the directions at ``s0`` [m], each the
+    equivalent nearest its set-point inside the limits) whose zero-error trajectory (on
+    ``path`` at the ``heading``) stays
+    inside ``robot.steer_angle_limits`` the longest over [``s0``, ``s_end``] (the next stop
+    where the robot halts), ties to the one nearest the target. With the set-points
+    ``current`` [rad], a wheel steers no further than the farthest any wheel steers to its
+    target anyway, or by one flip (P) if that is more: a flip now saves a stop later, where
+    the flip would cost as much and the stop more."""
+    limits = robot.steer_angle_limits
+    if limits is None or not s_end > s0:
+        return list(targets)
+    s = _samples(s0, s_end)
+    relative = zero_error_angles(robot, path, heading, s)
+    relative -= relative[0]
+    period = math.pi if robot.wheel_reversal else 2.0 * math.pi
+    budget = math.inf if current is None else max(abs(t - c) for t, c in zip(targets, current))
+    out = []
+    for i, (target, (lo, hi)) in enumerate(zip(targets, limits)):
+        first = target - period * math.floor((target - lo) / period)  # the lowest equivalent inside
+        candidates = [first + k * period for k in range(int((hi - first) // period) + 1)]
+        if current is not None:  # within what some wheel steers anyway, or one flip (P)
+            most = max(budget, period) + LIMIT_SLACK
+            candidates = [c for c in candidates if abs(c - current[i]) <= most]
+        best = max(candidates, key=lambda c: (reach(c, relative[:, i], s, lo, hi), -abs(c - target)), default=target)
+        out.append(best)
+    return out
+
+
+def unwinding_stops(robot: Robot, path: Path, heading: HeadingProfile, halts: Sequence[float],
+                    margin: float = UNWIND_MARGIN) -> list[float]:
+    """Where [m] the ``robot``, following ``path`` and ``heading`` at zero error and choosing its branches as the
+    follower does (:func:`choose_branches` at the start, at the ``halts`` (the stops where it
+    halts anyway, the path end last) and at each of these), must stop to unwind a wheel: where
+    the first wheel's angle comes within ``margin`` [rad] of a limit. With acceleration bounds
+    the follower brakes for them as for any other stop."""
+    from .wheels import within_limits
+
+    limits = robot.steer_angle_limits
+    if limits is None:
+        return []
+    period = math.pi if robot.wheel_reversal else 2.0 * math.pi
+    inner = [(lo + margin, hi - margin) for lo, hi in limits]
+    out: list[float] = []
+    a, current = 0.0, None  # (current: the wheels' predicted angles where the last stretch ended)
+    for b in halts:
+        angles = None
+        while a < b and len(out) < MAX_NODES:
+            s = _samples(a, b)
+            phi = zero_error_angles(robot, path, heading, s)
+            relative = phi - phi[0]
+            if angles is None:  # the directions here, each the equivalent nearest the wheel's angle
+                angles = [float(p) if current is None else float(p + period * round((c - p) / period))
+                          for p, c in zip(phi[0], current or phi[0])]
+                angles = [within_limits(x, 1.0, lo, hi, robot.wheel_reversal)[0] for x, (lo, hi) in zip(angles, limits)]
+            angles = choose_branches(robot, path, heading, a, b, angles, current)
+            stop = min(reach(x, relative[:, i], s, lo, hi) for i, (x, (lo, hi)) in enumerate(zip(angles, inner)))
+            k = len(s) - 1 if stop == math.inf else int(np.searchsorted(s, stop))
+            current = [x + float(relative[k, i]) for i, x in enumerate(angles)]
+            if stop == math.inf or not stop > a:  # the stretch fits (or no branch can go on)
+                break
+            out.append(stop)
+            a, angles = stop, list(current)
+        a = b
+    return out
+
+
+__all__ = ["LIMIT_SLACK", "MAX_NODES", "NODE_SPACING", "UNWIND_MARGIN", "choose_branches", "reach", "unwinding_stops",
+           "zero_error_angles"]
