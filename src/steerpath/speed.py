@@ -274,19 +274,18 @@ class LookAhead:
                  third, found: tuple) -> tuple:
         """The fastest speed in [``lo``, ``hi``] [m/s] found in ``refine_steps`` geometric
         halvings whose period admits it: its own end state probed, the means of the quadratic
-        through it (and ``third``, the last period) at or above it, the end state's rates
-        too. ``lo``, with the means ``found`` (mean, drive, steer, distance of the other state),
-        when no faster one is admitted. Returns the speed and its means as ``found``."""
+        through it (and ``third``, the last period) admitting it. ``lo``, with the means
+        ``found`` (mean, drive, steer, distance of the other state), when no faster one is
+        admitted. Returns the speed and its means as ``found``."""
         best = (lo, *found)
+        directions = wheel_pass(*geometry[:7]).directions if self.reversal else None
         for _ in range(self.config.refine_steps):
             u = math.sqrt(lo * hi)
             if not lo < u < hi:
                 break
             self.probes += 1
             other = self.probe(pose, terms, u, dt)
-            other_drive = other.drive
-            if self.reversal:
-                other_drive = _signed_probe(wheel_pass(*geometry[:7]).directions, other)
+            other_drive = other.drive if directions is None else _signed_probe(directions, other)
             mean = self.means(geometry, other_drive, other.steer, mean_weights(u * dt, u * dt, third and third[2]),
                               third, steps, dt)
             if self.speed(mean) >= u:
