@@ -146,3 +146,118 @@ def test_acceleration_bounds_beside_the_limits(name, limits):
     fewest = _fewest_unwinding_stops(robot, sc.path, sc.heading, [0.0] + junctions + [sc.path.length],
                                      lo + UNWIND_MARGIN, hi - UNWIND_MARGIN)
     assert len(planned) == fewest
+
+
+# ------------------------------------------------- the adversarial review's cases
+
+_FAST = ('[robot]\nwheels = [[0.3275, 0.1675], [-0.3275, 0.1675], [-0.3275, -0.1675], [0.3275, -0.1675]]\n'
+         'wheel_radius = 0.1\nmax_drive_speed = 0.5\nmax_steer_rate = 4.0\n{robot}\n')
+
+
+def _check_inside(res, limits):
+    phi, rates = res.wheel_columns("phi"), res.wheel_columns("steer_rate")
+    lo = np.array([lim[0] for lim in limits])
+    hi = np.array([lim[1] for lim in limits])
+    for angles in (phi, phi + rates * res.dt):
+        assert (angles >= lo - 1e-9).all() and (angles <= hi + 1e-9).all()
+
+
+@pytest.mark.parametrize("robot, path, heading", [
+    # limits 0.05 rad wider than a flip, the heading turning a full circle along a line
+    ("steer_angle_limits = [-1.5957963267948966, 1.5957963267948966]\nmax_drive_accel = 1.0\nmax_steer_accel = 10.0",
+     '[[path]]\ntype = "line"\nto = [2.0, 0.0]', 'type = "linear"\nfrom = 0.0\nto = 6.283185307179586'),
+    # a wheel starting within the margin of its limit (the plan used to give up at once)
+    ("steer_angle_limits = [-1.920, 2.222]\nmax_drive_accel = 1.0\nmax_steer_accel = 10.0\nmax_base_accel = 0.4",
+     '[[path]]\ntype = "spline"\npoints = [[0.0, 0.0], [0.8, 0.59], [1.6, -0.04], [2.4, -0.02], [3.2, -0.5], [4.0, -0.48]]',
+     'type = "linear"\nfrom = -0.9538085579095037\nto = 3.569480473289275'),
+    # a branch chosen at the edge of the margin (the plan stopped planning after its first stop)
+    ("steer_angle_limits = [0.0, 3.3]\nmax_drive_accel = 1.0\nmax_steer_accel = 10.0",
+     '[[path]]\ntype = "line"\nto = [2.0, 0.0]', 'type = "linear"\nfrom = 0.0\nto = 5.0'),
+])
+def test_planned_unwinding_holds_the_acceleration_bounds(robot, path, heading):
+    """The review found unplanned stops at a limit (drive acceleration 10-40x its bound, angles
+    0.37 rad outside) where the plan gave up: a wheel starting or choosing a branch within the
+    margin of a limit, limits barely wider than a flip. Each now stops only where planned,
+    with every acceleration ratio <= 1.01 and the angles inside."""
+    s = parse_scenario(_FAST.format(robot=robot) + f"\n{path}\n\n[heading]\n{heading}\n\n[sim]\nt_max = 60\n")
+    res = s.run()
+    summary = res.summary()
+    assert res.reached_end and summary["max_drive_accel_ratio"] <= 1.01 and summary["max_steer_accel_ratio"] <= 1.01
+    _check_inside(res, s.robot.steer_angle_limits)
+
+
+def test_acceleration_bounds_need_room_beside_the_limits():
+    """Limits a flip wide leave no room to brake before a limit and flip there (the review's
+    case stalled in a flip loop): refused with the range, for robots with acceleration bounds."""
+    wheels = [(0.3, 0.2), (-0.3, 0.2), (-0.3, -0.2), (0.3, -0.2)]
+    with pytest.raises(InvalidParameter, match=r"max - min >= pi \+ 0\.04 with acceleration bounds"):
+        Robot(wheels, 0.05, 1.0, 5.0, max_steer_accel=1.0, steer_angle_limits=(-1.58, 1.58))
+    assert Robot(wheels, 0.05, 1.0, 5.0, steer_angle_limits=(-1.58, 1.58)).steer_angle_limits is not None
+    text = (ROOT / "examples" / "corner.toml").read_text().replace(
+        "[robot]", "[robot]\nsteer_angle_limits = [-1.58, 1.58]\nmax_drive_accel = 0.05", 1)
+    with pytest.raises(ScenarioError, match=r"robot\.steer_angle_limits: expected max - min >= pi \+ 0\.04"):
+        parse_scenario(text)
+
+
+def test_a_flip_beside_a_tracking_lag_is_still_one_flip():
+    """A set-point lagging its direction by a hair made a flip of exactly a half turn count as
+    more than one (an extra unwinding stop, 5 where the independent count says 4)."""
+    from steerpath.branches import BUDGET_SLACK, choose_branches
+
+    robot = Robot([(0.3275, 0.1675), (-0.3275, 0.1675), (-0.3275, -0.1675), (0.3275, -0.1675)], 0.1, 0.5, 4.0,
+                  steer_angle_limits=[(-3.2, 3.2), (-2.0, 2.0), (0.0, 3.5), (-1.0, 2.5)])
+    s = parse_scenario(_FAST.format(robot="steer_angle_limits = [[-3.2, 3.2], [-2.0, 2.0], [0.0, 3.5], [-1.0, 2.5]]")
+                       + '\n[[path]]\ntype = "bezier"\npoints = [[0.0, 0.0], [1.2, -0.4], [1.8, 2.4], [3.0, 2.0]]\n'
+                       '\n[heading]\ntype = "smoothstep"\nfrom = 0.0\nto = -9.42477796076938\n\n[sim]\nt_max = 60\n')
+    res = s.run()
+    entries = [k for k in range(1, len(res.modes)) if res.modes[k] == "reorient" and res.modes[k - 1] != "reorient"]
+    fewest = _fewest_unwinding_stops(robot, s.path, s.heading, [0.0, s.path.length],
+                                     np.array([lim[0] for lim in robot.steer_angle_limits]),
+                                     np.array([lim[1] for lim in robot.steer_angle_limits]))
+    assert res.reached_end and len(entries) == fewest == 4
+    targets = [0.5, 0.0, 1.0, 1.0]
+    for lag in (0.0, 3e-7, -3e-7, 0.5 * BUDGET_SLACK):
+        current = [t + lag for t in targets]
+        assert choose_branches(robot, s.path, s.heading, 0.3, s.path.length, targets, current) == \
+            choose_branches(robot, s.path, s.heading, 0.3, s.path.length, targets, targets)
+
+
+def test_wide_limits_keep_the_choice_small():
+    """Limits of +-1e6 rad hold 636,000 equivalents of a direction; only those within the
+    trajectory's span and a flip of the target can last longest (the first command took 31 s)."""
+    from steerpath.branches import _candidates
+
+    for span in (0.0, 1.0, 10.0):
+        got = _candidates(0.3, -1e6, 1e6, math.pi, span)
+        assert 1 <= len(got) <= 2 * math.ceil(span / math.pi) + 3
+        assert all(abs(c - 0.3) <= span + math.pi + 1e-9 for c in got)
+        assert any(abs(c - 0.3) < 1e-9 for c in got)
+    assert _candidates(3.0, -3.2, 3.2, math.pi, 100.0) == pytest.approx([3.0 - math.pi, 3.0])
+
+
+@pytest.mark.parametrize("rate, room", [(4.0, 0.034), (0.0002, 0.0), (2.0, 0.5), (0.3, 1e-6)])
+def test_a_reorientation_at_a_limit_stops_inside(rate, room):
+    """The start rate of a re-orientation towards a limit (an unplanned stop there): capped
+    so that the ramp down, one period at a time (r - a dt, r - 2 a dt, ... as Reorient steps
+    it), turns the wheel by at most the room left, counted by brute force; uncapped (a rate
+    of at most a dt) nothing changes."""
+    from steerpath.follower import _stoppable
+
+    accel, dt = 10.0, 0.01
+    capped = _stoppable(rate, 1.0 - room, (-1.0, 1.0), accel, dt)
+    assert 0.0 <= capped <= rate
+
+    def turned(r):
+        total, k = 0.0, 1
+        while r - k * accel * dt > 0.0:
+            total += (r - k * accel * dt) * dt
+            k += 1
+        return total
+
+    assert turned(capped) <= room + 1e-12
+    if capped < rate:
+        assert turned(capped * 1.05 + 1e-9) > room - 1e-12 or capped * 1.05 > rate
+    if rate <= accel * dt:
+        assert capped == rate
+    assert _stoppable(-rate, -1.0 + room, (-1.0, 1.0), accel, dt) == -capped
+    assert _stoppable(rate, 0.0, (-1.0, 1.0), math.inf, dt) == rate

@@ -24,12 +24,16 @@ from .heading import HeadingProfile
 from .paths import Path
 from .robot import Robot
 
-#: spacing of the zero-error samples [m] (at most MAX_NODES of them over a stretch)
+#: spacing of the zero-error samples [m] (at most MAX_NODES of them over a stretch: a choice
+#: at a stop costs a few ms)
 NODE_SPACING = 1e-3
-MAX_NODES = 20_000
-#: with acceleration bounds, the robot stops to unwind where a wheel's zero-error angle comes
-#: this close [rad] to its limit (room for the tracking errors until it halts there)
+MAX_NODES = 4_000
+#: with acceleration bounds, the robot stops to unwind before a wheel's zero-error angle
+#: reaches its limit, where it is still this far [rad] inside (room for the tracking errors)
 UNWIND_MARGIN = 0.02
+#: how much further [rad] than one flip (or than the farthest wheel) a wheel may steer at a
+#: stop: its set-point's tracking lag behind its direction
+BUDGET_SLACK = 0.01
 #: how far [rad] a predicted angle may stand past a limit before it counts as outside (the
 #: rounding of the samples; the tracking itself clamps each set-point inside)
 LIMIT_SLACK = 1e-9
@@ -84,16 +88,25 @@ def _samples(s0: float, s_end: float) -> np.ndarray:
     return s
 
 
+def _candidates(target: float, lo: float, hi: float, period: float, span: float) -> list[float]:
+    """The equivalents target + k P inside [lo, hi], those within span + P of the target
+    (a farther one lasts no longer than a nearer one that never reaches a limit)."""
+    first = target - period * math.floor((target - lo) / period)  # the lowest equivalent inside
+    k_lo = max(0, math.ceil((target - span - period - first) / period))
+    k_hi = min(int((hi - first) // period), math.floor((target + span + period - first) / period))
+    return [first + k * period for k in range(k_lo, k_hi + 1)] or [target]
+
+
 def choose_branches(robot: Robot, path: Path, heading: HeadingProfile, s0: float, s_end: float,
                     targets: Sequence[float], current: Sequence[float] | None = None) -> list[float]:
     """Each wheel's equivalent of ``targets`` [rad] (the directions at ``s0`` [m], each the
     equivalent nearest its set-point inside the limits) whose zero-error trajectory (on
-    ``path`` at the ``heading``) stays
-    inside ``robot.steer_angle_limits`` the longest over [``s0``, ``s_end``] (the next stop
-    where the robot halts), ties to the one nearest the target. With the set-points
-    ``current`` [rad], a wheel steers no further than the farthest any wheel steers to its
-    target anyway, or by one flip (P) if that is more: a flip now saves a stop later, where
-    the flip would cost as much and the stop more."""
+    ``path`` at the ``heading``) stays inside ``robot.steer_angle_limits`` the longest over
+    [``s0``, ``s_end``] (the next stop where the robot halts), ties to the one nearest the
+    target. With the set-points ``current`` [rad], a wheel steers no further than the farthest
+    any wheel steers to its target anyway, or by one flip (P) if that is more (BUDGET_SLACK
+    beyond, for a set-point's tracking lag): a flip now saves a stop later, where the flip
+    would cost as much and the stop more."""
     limits = robot.steer_angle_limits
     if limits is None or not s_end > s0:
         return list(targets)
@@ -104,53 +117,65 @@ def choose_branches(robot: Robot, path: Path, heading: HeadingProfile, s0: float
     budget = math.inf if current is None else max(abs(t - c) for t, c in zip(targets, current))
     out = []
     for i, (target, (lo, hi)) in enumerate(zip(targets, limits)):
-        first = target - period * math.floor((target - lo) / period)  # the lowest equivalent inside
-        candidates = [first + k * period for k in range(int((hi - first) // period) + 1)]
+        candidates = _candidates(target, lo, hi, period, float(np.max(np.abs(relative[:, i]))))
         if current is not None:  # within what some wheel steers anyway, or one flip (P)
-            most = max(budget, period) + LIMIT_SLACK
-            candidates = [c for c in candidates if abs(c - current[i]) <= most]
-        best = max(candidates, key=lambda c: (reach(c, relative[:, i], s, lo, hi), -abs(c - target)), default=target)
-        out.append(best)
+            most = max(budget, period) + BUDGET_SLACK
+            candidates = [c for c in candidates if abs(c - current[i]) <= most] or [target]
+        out.append(max(candidates, key=lambda c: (reach(c, relative[:, i], s, lo, hi), -abs(c - target))))
     return out
 
 
 def unwinding_stops(robot: Robot, path: Path, heading: HeadingProfile, halts: Sequence[float],
                     margin: float = UNWIND_MARGIN) -> list[float]:
-    """Where [m] the ``robot``, following ``path`` and ``heading`` at zero error and choosing its branches as the
-    follower does (:func:`choose_branches` at the start, at the ``halts`` (the stops where it
-    halts anyway, the path end last) and at each of these), must stop to unwind a wheel: where
-    the first wheel's angle comes within ``margin`` [rad] of a limit. With acceleration bounds
-    the follower brakes for them as for any other stop."""
+    """Where [m] the ``robot``, following ``path`` and ``heading`` at zero error and choosing
+    its branches as the follower does (:func:`choose_branches` at the start, at the ``halts``
+    (the stops where it halts anyway, the path end last) and at each of these), must stop to
+    unwind a wheel: before the first wheel reaches a limit, where its angle is still
+    ``margin`` [rad] inside it (less where the limits are narrower than a flip plus the margin:
+    the flipped angle must fit; at the limit, when it never is since the last stop). With
+    acceleration bounds the follower brakes for them as for any other stop. A stretch where
+    no branch gets any further ends the planning of it (the follower then stops where it must,
+    in a period)."""
     from .wheels import within_limits
 
     limits = robot.steer_angle_limits
     if limits is None:
         return []
     period = math.pi if robot.wheel_reversal else 2.0 * math.pi
-    inner = [(lo + margin, hi - margin) for lo, hi in limits]
     out: list[float] = []
     a, current = 0.0, None  # (current: the wheels' predicted angles where the last stretch ended)
     for b in halts:
         angles = None
         while a < b and len(out) < MAX_NODES:
             s = _samples(a, b)
-            phi = zero_error_angles(robot, path, heading, s)
-            relative = phi - phi[0]
+            relative = zero_error_angles(robot, path, heading, s)
             if angles is None:  # the directions here, each the equivalent nearest the wheel's angle
                 angles = [float(p) if current is None else float(p + period * round((c - p) / period))
-                          for p, c in zip(phi[0], current or phi[0])]
+                          for p, c in zip(relative[0], current or relative[0])]
                 angles = [within_limits(x, 1.0, lo, hi, robot.wheel_reversal)[0] for x, (lo, hi) in zip(angles, limits)]
+            relative -= relative[0]
             angles = choose_branches(robot, path, heading, a, b, angles, current)
-            stop = min(reach(x, relative[:, i], s, lo, hi) for i, (x, (lo, hi)) in enumerate(zip(angles, inner)))
-            k = len(s) - 1 if stop == math.inf else int(np.searchsorted(s, stop))
-            current = [x + float(relative[k, i]) for i, x in enumerate(angles)]
-            if stop == math.inf or not stop > a:  # the stretch fits (or no branch can go on)
+            ends = [reach(x, relative[:, i], s, lo, hi) for i, (x, (lo, hi)) in enumerate(zip(angles, limits))]
+            first = int(np.argmin(ends))
+            if ends[first] == math.inf:  # the stretch fits
+                current = [x + float(relative[-1, i]) for i, x in enumerate(angles)]
                 break
-            out.append(stop)
-            a, angles = stop, list(current)
+            k = int(np.searchsorted(s, ends[first]))
+            wheel = angles[first] + relative[:k + 1, first]
+            lo, hi = limits[first]
+            # the room kept to the limit: the margin, or less where the flipped angle would
+            # not fit the limits yet (a range narrower than P + margin)
+            keep = min(margin, hi - lo - period)
+            roomy = np.flatnonzero(np.minimum(wheel - lo, hi - wheel)[1:] >= keep)
+            k = int(roomy[-1]) + 1 if len(roomy) else k
+            if not s[k] > a:  # no branch gets any further
+                break
+            current = [x + float(relative[k, i]) for i, x in enumerate(angles)]
+            out.append(float(s[k]))
+            a, angles = float(s[k]), list(current)
         a = b
     return out
 
 
-__all__ = ["LIMIT_SLACK", "MAX_NODES", "NODE_SPACING", "UNWIND_MARGIN", "choose_branches", "reach", "unwinding_stops",
+__all__ = ["BUDGET_SLACK", "LIMIT_SLACK", "MAX_NODES", "NODE_SPACING", "UNWIND_MARGIN", "choose_branches", "reach", "unwinding_stops",
            "zero_error_angles"]

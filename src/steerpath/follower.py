@@ -136,6 +136,27 @@ def nearest_point(path: Path, x: float, y: float, samples: int = 2000) -> float:
     return 0.5 * (lo + hi)
 
 
+def _stoppable(rate: float, angle: float, limits: tuple[float, float], accel: float, dt: float) -> float:
+    """``rate`` [rad/s] of a wheel at ``angle`` [rad], capped at the most from which it stops
+    inside ``limits`` (min, max) [rad] at ``accel`` [rad/s^2] in periods of ``dt`` [s]: the
+    periods' rates r - a dt, r - 2 a dt, ... (the positive ones, n of them) turn it by
+    dt (n r - a dt n (n + 1) / 2), at most the room to the limit (a rate up to a dt turns
+    it no further: no cap, and no step)."""
+    if accel == math.inf or rate == 0.0 or dt <= 0.0:
+        return rate
+    room = max(limits[1] - angle if rate > 0.0 else angle - limits[0], 0.0)
+    step = accel * dt
+    n = max(math.ceil(math.sqrt(2.0 * room / (accel * dt * dt)) + 1.0), 1)  # more terms than can fit
+    while n > 0:  # the largest r with n positive terms that turns it by at most the room
+        r = (room / dt + step * n * (n + 1) / 2.0) / n
+        if n * step < r <= (n + 1) * step:
+            break
+        n -= 1
+    else:
+        r = step
+    return math.copysign(min(abs(rate), r), rate)
+
+
 class PathFollower:
     """Closed-loop path and heading follower for a robot with steered wheels.
 
@@ -425,7 +446,8 @@ class PathFollower:
                 return self._hold(pose, Mode.DONE, dt)
             return self._approach(pose, dt, True)
         if st.at_junction:
-            if self.arrival and self._halted() and not self._arrived(pose, False):
+            # (at a planned unwinding stop nothing changes but the branches: no arrival needed)
+            if self.arrival and self._halted() and st.s not in self._unwinds and not self._arrived(pose, False):
                 return self._approach(pose, dt, False)
             self._enter_junction()
             if st.manoeuvres:
@@ -817,8 +839,17 @@ class PathFollower:
         return choose_branches(self.robot, self.path, self.heading, st.s, self._stops[ahead][0], targets, st.angles)
 
     def _reorient(self, targets: Sequence[float]) -> Reorient:
-        """Steer to ``targets`` [rad] at the steering limits, ramped from the last rates."""
-        return Reorient(targets, self._steer_caps, self._steer_accels, self.state.last_rates)
+        """Steer to ``targets`` [rad] at the steering limits, ramped from the last rates; with
+        steering-angle limits, a wheel still steering towards one ramps from no more than it
+        can stop from before it (an unplanned stop at a limit: the angle stays inside, the
+        steering acceleration steps)."""
+        st = self.state
+        rates = st.last_rates
+        if self._angle_limits is not None and rates is not None and st.angles is not None:
+            dt = self._dt or 0.0
+            rates = [_stoppable(r, a, lim, accel, dt)
+                     for r, a, lim, accel in zip(rates, st.angles, self._angle_limits, self._steer_accels)]
+        return Reorient(targets, self._steer_caps, self._steer_accels, rates)
 
     def _forget(self) -> None:
         """Drop what the speed policies keep of the periods before (at a stop)."""

@@ -76,6 +76,8 @@ class Robot:
         if self.steer_angle_limits is not None:
             object.__setattr__(self, "steer_angle_limits", _angle_limits(self.steer_angle_limits, len(self.wheels),
                                                                          self.wheel_reversal))
+            if self.has_acceleration_bounds:
+                _braking_room(self.steer_angle_limits, self.wheel_reversal)
 
     @property
     def constraints(self) -> tuple:
@@ -153,6 +155,22 @@ def _angle_limits(value, n: int, reversal: bool) -> tuple[tuple[float, float], .
                                    f"have an angle inside{' with wheel reversal' if reversal else ''})", [lo, hi])
         out.append((lo, hi))
     return tuple(out)
+
+
+#: with acceleration bounds, how much wider [rad] than a flip (pi with wheel reversal, else
+#: 2 pi) the steering-angle limits must be: the room to stop before a limit and flip there
+#: (steerpath.branches.UNWIND_MARGIN on either side)
+ACCEL_LIMIT_ROOM = 0.04
+
+
+def _braking_room(limits: tuple[tuple[float, float], ...], reversal: bool) -> None:
+    """With acceleration bounds: each wheel's limits at least a flip plus ACCEL_LIMIT_ROOM wide."""
+    width = (math.pi if reversal else 2.0 * math.pi) + ACCEL_LIMIT_ROOM
+    for i, (lo, hi) in enumerate(limits):
+        if hi - lo < width:
+            raise InvalidParameter("steer_angle_limits", f"max - min >= {'pi' if reversal else '2 pi'} + "
+                                   f"{ACCEL_LIMIT_ROOM} with acceleration bounds (room to stop before a limit and "
+                                   f"flip there; wheel {i + 1})", [lo, hi])
 
 
 def _wheels(value: Sequence[Sequence[float]]) -> tuple[tuple[float, float], ...]:

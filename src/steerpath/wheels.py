@@ -29,6 +29,11 @@ _QUARTER = 0.5 * math.pi
 _PI, _TWO_PI = math.pi, 2.0 * math.pi
 #: the values of an input not given (no set-points, no other state, no catch-up)
 _ZEROS = itertools.repeat(0.0)
+#: how far [rad] a wheel's direction may turn past its steering-angle limit while the wheel
+#: is held at the limit (misaligned by as much) before it flips to its other branch: without
+#: it, a direction jittering about a limit (tracking errors, limits exactly a flip wide) flips
+#: the wheel to and fro
+LIMIT_TOLERANCE = 0.02
 #: no steering-angle limits
 _NO_LIMITS = itertools.repeat(None)
 
@@ -118,7 +123,7 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
     step_i; larger lags (pose noise, a wheel near the ICR) are steered out without slowing
     down. With ``angle_limits`` (per wheel (min, max) [rad]) the desired angle is the
     equivalent nearest the set-point inside them (then a wheel may have to stop and steer
-    round: ``jumped``)."""
+    round: ``jumped``); a direction up to LIMIT_TOLERANCE past a limit is held at the limit."""
     dirs, drive, steer, angles, signs, mean_drive, mean_steer = [], [], [], [], [], [], []
     jumped = False
     choose = prev is not None
@@ -161,7 +166,10 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
                         a, sign = a + pi, -1.0
                         lag = a - p
                 if lim is not None and (a > lim[1] or a < lim[0]):
-                    a, sign = within_limits(a, sign, lim[0], lim[1], reversal)
+                    if lim[0] - LIMIT_TOLERANCE <= a <= lim[1] + LIMIT_TOLERANCE:
+                        a = lim[0] if a < lim[0] else lim[1]  # held at the limit, on its branch
+                    else:
+                        a, sign = within_limits(a, sign, lim[0], lim[1], reversal)
                     lag = a - p
                 if (lag > limit or -lag > limit) and (q >= slow or lag > quarter or -lag > quarter):
                     jumped = True
@@ -305,4 +313,4 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
 
 
 __all__ = ["SINGULAR_D", "WheelPass", "WheelRates", "first_angles", "setpoints", "signed_drive",
-           "wheel_pass", "wheel_rates", "within_limits"]
+           "wheel_pass", "wheel_rates", "within_limits", "LIMIT_TOLERANCE"]
