@@ -104,9 +104,10 @@ def choose_branches(robot: Robot, path: Path, heading: HeadingProfile, s0: float
     ``path`` at the ``heading``) stays inside ``robot.steer_angle_limits`` the longest over
     [``s0``, ``s_end``] (the next stop where the robot halts), ties to the one nearest the
     target. With the set-points ``current`` [rad], a wheel steers no further than the farthest
-    any wheel steers to its target anyway, or by one flip (P) if that is more (BUDGET_SLACK
-    beyond, for a set-point's tracking lag): a flip now saves a stop later, where the flip
-    would cost as much and the stop more."""
+    any wheel steers to its target anyway, or one flip (P) further than to its own target
+    (only a flip, when that target already is one; BUDGET_SLACK beyond, for a set-point's
+    tracking lag): a flip now saves a stop later, where the flip would cost as much and the
+    stop more."""
     limits = robot.steer_angle_limits
     if limits is None or not s_end > s0:
         return list(targets)
@@ -118,8 +119,9 @@ def choose_branches(robot: Robot, path: Path, heading: HeadingProfile, s0: float
     out = []
     for i, (target, (lo, hi)) in enumerate(zip(targets, limits)):
         candidates = _candidates(target, lo, hi, period, float(np.max(np.abs(relative[:, i]))))
-        if current is not None:  # within what some wheel steers anyway, or one flip (P)
-            most = max(budget, period) + BUDGET_SLACK
+        if current is not None:  # within what some wheel steers anyway, or one flip (P) more
+            own = abs(target - current[i])  # than its own turn, unless that already is a flip
+            most = max(budget, period if own >= 0.5 * period else own + period) + BUDGET_SLACK
             candidates = [c for c in candidates if abs(c - current[i]) <= most] or [target]
         out.append(max(candidates, key=lambda c: (reach(c, relative[:, i], s, lo, hi), -abs(c - target))))
     return out

@@ -45,7 +45,7 @@ from .manoeuvres import Reorient, SpotTurn, plan_stops
 from .prediction import Predictor
 from .paths import Line, Path, PathFrame
 from .robot import Robot
-from .branches import choose_branches, unwinding_stops
+from .branches import choose_branches, unwinding_stops, zero_error_angles
 from .speed import LookAhead, SpeedConfig
 from .wheels import WheelPass, WheelRates, first_angles, setpoints, wheel_pass, wheel_rates, within_limits
 
@@ -821,9 +821,13 @@ class PathFollower:
         jump = self.heading.evaluate(self._heading_s(), right).theta - self.heading.evaluate(st.s, left).theta
         if abs(jump) > 1e-9:
             st.manoeuvres = self._spot_turn(jump, st.angles)
-        elif st.s in self._unwinds and st.angles is not None:  # a planned unwinding stop: flip what must
-            targets = self._branched(st.angles)
-            if targets != list(st.angles):
+        elif self._angle_limits is not None and st.angles is not None:
+            # every halt (a planned unwinding stop too): the branches from here; a wheel to
+            # flip is steered round now, the rest follows from the angle rule
+            nearest = self._nearest(zero_error_angles(self.robot, self.path, self.heading,
+                                                      np.array([math.nextafter(st.s, math.inf)]))[0])
+            targets = self._branched(nearest)
+            if any(abs(t - a) > 1e-12 for t, a in zip(targets, nearest)):
                 st.manoeuvres = [self._reorient(targets)]
 
     def _branched(self, targets: Sequence[float]) -> list[float]:
