@@ -261,3 +261,30 @@ def test_a_reorientation_at_a_limit_stops_inside(rate, room):
         assert capped == rate
     assert _stoppable(-rate, -1.0 + room, (-1.0, 1.0), accel, dt) == -capped
     assert _stoppable(rate, 0.0, (-1.0, 1.0), math.inf, dt) == rate
+
+
+def test_the_branches_are_chosen_at_every_corner():
+    """A zigzag of 12 lines under a heading turning 4 times: every stretch between corners
+    fits [-pi, pi] at some branch (the independent count: no unwinding stop), so with the
+    choice made at every corner none is planned or made. A corner whose small turn the angle
+    rule tracks through used to skip the choice (2 planned unwinding stops here)."""
+    from steerpath.branches import unwinding_stops
+
+    points = [(2.0 * k, 0.6 * (-1) ** k) for k in range(1, 13)]
+    path = "".join(f'[[path]]\ntype = "line"\n{"from = [0.0, 0.0]" if k == 0 else ""}\nto = [{x!r}, {y!r}]\n'
+                   for k, (x, y) in enumerate(points))
+    s = parse_scenario(_FAST.format(robot="steer_angle_limits = [-3.141592653589793, 3.141592653589793]\n"
+                                          "max_drive_accel = 1.0\nmax_steer_accel = 10.0")
+                       + f"\n{path}\n[heading]\ntype = \"linear\"\nfrom = 0.0\nto = {8 * math.pi!r}\n\n[sim]\nt_max = 600\n")
+    corners = sorted(j.s for j in s.path.junctions if abs(j.turn) > 1e-9)
+    assert len(corners) == 11
+    assert _fewest_unwinding_stops(s.robot, s.path, s.heading, [0.0] + corners + [s.path.length],
+                                   -math.pi, math.pi) == 0
+    assert unwinding_stops(s.robot, s.path, s.heading, corners + [s.path.length]) == []
+    res = s.run()
+    summary = res.summary()
+    assert res.reached_end and summary["max_drive_accel_ratio"] <= 1.01 and summary["max_steer_accel_ratio"] <= 1.01
+    _check_inside(res, s.robot.steer_angle_limits)
+    ss, modes = res.column("s"), res.modes
+    entries = [float(ss[k]) for k in range(1, len(modes)) if modes[k] == "reorient" and modes[k - 1] != "reorient"]
+    assert all(min(abs(x - c) for c in corners) <= 1e-9 for x in entries)
