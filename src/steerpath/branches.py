@@ -7,8 +7,9 @@ angle runs into a limit and the robot must stop to unwind it. At a stop (the fir
 junction, an unwinding) the follower therefore takes, for each wheel, the equivalent whose
 zero-error angle trajectory φ_i(s) stays inside the limits the longest, up to the next stop
 where the robot halts anyway (ties: the one nearest the wheel's current set-point, the least
-steering). Taken at every stop, this furthest-reach rule needs the fewest unwinding stops a
-fixed path allows.
+steering). Taken at every stop, this furthest-reach rule stops to unwind as rarely as the path
+allows (within how far a wheel may steer at a stop; tests/test_angle_limits.py counts the
+fewest stops independently).
 
 Pure functions over numpy arrays; the follower calls :func:`choose_branches`.
 """
@@ -41,9 +42,9 @@ LIMIT_SLACK = 1e-9
 
 def zero_error_angles(robot: Robot, path: Path, heading: HeadingProfile, s: np.ndarray) -> np.ndarray:
     """Each wheel's body-frame angle [rad] of its zero-error direction dr_i/ds (``robot`` on
-    ``path`` at the ``heading``) at the increasing path parameters ``s`` (m, n), unwrapped along s (by P: π with wheel reversal,
-    else 2π) so that it changes continuously where the wheel does; a sample exactly at a
-    wheel's singularity repeats the one before it."""
+    ``path`` at the ``heading``) at the increasing path parameters ``s`` (m, n), unwrapped
+    along s (by P: π with wheel reversal, else 2π) so that it changes continuously where the
+    wheel does; a sample exactly at a wheel's singularity repeats the one before it."""
     from .lower_bound import _node_angles, _samples, _wheel_geometry
 
     s = np.asarray(s, dtype=float)
@@ -108,12 +109,18 @@ def choose_branches(robot: Robot, path: Path, heading: HeadingProfile, s0: float
     (only a flip, when that target already is one; BUDGET_SLACK beyond, for a set-point's
     tracking lag): a flip now saves a stop later, where the flip would cost as much and the
     stop more."""
-    limits = robot.steer_angle_limits
-    if limits is None or not s_end > s0:
+    if robot.steer_angle_limits is None or not s_end > s0:
         return list(targets)
     s = _samples(s0, s_end)
     relative = zero_error_angles(robot, path, heading, s)
-    relative -= relative[0]
+    return _choose(robot, s, relative - relative[0], targets, current)
+
+
+def _choose(robot: Robot, s: np.ndarray, relative: np.ndarray, targets: Sequence[float],
+            current: Sequence[float] | None) -> list[float]:
+    """:func:`choose_branches` over the samples ``s`` [m] of the stretch and each wheel's
+    zero-error turn since the first, ``relative`` (m, n) [rad]."""
+    limits = robot.steer_angle_limits
     period = math.pi if robot.wheel_reversal else 2.0 * math.pi
     budget = math.inf if current is None else max(abs(t - c) for t, c in zip(targets, current))
     out = []
@@ -156,7 +163,7 @@ def unwinding_stops(robot: Robot, path: Path, heading: HeadingProfile, halts: Se
                           for p, c in zip(relative[0], current or relative[0])]
                 angles = [within_limits(x, 1.0, lo, hi, robot.wheel_reversal)[0] for x, (lo, hi) in zip(angles, limits)]
             relative -= relative[0]
-            angles = choose_branches(robot, path, heading, a, b, angles, current)
+            angles = _choose(robot, s, relative, angles, current)
             ends = [reach(x, relative[:, i], s, lo, hi) for i, (x, (lo, hi)) in enumerate(zip(angles, limits))]
             first = int(np.argmin(ends))
             if ends[first] == math.inf:  # the stretch fits
