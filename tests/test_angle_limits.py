@@ -173,13 +173,18 @@ def _check_inside(res, limits):
     # a branch chosen at the edge of the margin (the plan stopped planning after its first stop)
     ("steer_angle_limits = [0.0, 3.3]\nmax_drive_accel = 1.0\nmax_steer_accel = 10.0",
      '[[path]]\ntype = "line"\nto = [2.0, 0.0]', 'type = "linear"\nfrom = 0.0\nto = 5.0'),
+    # near a cusp a wheel sweeps past its limit at ~680 rad/m: two stops 0.6 mm apart, closer
+    # than the plan's 1 mm samples (it planned the first only: steering acceleration 44x)
+    ("steer_angle_limits = [-1.2072, 2.1014]\nmax_drive_accel = 0.2\nmax_steer_accel = 2.0",
+     '[[path]]\ntype = "bezier"\npoints = [[0.0, 0.0], [2.973, -0.107], [2.409, -1.368], [2.438, -0.732]]',
+     'type = "linear"\nfrom = -0.48774372945770916\nto = -9.706147535395177'),
 ])
 def test_planned_unwinding_holds_the_acceleration_bounds(robot, path, heading):
     """The review found unplanned stops at a limit (drive acceleration 10-40x its bound, angles
     0.37 rad outside) where the plan gave up: a wheel starting or choosing a branch within the
     margin of a limit, limits barely wider than a flip. Each now stops only where planned,
     with every acceleration ratio <= 1.01 and the angles inside."""
-    s = parse_scenario(_FAST.format(robot=robot) + f"\n{path}\n\n[heading]\n{heading}\n\n[sim]\nt_max = 60\n")
+    s = parse_scenario(_FAST.format(robot=robot) + f"\n{path}\n\n[heading]\n{heading}\n\n[sim]\nt_max = 150\n")
     res = s.run()
     summary = res.summary()
     assert res.reached_end and summary["max_drive_accel_ratio"] <= 1.01 and summary["max_steer_accel_ratio"] <= 1.01

@@ -29,6 +29,12 @@ from .robot import Robot
 #: at a stop costs a few ms)
 NODE_SPACING = 1e-3
 MAX_NODES = 4_000
+#: where the next unwinding stop falls within the first sample (a wheel sweeping past its
+#: limit near its ICR, hundreds of rad/m), the plan looks again over FINE_WINDOW samples ahead
+#: in FINE_NODES, down to samples FINE_SPACING [m] apart
+FINE_WINDOW = 4
+FINE_NODES = 1_000
+FINE_SPACING = 1e-7
 #: with acceleration bounds, the robot stops to unwind before a wheel's zero-error angle
 #: reaches its limit, where it is still this far [rad] inside (room for the tracking errors)
 UNWIND_MARGIN = 0.02
@@ -81,9 +87,11 @@ def reach(start: float, relative: np.ndarray, s: np.ndarray, lo: float, hi: floa
     return float(s[max(out[0] - 1, 0)])
 
 
-def _samples(s0: float, s_end: float) -> np.ndarray:
-    """The sample parameters [m] of the stretch [s0, s_end): its last one just left of s_end."""
-    n = int(min(MAX_NODES, max(2, math.ceil((s_end - s0) / NODE_SPACING) + 1)))
+def _samples(s0: float, s_end: float, n: int | None = None) -> np.ndarray:
+    """The sample parameters [m] of the stretch [s0, s_end) (``n`` of them; default every
+    NODE_SPACING, at most MAX_NODES): its last one just left of s_end."""
+    if n is None:
+        n = int(min(MAX_NODES, max(2, math.ceil((s_end - s0) / NODE_SPACING) + 1)))
     s = np.linspace(s0, s_end, n)
     s[-1] = math.nextafter(s_end, -math.inf)  # the left side of the stop
     return s
@@ -154,21 +162,25 @@ def unwinding_stops(robot: Robot, path: Path, heading: HeadingProfile, halts: Se
     out: list[float] = []
     a, current = 0.0, None  # (current: the wheels' predicted angles where the last stretch ended)
     for b in halts:
-        angles = None
+        angles, choose, window = None, True, None
         while a < b and len(out) < MAX_NODES:
-            s = _samples(a, b)
+            s = _samples(a, b) if window is None else _samples(a, window, FINE_NODES)
             relative = zero_error_angles(robot, path, heading, s)
             if angles is None:  # the directions here, each the equivalent nearest the wheel's angle
                 angles = [float(p) if current is None else float(p + period * round((c - p) / period))
                           for p, c in zip(relative[0], current or relative[0])]
                 angles = [within_limits(x, 1.0, lo, hi, robot.wheel_reversal)[0] for x, (lo, hi) in zip(angles, limits)]
             relative -= relative[0]
-            angles = _choose(robot, s, relative, angles, current)
+            if choose:  # (at a stop: the branches chosen there, over the whole stretch)
+                angles = _choose(robot, s, relative, angles, current)
             ends = [reach(x, relative[:, i], s, lo, hi) for i, (x, (lo, hi)) in enumerate(zip(angles, limits))]
             first = int(np.argmin(ends))
-            if ends[first] == math.inf:  # the stretch fits
+            if ends[first] == math.inf:  # the stretch (or the fine window) fits
                 current = [x + float(relative[-1, i]) for i, x in enumerate(angles)]
-                break
+                if window is None or window >= b:
+                    break
+                a, angles, choose, window = float(s[-1]), list(current), False, None  # on, the branches kept
+                continue
             k = int(np.searchsorted(s, ends[first]))
             wheel = angles[first] + relative[:k + 1, first]
             lo, hi = limits[first]
@@ -177,11 +189,14 @@ def unwinding_stops(robot: Robot, path: Path, heading: HeadingProfile, halts: Se
             keep = min(margin, hi - lo - period)
             roomy = np.flatnonzero(np.minimum(wheel - lo, hi - wheel)[1:] >= keep)
             k = int(roomy[-1]) + 1 if len(roomy) else k
-            if not s[k] > a:  # no branch gets any further
+            if not s[k] > a:  # the limit within the first sample: look again, finer, or give up
+                if window is None and s[1] - s[0] > FINE_SPACING:
+                    choose, window = False, min(b, a + FINE_WINDOW * (s[1] - s[0]))
+                    continue
                 break
             current = [x + float(relative[k, i]) for i, x in enumerate(angles)]
             out.append(float(s[k]))
-            a, angles = float(s[k]), list(current)
+            a, angles, choose, window = float(s[k]), list(current), True, None
         a = b
     return out
 
