@@ -12,6 +12,7 @@ import dataclasses
 import math
 from pathlib import Path
 
+from report import intro
 from steerpath import simulate
 from steerpath.scenario import load_scenario
 
@@ -49,8 +50,7 @@ def table() -> list[str]:
 
 
 def section() -> str:
-    intro = __doc__.split("\n\n")[0].replace("\n", " ").split(" make bench appends")[0]
-    return "\n".join(["## Steering-angle limits", "", intro, "", *table()]) + "\n"
+    return "\n".join(["## Steering-angle limits", "", intro(__doc__), "", *table()]) + "\n"
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from report import intro
 from steerpath import Faults, PoseFilter, simulate
 from steerpath.scenario import load_scenario
 
@@ -52,8 +53,7 @@ def table() -> list[str]:
 
 
 def section() -> str:
-    intro = __doc__.split("\n\n")[0].replace("\n", " ").split(" make bench appends")[0]
-    return "\n".join(["## Pose noise", "", intro, "", *table()]) + "\n"
+    return "\n".join(["## Pose noise", "", intro(__doc__), "", *table()]) + "\n"
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from report import intro
 from steerpath.physics import MujocoPlant
 from steerpath.scenario import load_scenario
 from steerpath.sim import simulate
@@ -83,10 +84,9 @@ def table() -> list[str]:
 
 
 def section() -> str:
-    intro = __doc__.split("\n\n")[0].replace("\n", " ").split(" make bench appends")[0]
     note = ("Default physics (steerpath.physics.PhysicsParameters): 20 kg chassis, 0.5 kg wheels, friction 1.0, "
             "1 ms steps; ground-truth feedback.")
-    return "\n".join(["## Physics plant (MuJoCo)", "", intro, "", note, "", *table()]) + "\n"
+    return "\n".join(["## Physics plant (MuJoCo)", "", intro(__doc__), "", note, "", *table()]) + "\n"
 
 
 if __name__ == "__main__":

@@ -153,7 +153,7 @@ def toppra_reference(robot: Robot, path, heading, ds: float) -> float:
     cs = ConstraintSet(robot.constraints, robot.n_wheels)
     period = math.pi if robot.wheel_reversal else 2.0 * math.pi
     ref = 0.0
-    for (_, s), after in _pieces(robot, path, heading, cs, ds, period):
+    for (_, s), after in _pieces(robot, path, heading, cs, ds):
         ref += toppra_time(robot, cs, path, heading, s, path.segment_index(0.5 * (s[0] + s[-1])))
         if after is not None:
             ref += _junction_time(robot, cs, *after, period, spot_turn_accel(robot.wheels, cs))

@@ -23,7 +23,7 @@ import numpy as np
 
 from .heading import HeadingProfile
 from .paths import Path
-from .robot import Robot
+from .robot import ACCEL_LIMIT_ROOM, Robot
 
 #: spacing of the zero-error samples [m] (at most MAX_NODES of them over a stretch: a choice
 #: at a stop costs a few ms)
@@ -36,14 +36,21 @@ FINE_WINDOW = 4
 FINE_NODES = 1_000
 FINE_SPACING = 1e-7
 #: with acceleration bounds, the robot stops to unwind before a wheel's zero-error angle
-#: reaches its limit, where it is still this far [rad] inside (room for the tracking errors)
-UNWIND_MARGIN = 0.02
+#: reaches its limit, where it is still this far [rad] inside (room for the tracking errors;
+#: the limits have this much on either side of a flip, robot.ACCEL_LIMIT_ROOM)
+UNWIND_MARGIN = 0.5 * ACCEL_LIMIT_ROOM
 #: how much further [rad] than one flip (or than the farthest wheel) a wheel may steer at a
 #: stop: its set-point's tracking lag behind its direction
 BUDGET_SLACK = 0.01
 #: how far [rad] a predicted angle may stand past a limit before it counts as outside (the
 #: rounding of the samples; the tracking itself clamps each set-point inside)
 LIMIT_SLACK = 1e-9
+
+
+def _flip(robot: Robot) -> float:
+    """P [rad]: the turn between two equivalents of a wheel's direction (pi with wheel
+    reversal, else 2 pi)."""
+    return math.pi if robot.wheel_reversal else 2.0 * math.pi
 
 
 def zero_error_angles(robot: Robot, path: Path, heading: HeadingProfile, s: np.ndarray) -> np.ndarray:
@@ -72,8 +79,7 @@ def zero_error_angles(robot: Robot, path: Path, heading: HeadingProfile, s: np.n
         elif bad.any():
             good = np.flatnonzero(~bad)
             col[bad] = col[good[np.clip(np.searchsorted(good, np.flatnonzero(bad)) - 1, 0, None)]]
-    period = math.pi if robot.wheel_reversal else 2.0 * math.pi
-    return np.unwrap(phi, axis=0, period=period)
+    return np.unwrap(phi, axis=0, period=_flip(robot))
 
 
 def reach(start: float, relative: np.ndarray, s: np.ndarray, lo: float, hi: float) -> float:
@@ -129,7 +135,7 @@ def _choose(robot: Robot, s: np.ndarray, relative: np.ndarray, targets: Sequence
     """:func:`choose_branches` over the samples ``s`` [m] of the stretch and each wheel's
     zero-error turn since the first, ``relative`` (m, n) [rad]."""
     limits = robot.steer_angle_limits
-    period = math.pi if robot.wheel_reversal else 2.0 * math.pi
+    period = _flip(robot)
     budget = math.inf if current is None else max(abs(t - c) for t, c in zip(targets, current))
     out = []
     for i, (target, (lo, hi)) in enumerate(zip(targets, limits)):
@@ -158,7 +164,7 @@ def unwinding_stops(robot: Robot, path: Path, heading: HeadingProfile, halts: Se
     limits = robot.steer_angle_limits
     if limits is None:
         return []
-    period = math.pi if robot.wheel_reversal else 2.0 * math.pi
+    period = _flip(robot)
     out: list[float] = []
     a, current = 0.0, None  # (current: the wheels' predicted angles where the last stretch ended)
     for b in halts:

@@ -252,11 +252,12 @@ class PathFollower:
         self._unwinds = frozenset()
         if self._angle_limits is not None and self.constraints.has_acceleration:
             # the unwinding stops are known ahead (steerpath.branches): the plan brakes for them
-            halts = [s for (s, _), halt in zip(self._stops, self._halts) if halt]
-            self._unwinds = frozenset(unwinding_stops(self.robot, path, heading, halts))
+            halt_of = dict(zip(self._stops, self._halts))
+            self._unwinds = frozenset(unwinding_stops(self.robot, path, heading, [s for (s, _), halt in
+                                                                                  halt_of.items() if halt]))
             self._stops = sorted(self._stops + [(s, path.segment_index(s)) for s in self._unwinds],
                                  key=lambda stop: stop[0])
-            self._halts = [s in self._unwinds or self._halts_at(s, right) for s, right in self._stops]
+            self._halts = [stop[0] in self._unwinds or halt_of[stop] for stop in self._stops]
         if self.constraints.has_acceleration:
             self.horizon = self._horizon(self._horizon_config)
 
@@ -840,7 +841,7 @@ class PathFollower:
         stops, halts, unwinds = self._stops, self._halts, self._unwinds
         ahead = next((j for j in range(st.stop_index, len(stops)) if halts[j] and stops[j][0] not in unwinds),
                      len(stops) - 1)  # (the planned unwinding stops are this rule's own: not a horizon)
-        return choose_branches(self.robot, self.path, self.heading, st.s, self._stops[ahead][0], targets, st.angles)
+        return choose_branches(self.robot, self.path, self.heading, st.s, stops[ahead][0], targets, st.angles)
 
     def _reorient(self, targets: Sequence[float]) -> Reorient:
         """Steer to ``targets`` [rad] at the steering limits, ramped from the last rates; with

@@ -390,7 +390,7 @@ def lower_bound_accel(robot: Robot, path: Path, heading: HeadingProfile, ds: flo
     yaw_accel = spot_turn_accel(robot.wheels, cs)
     total = junction_time = 0.0
     mids, speeds = [], []
-    for (profile, s), after in _pieces(robot, path, heading, cs, ds, period):
+    for (profile, s), after in _pieces(robot, path, heading, cs, ds):
         if after is not None:
             junction_time += _junction_time(robot, cs, *after, period, yaw_accel)
         sp = plan(cs.canonical(profile, s), profile.d)
@@ -402,7 +402,7 @@ def lower_bound_accel(robot: Robot, path: Path, heading: HeadingProfile, ds: flo
     return LowerBound(total, path.length, ds, s_all, v_all, junction_time)
 
 
-def _pieces(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet, ds: float, period: float):
+def _pieces(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet, ds: float):
     """The stretches of the path between stops, each with the manoeuvre after it: pairs of
     ((rate profile, s nodes), (configuration before, configuration after) or None). A stop
     falls where the configuration (wheel angles, theta_d) or a second-order quantity jumps;

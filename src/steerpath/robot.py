@@ -74,10 +74,8 @@ class Robot:
         if self.speed_zones is not None:
             object.__setattr__(self, "speed_zones", _speed_zones(self.speed_zones))
         if self.steer_angle_limits is not None:
-            object.__setattr__(self, "steer_angle_limits", _angle_limits(self.steer_angle_limits, len(self.wheels),
-                                                                         self.wheel_reversal))
-            if self.has_acceleration_bounds:
-                _braking_room(self.steer_angle_limits, self.wheel_reversal)
+            object.__setattr__(self, "steer_angle_limits", _angle_limits(
+                self.steer_angle_limits, len(self.wheels), self.wheel_reversal, self.has_acceleration_bounds))
 
     @property
     def constraints(self) -> tuple:
@@ -138,39 +136,34 @@ def _speed_zones(value) -> tuple[tuple[float, float, float], ...]:
     return tuple(out)
 
 
-def _angle_limits(value, n: int, reversal: bool) -> tuple[tuple[float, float], ...]:
-    """``steer_angle_limits`` as one (min, max) per wheel, checked."""
+#: with acceleration bounds, how much wider [rad] than a flip (pi with wheel reversal, else
+#: 2 pi) the steering-angle limits must be: the room to stop before a limit and flip there
+#: (steerpath.branches.UNWIND_MARGIN, half of it, on either side)
+ACCEL_LIMIT_ROOM = 0.04
+
+
+def _angle_limits(value, n: int, reversal: bool, braking: bool) -> tuple[tuple[float, float], ...]:
+    """``steer_angle_limits`` as one (min, max) per wheel, checked: each at least a flip
+    wide (every direction has an angle inside), ACCEL_LIMIT_ROOM more with acceleration
+    bounds (``braking``)."""
     key = "steer_angle_limits"
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or not len(value):
         raise InvalidParameter(key, "[min, max] or one [min, max] per wheel [rad]", value)
     pairs = [value] * n if not isinstance(value[0], Sequence) else list(value)
     if len(pairs) != n:
         raise InvalidParameter(key, f"one [min, max] for every wheel or {n} of them", f"{len(pairs)} pairs")
-    width = math.pi if reversal else 2.0 * math.pi
+    flip = 'pi' if reversal else '2 pi'
+    width = (math.pi if reversal else 2.0 * math.pi) + (ACCEL_LIMIT_ROOM if braking else 0.0)
     out = []
     for i, pair in enumerate(pairs):
         lo, hi = check_numbers(pair, f"{key}[{i}]" if value is not pairs[0] else key, 2, "[min, max] [rad]")
         if hi - lo < width:
-            raise InvalidParameter(key, f"max - min >= {'pi' if reversal else '2 pi'} (every direction must "
-                                   f"have an angle inside{' with wheel reversal' if reversal else ''})", [lo, hi])
+            raise InvalidParameter(key, f"max - min >= {flip} + {ACCEL_LIMIT_ROOM} with acceleration bounds (room "
+                                   f"to stop before a limit and flip there; wheel {i + 1})" if braking else
+                                   f"max - min >= {flip} (every direction must have an angle inside"
+                                   f"{' with wheel reversal' if reversal else ''})", [lo, hi])
         out.append((lo, hi))
     return tuple(out)
-
-
-#: with acceleration bounds, how much wider [rad] than a flip (pi with wheel reversal, else
-#: 2 pi) the steering-angle limits must be: the room to stop before a limit and flip there
-#: (steerpath.branches.UNWIND_MARGIN on either side)
-ACCEL_LIMIT_ROOM = 0.04
-
-
-def _braking_room(limits: tuple[tuple[float, float], ...], reversal: bool) -> None:
-    """With acceleration bounds: each wheel's limits at least a flip plus ACCEL_LIMIT_ROOM wide."""
-    width = (math.pi if reversal else 2.0 * math.pi) + ACCEL_LIMIT_ROOM
-    for i, (lo, hi) in enumerate(limits):
-        if hi - lo < width:
-            raise InvalidParameter("steer_angle_limits", f"max - min >= {'pi' if reversal else '2 pi'} + "
-                                   f"{ACCEL_LIMIT_ROOM} with acceleration bounds (room to stop before a limit and "
-                                   f"flip there; wheel {i + 1})", [lo, hi])
 
 
 def _wheels(value: Sequence[Sequence[float]]) -> tuple[tuple[float, float], ...]:
