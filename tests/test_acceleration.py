@@ -192,6 +192,24 @@ def test_a_1cm_pose_jump_in_a_steering_dip_is_replanned_within_the_bounds():
         assert follower.horizon.plans > res.traversal_time  # > 1 per second: the jump replanned
 
 
+def test_an_unplanned_stop_to_steer_brakes_within_the_bounds():
+    """A heading jump of 0.5 rad while rolling at full speed: the wheels' directions jump,
+    so they must stop to steer. With acceleration bounds the robot first brakes at them (it
+    used to stop in one period: 100x the drive bound), then re-orients from rest, and the end
+    is still reached."""
+    sc = load_scenario(EXAMPLES / "straight_crab.toml")
+    robot = with_accel(sc.robot)
+    res = simulate(robot, sc.path, sc.heading, sc.gains, t_max=200, faults=Faults(pose_jumps=((10.0, 0.0, 0.0, 0.5),)))
+    assert res.reached_end
+    assert max(accel_ratios(res)) <= 1.0 + 1e-9
+    speeds = np.abs(res.wheel_columns("speed")).max(axis=1)
+    first = res.modes.index(Mode.REORIENT)
+    assert speeds[first] == 0.0 and speeds[first - 1] <= robot.max_drive_accel * sc.dt
+    # the braking took as many periods as the drive bound needs from the speed before the jump
+    jump = int(round(10.0 / sc.dt))
+    assert first - jump >= speeds[jump - 1] / (robot.max_drive_accel * sc.dt) - 2
+
+
 def test_absent_acceleration_keys_leave_the_run_as_before():
     """Without max_drive_accel / max_steer_accel the follower has no plan, the summary no
     acceleration keys, and the scenario as run no new keys; with them, all are there."""

@@ -496,6 +496,12 @@ class PathFollower:
         steps = self._steps if catch_up and st.angles is not None else None
         wheels = wheel_pass(*geometry, guess, steps, self._near, dt, self._angle_limits)
         if wheels.jumped:
+            if self.horizon is not None and self._rolling():
+                # an unplanned stop (pose noise near the end, a disturbance) with the wheels
+                # faster than one period's change: come to rest first at the acceleration
+                # bounds, the target where it is; the angle rule is asked again from rest
+                self._forget()
+                return self._hold(pose, Mode.TRACK, dt)
             st.manoeuvres = [self._reorient(self._branched(wheels.angles))]
             return self._manoeuvre(pose, dt)
         drive, steer = wheels.drive, wheels.steer
@@ -650,6 +656,12 @@ class PathFollower:
                         frac = share
         self._coefficients = (now, last)
         plan.jitter = frac if frac > plan.jitter else plan.jitter + (frac - plan.jitter) / JITTER_PERIODS
+
+    def _rolling(self) -> bool:
+        """Whether some wheel's last commanded speed is more than one period's change of its
+        drive acceleration from rest (it cannot stop within the next period)."""
+        last = self.state.last_speeds
+        return last is not None and any(abs(c) > room for c, room in zip(last, self._rooms[0]))
 
     def _braking_speed(self, remaining: float, drive: Sequence[float], steer: Sequence[float],
                        dt: float) -> float:
