@@ -293,3 +293,52 @@ def test_the_branches_are_chosen_at_every_corner():
     ss, modes = res.column("s"), res.modes
     entries = [float(ss[k]) for k in range(1, len(modes)) if modes[k] == "reorient" and modes[k - 1] != "reorient"]
     assert all(min(abs(x - c) for c in corners) <= 1e-9 for x in entries)
+
+
+@pytest.mark.parametrize("wanted", [0.4, 3.0])
+def test_a_set_point_nearing_a_limit_ramps_down_inside_it(wanted):
+    """A steering set-point driven at ``wanted`` rad/s towards its limit, period after period
+    (each rate within one period's change of the last, as the tracking window keeps it, then
+    follower._braked): it stops inside the limit, never changing its rate by more than a dt
+    (brute force over the periods); without the cap it would reach the limit at full rate."""
+    from steerpath.follower import _braked
+
+    accel, dt, lo, hi = 0.5, 0.01, -2.0, 2.0
+    angle, last, rates = 1.0, 0.0, []
+    for _ in range(5000):
+        r = min(max(wanted, last - accel * dt), last + accel * dt)  # the window
+        r = _braked(r, angle, (lo, hi), accel, dt)
+        r = min(max(r, (lo - angle) / dt), (hi - angle) / dt)  # the hard clamp after it
+        rates.append(r)
+        assert abs(r - last) <= accel * dt * (1 + 1e-9)
+        angle += r * dt
+        last = r
+    assert lo <= angle <= hi and rates[-1] == 0.0
+    assert hi - angle < 0.01  # it got close: the cap only ramps, it does not stop early
+    # from rest: up and down at the acceleration over the room (a triangle), or the rate wanted
+    assert max(rates) == pytest.approx(min(wanted, math.sqrt(accel * (hi - 1.0))), rel=0.02)
+
+
+@pytest.mark.parametrize("name, limit, offset", [("straight_spin", 2.0, (0.3, -0.2, 0.5)),
+                                                ("bezier_spin", 3.2, (-0.2, 0.3, -0.8)),
+                                                ("imoro_demo", math.pi, (0.0, 0.4, 1.2))])
+def test_a_start_far_off_the_path_keeps_the_acceleration_bounds_beside_the_limits(name, limit, offset):
+    """Started 0.3-0.4 m and 0.5-1.2 rad off the path with acceleration bounds and steering-
+    angle limits: the wheels meet their limits where no plan foresaw it (the plan is made at
+    zero error). Every command keeps both acceleration bounds (the set-points ramp down before
+    a limit, an unplanned stop brakes first; these starts reached 12-49x the drive bound and
+    14-74x the steering one before), and every angle stays inside."""
+    from steerpath import Pose2d
+
+    sc = load_scenario(ROOT / "examples" / f"{name}.toml")
+    robot = dataclasses.replace(sc.robot, max_drive_accel=0.05, max_steer_accel=0.5,
+                                steer_angle_limits=(-limit, limit))
+    f0 = sc.path.frame(0.0)
+    dx, dy, dth = offset
+    start = Pose2d(f0.x + dx, f0.y + dy, sc.heading.evaluate(0.0, f0).theta + dth)
+    res = simulate(robot, sc.path, sc.heading, sc.gains, start, sc.dt, 3 * sc.t_max)
+    assert res.reached_end
+    s = res.summary()
+    assert s["max_drive_accel_ratio"] <= 1 + 1e-9 and s["max_steer_accel_ratio"] <= 1 + 1e-9
+    angles = res.wheel_columns("phi")
+    assert angles.min() >= -limit - 1e-9 and angles.max() <= limit + 1e-9

@@ -157,6 +157,19 @@ def _stoppable(rate: float, angle: float, limits: tuple[float, float], accel: fl
     return math.copysign(min(abs(rate), r), rate)
 
 
+def _braked(rate: float, angle: float, limits: tuple[float, float], accel: float, dt: float) -> float:
+    """A period's steering ``rate`` [rad/s] from ``angle`` [rad], capped so that the wheel can
+    still stop inside ``limits`` after it (the rates r - a dt, r - 2 a dt, ... of the periods
+    that follow): :func:`_stoppable`'s cap for the period after, less one step a dt. Applied
+    every period, the cap falls by at most a dt from one to the next, so a set-point nearing
+    its limit ramps down at the steering acceleration instead of stopping there at once."""
+    step = accel * dt
+    if accel == math.inf or rate == 0.0:
+        return rate
+    capped = abs(_stoppable(rate + math.copysign(step, rate), angle, limits, accel, dt)) - step
+    return math.copysign(max(capped, 0.0), rate)
+
+
 class PathFollower:
     """Closed-loop path and heading follower for a robot with steered wheels.
 
@@ -727,6 +740,9 @@ class PathFollower:
         start, speeds, rates = setpoints(signs, unit.drive, angles, st.angles, unit.steer, v, self._steer_caps, dt,
                                          window)
         if self._angle_limits is not None:  # the period's end inside the limits too
+            if window is not None:  # and no faster towards a limit than the wheel stops inside it
+                rates = tuple(_braked(r, a, lim, acc, dt)
+                              for r, a, lim, acc in zip(rates, start, self._angle_limits, self._steer_accels))
             rates = tuple(min(max(r, (lo - a) / dt), (hi - a) / dt)
                           for r, a, (lo, hi) in zip(rates, start, self._angle_limits))
         return start, speeds, rates
