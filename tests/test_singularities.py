@@ -17,6 +17,7 @@ Independent references used below (no controller formula):
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 
@@ -183,6 +184,48 @@ def test_lower_bound_counts_only_inner_cusps(case):
     # the discrete bound misses O(ds / v*) ~ 1e-3 s per cusp (docs/controller.md, The minimum time T*)
     assert extra == pytest.approx(inner * math.pi / WMAX, abs=2e-3 * inner + 1e-9)
     assert inner == (2 if case == "middle" else 1)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_inner_cusps_are_found_where_the_icr_crosses_an_axis(case):
+    """steerpath.cusps.segment_cusps against the analytic singular points (the ICR on a
+    steering axis): every one inside the path found to 1e-9 m, none at the ends, none with
+    wheel reversal, and none where the ICR misses the axis by 1 um or 1 mm (a fast turn of
+    the wheel, not a reversal)."""
+    from steerpath.cusps import segment_cusps
+
+    a, b = CASES[case]
+    rate = (b - a) / LENGTH
+    heading = LinearHeading(a, b, LENGTH)
+    inner = sorted(s for _, s in singular_points(W4, a, rate, LENGTH) if kind(s, LENGTH) == "middle")
+    found = segment_cusps(robot4(False), line(), heading, 0)
+    assert found == pytest.approx(inner, abs=1e-9)
+    assert segment_cusps(robot4(True), line(), heading, 0) == []
+    for miss in (1e-6, 1e-3):
+        wider = Robot(tuple((x * (1 + miss), y * (1 + miss)) for x, y in W4), 0.1, VMAX, WMAX, False)
+        assert segment_cusps(wider, line(), heading, 0) == []
+
+
+def test_t_acc_stops_at_inner_cusps_without_reversal():
+    """T*_acc without wheel reversal: the path cut at its two inner cusps ("middle"), each
+    stretch planned rest to rest on its own, plus a half turn of the cusp wheel at its rate
+    and acceleration limits (rest to rest, the closed form) at each: the same time, to 1e-7
+    relative. With reversal nothing stops there."""
+    from steerpath.lower_bound import lower_bound_accel, rest_to_rest_time
+
+    a, b = CASES["middle"]
+    rate = (b - a) / LENGTH
+    robot = dataclasses.replace(robot4(False), max_drive_accel=0.05, max_steer_accel=0.5)
+    cuts = [0.0, *sorted(s for _, s in singular_points(W4, a, rate, LENGTH) if kind(s, LENGTH) == "middle"), LENGTH]
+    pieces = sum(lower_bound_accel(robot, line(s0, s1), LinearHeading(a + rate * s0, a + rate * s1, s1 - s0),
+                                   1e-3).time for s0, s1 in zip(cuts, cuts[1:]))
+    flips = 2 * rest_to_rest_time(math.pi, WMAX, 0.5)
+    whole = lower_bound_accel(robot, line(), LinearHeading(a, b, LENGTH), 1e-3)
+    assert whole.time == pytest.approx(pieces + flips, rel=1e-7)
+    assert whole.junction_time == pytest.approx(flips, rel=1e-8)  # (the angles CUSP_GAP either side)
+    with_reversal = lower_bound_accel(dataclasses.replace(robot, wheel_reversal=True), line(),
+                                      LinearHeading(a, b, LENGTH), 1e-3)
+    assert with_reversal.junction_time == 0.0 and with_reversal.time < pieces
 
 
 @pytest.mark.parametrize("reversal", [False, True])

@@ -16,9 +16,11 @@ Junctions add the stop-and-steer time, and spot turns, of the follower's state m
 T*_acc (:func:`lower_bound_accel`): every constraint, first and second order, rest to rest:
 the path is cut wherever a second-order constraint's quantity per unit v jumps (a corner, a
 jump of theta_d', of the curvature or of theta_d''; an acceleration bound then needs a stop
-there), and each piece is planned by :func:`steerpath.planner.plan` from the rates per unit
-v along it (drive speed |dr_i/ds| signed along the wheel's axis, steering rate dphi_i/ds,
-yaw rate theta_d'; their s-derivatives by central differences). The re-orientations and
+there) and, without wheel reversal, at every exact cusp of a wheel track inside a segment
+(:mod:`steerpath.cusps`: that wheel stops and steers half a turn), and each piece is planned
+by :func:`steerpath.planner.plan` from the rates per unit v along it (drive speed |dr_i/ds|
+signed along the wheel's axis, steering rate dphi_i/ds, yaw rate theta_d'; their
+s-derivatives by central differences). The re-orientations and
 spot turns between pieces are rest-to-rest trapezoids at the rate and acceleration limits.
 """
 
@@ -30,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .analysis import contact_points
+from .cusps import CUSP_GAP, segment_cusps
 from .constraints import Constraint, ConstraintSet, RateProfile, UnitRates, spot_turn_accel, spot_turn_rate
 from .errors import check_number
 from .heading import HeadingProfile
@@ -408,9 +411,13 @@ def _pieces(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet
     falls where the configuration (wheel angles, theta_d) or a second-order quantity jumps;
     smooth segment junctions are crossed inside one stretch."""
     spans = []  # (segment, a, b, stop before it)
+    cusps = set()  # (exact cusps of a wheel track without reversal: a stop, taken CUSP_GAP either side)
     for index in range(len(path.segments)):
         start = path.segment_start(index)
-        bounds = [start, *_cuts(robot, path, heading, cs, index), start + path.segments[index].length]
+        inside = segment_cusps(robot, path, heading, index)
+        cusps.update(inside)
+        cuts = sorted({*_cuts(robot, path, heading, cs, index), *inside})
+        bounds = [start, *cuts, start + path.segments[index].length]
         for k, (a, b) in enumerate(zip(bounds, bounds[1:])):
             stop = k > 0 or (index > 0 and _jumps(robot, path, heading, cs, index - 1, index, a))
             spans.append((index, a, b, stop, k > 0))
@@ -422,8 +429,13 @@ def _pieces(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet
             s = np.union1d(s, edges)
         if cut or index > 0:  # a heading breakpoint answers its left side at s: start just past it
             s[0] = math.nextafter(a, math.inf)
+        if a in cusps:
+            s[0] = a + CUSP_GAP
+        if b in cusps:
+            s[-1] = b - CUSP_GAP
         profile, phi = zero_error_profile(robot, path, heading, index, s)
-        left = (phi[0], float(heading.evaluate(s[0], path.frame(s[0], index)).theta))
+        first = a if a in cusps else s[0]  # (the heading at the cusp itself: it is continuous there)
+        left = (phi[0], float(heading.evaluate(first, path.frame(first, index)).theta))
         right = (phi[-1], float(heading.evaluate(b, path.frame(b, index)).theta))
         jumps = before is not None and _config_jumps(before, left, 2.0 * math.pi)  # (a wheel reversing: a stop)
         if before is not None and (stop or jumps):
