@@ -6,7 +6,8 @@
    problem (tests/test_planner.py::toppra_time: each wheel's contact-point arc length and
    steering angle as a joint-space path, toppra's spline and LP solver) on the same grid, at the
    iMoro-like limits (0.05 m/s^2, 0.5 rad/s^2) and at 0.1x.
-2. The closed loop with those limits, started on the path (and the iMoro demo with its offset):
+2. The closed loop with those limits, started on the path (and the iMoro demo with its offset;
+   singular_pass also without wheel reversal, two exact cusps: planned stops):
    T against T*_acc, the commanded acceleration ratios (from the log, start and stop included)
    and the pose-measured velocity ratios; beside it the trapezoid baseline (what trajectory
    generators do today).
@@ -76,10 +77,10 @@ def closed_loop_table() -> list[str]:
     lines = ["| scenario | limits | T [s] | T*_acc [s] | T/T*_acc | drive accel | steer accel | "
              "measured drive | measured steer | trapezoid T [s] | trapezoid drive accel | "
              "trapezoid measured steer |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for name in (*SCENARIOS, "imoro_demo"):
+    for name, reversal in (*((n, True) for n in (*SCENARIOS, "imoro_demo")), ("singular_pass", False)):
         sc = load_scenario(ROOT / "examples" / f"{name}.toml")
         for scale in (1.0, 0.1):
-            robot = limited(sc.robot, scale)
+            robot = dataclasses.replace(limited(sc.robot, scale), wheel_reversal=reversal)
             res = simulate(robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, 3 * sc.t_max)
             t_acc = res.summary()["lower_bound_time_accel"]
             drive, steer = accel_ratios(res)
@@ -88,7 +89,7 @@ def closed_loop_table() -> list[str]:
                             controller=TrapezoidFollower(robot, sc.path, sc.heading, sc.gains))
             td, _ = accel_ratios(trap)
             tm = measured_bound_ratios(trap)
-            mark = " *" if sc.start is not None else ""
+            mark = (" *" if sc.start is not None else "") + ("" if reversal else ", no reversal")
             lines.append(f"| {name}{mark} | {scale:g}x | {res.traversal_time:.2f} | {t_acc:.3f} | "
                          f"{res.traversal_time / t_acc:.4f} | {drive:.4f} | {steer:.4f} | {meas['drive']:.4f} | "
                          f"{meas['steer']:.4f} | {trap.traversal_time:.2f} | {td:.2f} | {tm['steer']:.2f} |")

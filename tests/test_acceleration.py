@@ -164,6 +164,66 @@ def test_closed_loop_keeps_the_acceleration_bounds_and_nears_t_acc(name, scale):
     assert measured["drive"] <= 1.01 and measured["steer"] <= 1.01
 
 
+@pytest.mark.parametrize("scale", [1.0, 0.1])
+def test_an_exact_cusp_without_wheel_reversal_is_a_planned_stop(scale):
+    """singular_pass with wheel_reversal = false: two wheels' tracks reverse inside the line
+    (their ICR crosses them), so each must stop and steer half a turn there. With
+    acceleration bounds the plan brakes to rest at each cusp (it used to find out only past
+    it: 400x the drive bound, then 17 cm of coasting): every command within the bounds, the
+    pose-measured rates within 1 %, the errors below 0.01 mm, exactly two re-orientations,
+    and T within 1 % (2 % at 0.1x) of T*_acc, which stops there too."""
+    sc = load_scenario(EXAMPLES / "singular_pass.toml")
+    robot = dataclasses.replace(with_accel(sc.robot, scale), wheel_reversal=False)
+    res = simulate(robot, sc.path, sc.heading, sc.gains, None, sc.dt, 3 * sc.t_max)
+    assert res.reached_end
+    assert max(accel_ratios(res)) <= 1 + 1e-9
+    measured = measured_bound_ratios(res)
+    assert measured["drive"] <= 1.01 and measured["steer"] <= 1.01
+    assert max(np.abs(res.column("xe")).max(), np.abs(res.column("ye")).max()) < 1e-5
+    modes = res.modes
+    assert sum(m == Mode.REORIENT and (k == 0 or modes[k - 1] != m) for k, m in enumerate(modes)) == 2
+    t_acc = lower_bound_accel(robot, sc.path, sc.heading, 1e-3).time
+    assert t_acc - 2 * sc.dt <= res.traversal_time <= (1.01 if scale == 1.0 else 1.02) * t_acc
+
+
+@pytest.mark.parametrize("offset", [(0.0, 0.01, 0.0), (0.05, -0.05, 0.1), (0.0, 0.0, 0.3)])
+def test_cusps_without_reversal_from_an_offset_start(offset):
+    """singular_pass without wheel reversal, started off the path: where the errors are too
+    large for the cusp to be exact (the ICR misses the wheel), the wheel's own direction
+    decides; every command within the acceleration bounds, the pose-measured rates within 1 %
+    (braking before an unplanned stop scales every wheel alike: wheels ramped one by one
+    pulled apart, 4.7x the steering bound measured from the poses at a 1 cm start)."""
+    sc = load_scenario(EXAMPLES / "singular_pass.toml")
+    robot = dataclasses.replace(with_accel(sc.robot), wheel_reversal=False)
+    res = simulate(robot, sc.path, sc.heading, sc.gains, Pose2d(*offset), sc.dt, 3 * sc.t_max)
+    assert res.reached_end
+    assert max(accel_ratios(res)) <= 1 + 1e-9
+    measured = measured_bound_ratios(res)
+    assert measured["drive"] <= 1.01 and measured["steer"] <= 1.01
+
+
+def test_braking_scales_every_wheel_alike():
+    """follower._slowed against brute force: the factor k keeps every speed's and rate's
+    change (1 - k)|x| within its bound times dt, and no smaller k does (k - 1e-9 breaks one,
+    or k is 0)."""
+    from steerpath.follower import _slowed
+
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        n, dt = int(rng.integers(1, 7)), float(rng.uniform(0.001, 0.05))
+        speeds, rates = rng.normal(0, 1, n) * rng.integers(0, 2, n), rng.normal(0, 2, n)
+        da, sa = rng.uniform(0.01, 20, n), rng.uniform(0.01, 50, n)
+        k = _slowed(list(speeds), list(da), list(rates), list(sa), dt)
+        assert 0.0 <= k < 1.0
+
+        def keeps(f):
+            return (np.all((1 - f) * np.abs(speeds) <= da * dt * (1 + 1e-12))
+                    and np.all((1 - f) * np.abs(rates) <= sa * dt * (1 + 1e-12)))
+
+        assert keeps(k)
+        assert k == 0.0 or not keeps(k - 1e-9)
+
+
 def test_closed_loop_from_an_offset_start_keeps_every_bound():
     """The iMoro demo (18 cm and 0.2 rad off at the start) with acceleration bounds: commands
     within every bound, the end reached, and the time within 1 % of the same run without

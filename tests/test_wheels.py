@@ -191,3 +191,38 @@ def test_setpoints_move_each_set_point_at_most_its_cap(n):
         assert all(abs(r) <= c for r, c in zip(rates, caps))
     first = setpoints([1.0], [1.0], [0.3], None, [2.0], 0.5, [0.1], 0.01)
     assert first == ((0.3,), (0.5,), (1.0,))  # no set-points yet: start as desired, no cap
+
+
+def test_a_held_wheel_keeps_its_set_point_and_sets_no_steering_bound():
+    """held_wheels over a pass whose held wheels were given their own directions (facing):
+    the held wheels keep their set-points, steer at 0 (now and the period's mean) and never
+    jump however far their direction is from the set-point; every other wheel's values are
+    those of the plain pass, and the peaks are the others' largest, by brute force."""
+    from steerpath.wheels import facing, held_wheels
+
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        n = int(rng.integers(2, 6))
+        geometry = random_geometry(rng, n)
+        prev = list(rng.uniform(-3, 3, n))
+        held = [bool(h) for h in rng.integers(0, 2, n)]
+        held[int(rng.integers(n))] = True
+        wheels, ca, sa, kb = geometry[:4]
+        ahead = (list(rng.uniform(0.1, 2, n)), list(rng.normal(0, 3, n)), list(rng.uniform(0.1, 2, n)),
+                 list(rng.normal(0, 3, n)), -0.5, 0.1)
+        plain = wheel_pass(*geometry, prev, False, 0.1, 0.0, ahead)
+        got = held_wheels(wheel_pass(*geometry, facing(wheels, ca, sa, kb, prev, held), False, 0.1, 0.0, ahead),
+                          held, prev)
+        for i in range(n):
+            if held[i]:
+                assert got.angles[i] == prev[i] and got.steer[i] == 0.0 and got.mean_steer[i] == 0.0
+            else:
+                assert got.angles[i] == plain.angles[i] and got.steer[i] == plain.steer[i]
+                assert got.mean_steer[i] == plain.mean_steer[i]
+            assert got.drive[i] == plain.drive[i] and got.mean_drive[i] == plain.mean_drive[i]
+        others = [i for i in range(n) if not held[i]]
+        assert got.peak_steer == max((abs(plain.steer[i]) for i in others), default=0.0)
+        assert got.peak_mean_steer == max((abs(plain.mean_steer[i]) for i in others), default=0.0)
+        # a jump only where an unheld wheel is more than the limit from its set-point
+        lags = [abs((plain.angles[i] - prev[i] + math.pi) % (2 * math.pi) - math.pi) for i in others]
+        assert got.jumped == any(lag > 0.1 for lag in lags)

@@ -3,8 +3,9 @@ rotation crosses the wheel inside a segment, so that its direction of travel rev
 
 With wheel reversal the wheel drives backwards through such a point. Without it the wheel
 must stop and steer half a turn there: under acceleration bounds a stop, rest to rest, which
-T*_acc counts (:func:`steerpath.lower_bound.lower_bound_accel` cuts the path there; the
-follower's speed plan does not foresee it yet, docs/controller.md). A junction's own cusps are
+T*_acc counts (:func:`steerpath.lower_bound.lower_bound_accel` cuts the path there) and the
+follower plans for, that wheel held about it (:func:`hold_windows`, docs/controller.md,
+"Steering set-points"). A junction's own cusps are
 found by :func:`steerpath.lower_bound.configuration_jumps`; this module finds the ones
 inside a segment, from the zero-error directions dr_i/ds sampled along it and narrowed by
 bisection.
@@ -13,6 +14,7 @@ bisection.
 from __future__ import annotations
 
 import math
+from typing import Sequence
 
 import numpy as np
 
@@ -72,6 +74,19 @@ def segment_cusps(robot: Robot, path: Path, heading: HeadingProfile, index: int,
     where some wheel's zero-error direction reverses (``robot`` on ``path`` at the
     ``heading``; the directions sampled every ``spacing`` [m]), sorted: empty for a robot
     with wheel reversal, which needs no stop there."""
+    return [c for c, _ in _merged(_wheel_cusps(robot, path, heading, index, spacing))]
+
+
+def cusp_stops(robot: Robot, path: Path, heading: HeadingProfile) -> list[tuple[float, int, tuple[int, ...]]]:
+    """Every segment's cusps (:func:`segment_cusps`, ``robot`` on ``path`` at the ``heading``)
+    as (s [m], segment index, the indices of the wheels whose tracks reverse there)."""
+    return [(c, k, wheels) for k in range(len(path.segments))
+            for c, wheels in _merged(_wheel_cusps(robot, path, heading, k, SEARCH_SPACING))]
+
+
+def _wheel_cusps(robot: Robot, path: Path, heading: HeadingProfile, index: int,
+                 spacing: float) -> list[tuple[float, int]]:
+    """(s [m], wheel) of each wheel's cusps inside segment ``index``, sorted."""
     if robot.wheel_reversal:
         return []
     start = path.segment_start(index)
@@ -91,7 +106,51 @@ def segment_cusps(robot: Robot, path: Path, heading: HeadingProfile, index: int,
             for j in np.flatnonzero(turns > 0.5 * math.pi):
                 cusp = _narrowed(robot, path, heading, index, wheel, float(s[good[j]]), float(s[good[j + 1]]))
                 if cusp is not None:
-                    found.append(cusp)
-    found.sort()
-    return [c for k, c in enumerate(found) if k == 0 or c - found[k - 1] > CUSP_GAP]
+                    found.append((cusp, wheel))
+    return sorted(found)
 
+
+def _merged(found: list[tuple[float, int]]) -> list[tuple[float, tuple[int, ...]]]:
+    """Cusps within CUSP_GAP of the one before as one, with all their wheels."""
+    out: list[tuple[float, tuple[int, ...]]] = []
+    for c, wheel in found:
+        if out and c - out[-1][0] <= CUSP_GAP:
+            out[-1] = (out[-1][0], tuple(sorted({*out[-1][1], wheel})))
+        else:
+            out.append((c, (wheel,)))
+    return out
+
+
+#: how far [m] before and after a cusp its wheel is held (:func:`steerpath.wheels.held_wheels`):
+#: within it the wheel's direction follows the tracking errors rather than the path, and the
+#: wheel rolls at most |dr_i/ds| <= about CUSP_WINDOW |d2r_i/ds2| per unit v
+CUSP_WINDOW = 1e-3
+
+
+def hold_windows(stops: list[tuple[float, int, tuple[int, ...]]]) -> list[tuple[float, float, tuple[int, ...]]]:
+    """(from, to [m], wheels) of each cusp in ``stops`` (:func:`cusp_stops`): CUSP_WINDOW
+    either side of it."""
+    return [(c - CUSP_WINDOW, c + CUSP_WINDOW, wheels) for c, _, wheels in stops]
+
+
+#: the largest tracking errors xe, ye [m] and theta_e [rad] at which a cusp is taken as exact
+#: (its wheel held, and turned half a turn at the stop): with larger ones the ICR misses the
+#: wheel by as much, and the wheel's own direction tells whether it must turn
+CUSP_ERROR = 1e-4
+
+
+def held_at(windows: list[tuple[float, float, tuple[int, ...]]], s: float, n: int,
+            errors: Sequence[float]) -> tuple[bool, ...] | None:
+    """Per wheel of ``n``, whether it is held at the path parameter ``s`` [m] (inside one of
+    the ``windows`` of its cusps, with the tracking ``errors`` (xe, ye, theta_e, ...) within
+    CUSP_ERROR: :func:`exact`); None where none is."""
+    if not exact(errors):
+        return None
+    hit = {w for lo, hi, wheels in windows if lo <= s <= hi for w in wheels}
+    return tuple(i in hit for i in range(n)) if hit else None
+
+
+def exact(errors: Sequence[float]) -> bool:
+    """Whether the tracking ``errors`` (xe, ye [m], theta_e [rad], ...) are within CUSP_ERROR,
+    so that a cusp at zero error is one for the robot too."""
+    return abs(errors[0]) <= CUSP_ERROR and abs(errors[1]) <= CUSP_ERROR and abs(errors[2]) <= CUSP_ERROR

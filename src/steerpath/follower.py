@@ -33,7 +33,7 @@ from typing import Sequence
 
 from . import ranges
 from .commands import HEADING_TOLERANCE, POSITION_TOLERANCE, Gains, Mode, TrackingErrors, WheelCommands
-from .constraints import ConstraintSet, UnitRates, spot_turn_accel, spot_turn_rate, within_step
+from .constraints import ConstraintSet, UnitRates, spot_turn_accel, spot_turn_rate
 from .errors import InvalidParameter, check_number
 from .feedback import ControlTerms, control_terms
 from .geometry import Pose2d, Twist2d, _new, wrap_angle
@@ -46,8 +46,10 @@ from .prediction import Predictor
 from .paths import Line, Path, PathFrame
 from .robot import Robot
 from .branches import choose_branches, unwinding_stops, zero_error_angles
+from .cusps import CUSP_GAP, cusp_stops, exact, held_at, hold_windows
 from .speed import LookAhead, SpeedConfig
-from .wheels import WheelPass, WheelRates, first_angles, setpoints, wheel_pass, wheel_rates, within_limits
+from .wheels import (WheelPass, WheelRates, facing, first_angles, held_wheels, setpoints, wheel_pass, wheel_rates,
+                     within_limits)
 
 #: a wheel rolling slower than this fraction of v (|w_i| < SLOW_WHEEL) is not stopped for
 #: while tracking: its direction is ill-conditioned near the ICR
@@ -157,6 +159,20 @@ def _stoppable(rate: float, angle: float, limits: tuple[float, float], accel: fl
     return math.copysign(min(abs(rate), r), rate)
 
 
+def _slowed(speeds: Sequence[float], drive_accels: Sequence[float], rates: Sequence[float],
+            steer_accels: Sequence[float], dt: float) -> float:
+    """The factor k in [0, 1] by which the wheels' ``speeds`` [m/s] and steering ``rates``
+    [rad/s] can all be scaled in a period of ``dt`` [s], each change (1 - k) |x| within its
+    acceleration bound times dt (``drive_accels``, ``steer_accels``): 0 where every one can
+    stop."""
+    k = 0.0
+    for values, accels in ((speeds, drive_accels), (rates, steer_accels)):
+        for x, a in zip(values, accels):
+            if x != 0.0 and abs(x) > a * dt:
+                k = max(k, 1.0 - a * dt / abs(x))
+    return k
+
+
 def _braked(rate: float, angle: float, limits: tuple[float, float], accel: float, dt: float) -> float:
     """A period's steering ``rate`` [rad/s] from ``angle`` [rad], capped so that the wheel can
     still stop inside ``limits`` after it (the rates r - a dt, r - 2 a dt, ... of the periods
@@ -262,7 +278,19 @@ class PathFollower:
         self.horizon = None
         self._stops = self._real_stops()
         self._halts = [self._halts_at(s, right) for s, right in self._stops]
-        self._unwinds = frozenset()
+        self._unwinds = self._cusps = frozenset()
+        self._holds = []
+        if self.constraints.has_acceleration and not self.robot.wheel_reversal:
+            # an exact cusp of a wheel track (steerpath.cusps): a halt just past it, the speed
+            # plan braking for it, that wheel held about it and steered half a turn there
+            found = cusp_stops(self.robot, path, heading)
+            known = {s for s, _ in self._stops}
+            extra = [(c + CUSP_GAP, k) for c, k, _ in found if c + CUSP_GAP not in known]
+            halt_of = dict(zip(self._stops, self._halts))
+            self._stops = sorted(self._stops + extra, key=lambda stop: stop[0])
+            self._halts = [halt_of.get(stop, True) for stop in self._stops]
+            self._cusps = frozenset(s for s, _ in extra)
+            self._holds = hold_windows(found)
         if self._angle_limits is not None and self.constraints.has_acceleration:
             # the unwinding stops are known ahead (steerpath.branches): the plan brakes for them
             halt_of = dict(zip(self._stops, self._halts))
@@ -332,7 +360,7 @@ class PathFollower:
                  rate_jump(self.robot, self.path, self.heading, self.constraints, self._left_of(s, right), right, s)
                  for s, right in self._stops]
         predictor = Predictor(self.path, self.heading, self.gains, self._wheels, self.robot.wheel_reversal,
-                              self._stops, self._halts, self._angle_limits)
+                              self._stops, self._halts, self._angle_limits, self._holds)
         return HorizonPlan(self.constraints, predictor, jumps, self.robot.max_wheel_distance, config)
 
     @property
@@ -461,9 +489,10 @@ class PathFollower:
             return self._approach(pose, dt, True)
         if st.at_junction:
             # (at a planned unwinding stop nothing changes but the branches: no arrival needed)
-            if self.arrival and self._halted() and st.s not in self._unwinds and not self._arrived(pose, False):
+            if (self.arrival and self._halted() and st.s not in self._unwinds and st.s not in self._cusps
+                    and not self._arrived(pose, False)):
                 return self._approach(pose, dt, False)
-            self._enter_junction()
+            self._enter_junction(pose)
             if st.manoeuvres:
                 return self._manoeuvre(pose, dt)
         return self._track(pose, dt)
@@ -499,20 +528,26 @@ class PathFollower:
         alpha = psi_v - pose[2]
         ca, sa = math.cos(alpha), math.sin(alpha)
         dk = kv - kb
-        if st.angles is not None and not st.align:  # tracking: _angle_rule's last case, inline
+        tracking = st.angles is not None and not st.align  # (else the first command, or past a halt)
+        if tracking:  # _angle_rule's last case, inline
             prev, limit, slow = st.angles, self._track_limit, self.slow_wheel
         else:
             prev, limit, slow = self._angle_rule(terms, pose[2], dt)
-        geometry = (self._wheels, ca, sa, kb, dk * ca, dk * sa, kbp, prev, self._reversal, limit, slow)
+        held = self.speed.held = held_at(self._holds, s, len(prev), errors) if self._holds else None
+        geometry = (self._wheels, ca, sa, kb, dk * ca, dk * sa, kbp,
+                    prev if held is None else facing(self._wheels, ca, sa, kb, prev, held), self._reversal, limit, slow)
         look_ahead, catch_up = self.look_ahead, self.catch_up
         guess = self.speed.guess(dt) if look_ahead and catch_up else None
         steps = self._steps if catch_up and st.angles is not None else None
         wheels = wheel_pass(*geometry, guess, steps, self._near, dt, self._angle_limits)
+        if held is not None:
+            wheels = held_wheels(wheels, held, prev)
         if wheels.jumped:
-            if self.horizon is not None and self._rolling():
+            if tracking and self.horizon is not None and self._rolling():
                 # an unplanned stop (pose noise near the end, a disturbance) with the wheels
                 # faster than one period's change: come to rest first at the acceleration
-                # bounds, the target where it is; the angle rule is asked again from rest
+                # bounds, the target where it is; the angle rule is asked again from rest (past
+                # a halt the commands are at rest already: the wheels' measured speeds may lag)
                 self._forget()
                 return self._hold(pose, Mode.TRACK, dt)
             st.manoeuvres = [self._reorient(self._branched(wheels.angles))]
@@ -739,13 +774,19 @@ class PathFollower:
             window = (st.last_speeds or zeros, self._drive_accels, st.last_rates or zeros, self._steer_accels)
         start, speeds, rates = setpoints(signs, unit.drive, angles, st.angles, unit.steer, v, self._steer_caps, dt,
                                          window)
-        if self._angle_limits is not None:  # the period's end inside the limits too
-            if window is not None:  # and no faster towards a limit than the wheel stops inside it
-                rates = tuple(_braked(r, a, lim, acc, dt)
-                              for r, a, lim, acc in zip(rates, start, self._angle_limits, self._steer_accels))
-            rates = tuple(min(max(r, (lo - a) / dt), (hi - a) / dt)
-                          for r, a, (lo, hi) in zip(rates, start, self._angle_limits))
+        if self._angle_limits is not None:
+            rates = self._inside_limits(rates, start, dt)
         return start, speeds, rates
+
+    def _inside_limits(self, rates: Sequence[float], angles: Sequence[float], dt: float) -> tuple[float, ...]:
+        """The steering ``rates`` [rad/s] of a period from the set-points ``angles`` [rad]
+        with the period's end inside the steering-angle limits, and with acceleration bounds
+        no faster towards a limit than the wheel can still stop inside it (:func:`_braked`)."""
+        if self.horizon is not None:
+            rates = [_braked(r, a, lim, acc, dt) for r, a, lim, acc in zip(rates, angles, self._angle_limits,
+                                                                          self._steer_accels)]
+        return tuple(min(max(r, (lo - a) / dt), (hi - a) / dt)
+                     for r, a, (lo, hi) in zip(rates, angles, self._angle_limits))
 
     def _probe(self, pose: Pose2d, terms: ControlTerms, v: float, dt: float) -> WheelRates:
         """The wheel rates per unit v at the state one period at speed v ahead."""
@@ -836,10 +877,11 @@ class PathFollower:
         return [self._reorient(setup), SpotTurn(self._wheels, jump, math.copysign(self._spot_rate, jump),
                                                 self._spot_accel)]
 
-    def _enter_junction(self) -> None:
+    def _enter_junction(self, pose: Pose2d) -> None:
         """At a stop: switch to the segment that follows, and plan a spot turn if the desired
         heading jumps there. Re-orientation to the new wheel configuration follows from the
-        angle rule in :meth:`_track`."""
+        angle rule in :meth:`_track` (at an exact cusp, the measured ``pose`` within
+        CUSP_ERROR of it, the wheel whose track reverses is turned here)."""
         st = self.state
         st.at_junction = False
         st.align = True
@@ -848,15 +890,17 @@ class PathFollower:
         st.segment = st.next_segment
         right = self.path.frame(st.s, st.segment)
         jump = self.heading.evaluate(self._heading_s(), right).theta - self.heading.evaluate(st.s, left).theta
+        cusp = st.s in self._cusps and exact(self.target(pose)[2].errors)  # (else its wheel's direction tells)
         if abs(jump) > 1e-9:
             st.manoeuvres = self._spot_turn(jump, st.angles)
-        elif self._angle_limits is not None and st.angles is not None:
-            # every halt (a planned unwinding stop too): the branches from here; a wheel to
-            # flip is steered round now, the rest follows from the angle rule
+        elif st.angles is not None and (self._angle_limits is not None or cusp):
+            # every halt with limits (a planned unwinding stop too): the branches from here; a
+            # wheel to flip is steered round now, the rest follows from the angle rule; at an
+            # exact cusp the wheel whose track reverses turns half a turn (it is held there)
             nearest = self._nearest(zero_error_angles(self.robot, self.path, self.heading,
                                                       np.array([math.nextafter(st.s, math.inf)]))[0])
             targets = self._branched(nearest)
-            if any(abs(t - a) > 1e-12 for t, a in zip(targets, nearest)):
+            if cusp or any(abs(t - a) > 1e-12 for t, a in zip(targets, nearest)):
                 st.manoeuvres = [self._reorient(targets)]
 
     def _branched(self, targets: Sequence[float]) -> list[float]:
@@ -933,8 +977,14 @@ class PathFollower:
             errors, direction = TrackingErrors(nan, nan, nan, nan), 0.0
         speeds = rates = (0.0,) * n
         if self.horizon is not None and st.last_speeds is not None and math.isfinite(dt) and dt > 0.0:
-            speeds = tuple(within_step(0.0, s, a * dt) for s, a in zip(st.last_speeds, self._drive_accels))
-            rates = tuple(within_step(0.0, r, a * dt) for r, a in zip(st.last_rates, self._steer_accels))
+            # every speed and rate scaled by one factor, the most a bound allows: the motion of
+            # the last command, slowed down (wheels ramped one by one would pull apart)
+            last_rates = st.last_rates or self._zeros  # (None: no rates known, measured speeds only)
+            k = _slowed(st.last_speeds, self._drive_accels, last_rates, self._steer_accels, dt)
+            speeds = tuple(k * s for s in st.last_speeds)
+            rates = tuple(k * r for r in last_rates)
+            if self._angle_limits is not None:
+                rates = self._inside_limits(rates, angles, dt)
         if any(speeds) or any(rates):
             st.last_speeds, st.last_rates, st.last_feedforward = speeds, rates, list(rates)
             st.angles = [a + r * dt for a, r in zip(angles, rates)]

@@ -23,7 +23,8 @@ from .feedback import control_terms
 from .geometry import Pose2d
 from .heading import HeadingProfile
 from .paths import Path
-from .wheels import wheel_pass
+from .cusps import held_at
+from .wheels import facing, held_wheels, wheel_pass
 
 
 #: the prediction's step halves after one over which the speed bound changed by more than this
@@ -53,13 +54,16 @@ class Predictor:
     ``stops`` ((s [m], next segment) in order, the path end last, as
     :func:`steerpath.manoeuvres.plan_stops`) with ``halts``: for each stop, whether the robot
     must come to rest there (its wheel configuration jumps; the path end), and the wheels'
-    steering-angle limits ``angle_limits`` (None: none)."""
+    steering-angle limits ``angle_limits`` (None: none) and the ``holds`` (from, to [m],
+    wheels) where a wheel next to an exact cusp of its track is held
+    (:func:`steerpath.cusps.hold_windows`)."""
 
     def __init__(self, path: Path, heading: HeadingProfile, gains: Gains, wheels: Sequence[tuple[float, float]],
                  reversal: bool, stops: Sequence[tuple[float, int | None]], halts: Sequence[bool],
-                 angle_limits: Sequence[tuple[float, float]] | None = None):
+                 angle_limits: Sequence[tuple[float, float]] | None = None, holds: Sequence = ()):
         self.path, self.heading, self.gains = path, heading, gains
         self.angle_limits = angle_limits
+        self.holds = list(holds)
         self.wheels, self.reversal = tuple(wheels), reversal
         self.stops, self.halts = list(stops), list(halts)
         self._segment_end = [path.segment_start(k) + seg.length for k, seg in enumerate(path.segments)]
@@ -96,8 +100,12 @@ class Predictor:
             alpha = terms.velocity_direction - th
             ca, sa = math.cos(alpha), math.sin(alpha)
             dk = terms.velocity_turn - terms.yaw
-            wp = wheel_pass(self.wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change, prev,
+            held = held_at(self.holds, s, len(self.wheels), terms.errors) if self.holds else None
+            wp = wheel_pass(self.wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change,
+                            prev if held is None else facing(self.wheels, ca, sa, terms.yaw, prev, held),
                             self.reversal, angle_limits=self.angle_limits)
+            if held is not None:
+                wp = held_wheels(wp, held, prev)
             prev = wp.angles
             nodes.append(d)
             targets.append(s)

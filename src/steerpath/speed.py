@@ -18,7 +18,7 @@ from typing import Callable, Sequence
 from .constraints import ConstraintSet, UnitRates
 from .errors import InvalidParameter, check_number
 from .geometry import _new
-from .wheels import Ahead, WheelPass, WheelRates, signed_drive, wheel_pass
+from .wheels import Ahead, WheelPass, WheelRates, held_wheels, signed_drive, wheel_pass
 
 
 @dataclass(frozen=True)
@@ -97,6 +97,7 @@ class LookAhead:
         self.probe = probe
         self.angle_limits = angle_limits
         self.probes = 0  # periods whose end state was probed (a count for tests and studies)
+        self.held = None  # per wheel, whether it is held this period (steerpath.wheels.held_wheels)
         cfg = self.config  # the thresholds as factors, for the period that keeps its guess
         self._rise, self._keep, self._slack = 1.0 + cfg.fast_rise, 1.0 - cfg.fast_change, 1.0 - cfg.rescale
         self.reset()
@@ -185,8 +186,9 @@ class LookAhead:
         optionally a ``third`` ((drive, steer, ...)), with the mean ``weights``; the catch-up
         with the steering ``steps`` [rad] (None: none)."""
         third_drive, third_steer = (other_drive, other_steer) if third is None else third[:2]
-        return wheel_pass(*geometry, (other_drive, other_steer, third_drive, third_steer, *weights),
-                          steps, self.config.catch_up, dt, self.angle_limits)
+        wp = wheel_pass(*geometry, (other_drive, other_steer, third_drive, third_steer, *weights),
+                        steps, self.config.catch_up, dt, self.angle_limits)
+        return wp if self.held is None else held_wheels(wp, self.held, None)
 
     def _corrected(self, pose, terms, geometry: Geometry, wheels: WheelPass, steps, v: float, dt: float,
                    cap: float, look_ahead: bool) -> tuple[UnitRates, float]:
@@ -267,8 +269,8 @@ class LookAhead:
     def _end_speed(self, other: WheelRates) -> float:
         """The largest v [m/s] the first-order constraints admit at a probed end state's rates
         per unit v ``other``."""
-        return self.constraints.speed_from_peaks(other.drive, other.steer, max(other.drive),
-                                                 max(map(abs, other.steer)))
+        steer = other.steer if self.held is None else [0.0 if h else r for r, h in zip(other.steer, self.held)]
+        return self.constraints.speed_from_peaks(other.drive, steer, max(other.drive), max(map(abs, steer)))
 
     def _refined(self, pose, terms, geometry: Geometry, steps, lo: float, hi: float, dt: float,
                  third, found: tuple) -> tuple:

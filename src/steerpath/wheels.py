@@ -211,6 +211,32 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
                             mean_steer, peak_mean_drive, peak_mean_steer, 0.0 if v_catch < 0.0 else v_catch))
 
 
+def facing(wheels: Wheels, ca: float, sa: float, kb: float, prev: Sequence[float],
+           held: Sequence[bool]) -> list[float]:
+    """The set-points ``prev`` [rad] with each wheel ``held`` (True) replaced by its direction
+    now (w_i of the wheel at ``wheels``, as :func:`wheel_pass` takes it from ``ca``, ``sa``,
+    ``kb``): a pass over these
+    finds no jump for it (its angle is taken back by :func:`held_wheels`)."""
+    return [math.atan2(sa + kb * lx, ca - kb * ly) if h else p for (lx, ly), p, h in zip(wheels, prev, held)]
+
+
+def held_wheels(wp: WheelPass, held: Sequence[bool], prev: Sequence[float] | None) -> WheelPass:
+    """The wheel pass ``wp`` with each wheel ``held`` (True) kept at its set-point ``prev``
+    [rad] (None: its angle as found) and steering at no rate: its steering rate per unit v
+    and the period's mean are 0, and the peaks are taken again without it. A wheel next to an
+    exact cusp of its track (its ICR on it) is held so: its direction there follows the
+    tracking errors, not the path (docs/controller.md, "Steering set-points")."""
+    def zeroed(values):
+        return [0.0 if h else x for x, h in zip(values, held)]
+
+    steer = zeroed(wp.steer)
+    mean_steer = steer if wp.mean_steer is wp.steer else zeroed(wp.mean_steer)
+    angles = wp.angles if prev is None or not wp.angles else [p if h else a for a, p, h in zip(wp.angles, prev, held)]
+    return wp._replace(angles=angles, steer=steer, mean_steer=mean_steer,
+                       peak_steer=max(map(abs, steer), default=0.0),
+                       peak_mean_steer=max(map(abs, mean_steer), default=0.0))
+
+
 def wheel_rates(wheels: Wheels, terms: ControlTerms, theta: float) -> WheelRates:
     """Wheel velocity directions and rates per unit base speed at the state whose control
     terms are ``terms`` (:func:`~steerpath.feedback.control_terms`), body heading ``theta``
@@ -312,5 +338,5 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
     return tuple(start), tuple(speeds), tuple(rates)
 
 
-__all__ = ["SINGULAR_D", "WheelPass", "WheelRates", "first_angles", "setpoints", "signed_drive",
-           "wheel_pass", "wheel_rates", "within_limits", "LIMIT_TOLERANCE"]
+__all__ = ["SINGULAR_D", "WheelPass", "WheelRates", "facing", "first_angles", "held_wheels", "setpoints",
+           "signed_drive", "wheel_pass", "wheel_rates", "within_limits", "LIMIT_TOLERANCE"]
