@@ -153,3 +153,36 @@ def test_heading_error_wrapped_after_a_large_jump():
     th = res.column("theta_e")
     assert np.all(np.abs(th) <= math.pi)
     assert np.allclose(th, [wrap_angle(v) for v in th])
+
+
+@pytest.mark.parametrize("case", ["approach", "spot turn start", "spot turn", "spot turn end"])
+def test_a_dropped_pose_mid_manoeuvre_keeps_the_acceleration_bounds(case):
+    """Invalid poses (a localisation drop-out) while a manoeuvre is under way, with
+    acceleration bounds: the hold ramps the wheels down at the bounds, and the manoeuvre then
+    goes on from what the hold commanded, not from where it left off (a re-orientation of an
+    arrival approach restarted from rates of before the drop-out, a set-point 0.03 rad away:
+    35x the steering-acceleration bound and 7.3x the rate bound; a spot turn from its old yaw
+    rate: 39-100x the drive bound). Every command within every bound; the end reached."""
+    import dataclasses
+    from pathlib import Path as FilePath
+
+    from steerpath.scenario import load_scenario
+
+    examples = FilePath(__file__).resolve().parents[1] / "examples"
+    if case == "approach":  # (the adversarial review's case: an arrival approach re-orienting)
+        sc = load_scenario(examples / "corner.toml")
+        robot = dataclasses.replace(sc.robot, max_drive_accel=0.05, max_steer_accel=0.5, wheel_reversal=False,
+                                    steer_angle_limits=(0.0, 3 * math.pi))
+        f0 = sc.path.frame(0.0)
+        start, span = Pose2d(f0.x, f0.y + 0.4, sc.heading.evaluate(0.0, f0).theta + 1.2), (30.12, 30.62)
+    else:  # tangent_corner's spot turn runs from 24.6 s to 37.1 s
+        sc = load_scenario(examples / "tangent_corner.toml")
+        robot = dataclasses.replace(sc.robot, max_drive_accel=0.05, max_steer_accel=0.5)
+        start, span = sc.start, {"spot turn start": (26.0, 26.5), "spot turn": (30.0, 31.0),
+                                 "spot turn end": (36.5, 36.9)}[case]
+    res = simulate(robot, sc.path, sc.heading, sc.gains, start, sc.dt, 3 * sc.t_max,
+                   faults=Faults(invalid_poses=(span,)))
+    s = res.summary()
+    assert res.reached_end
+    for key in ("max_drive_accel_ratio", "max_steer_accel_ratio", "max_drive_ratio", "max_steer_ratio"):
+        assert s[key] <= 1 + 1e-9, key

@@ -858,11 +858,13 @@ class PathFollower:
         None once the approach has ended (the robot is then checked again)."""
         st = self.state
         approach = st.approach
+        inner = approach.state  # (this follower's set-points are the truth: a hold or measured wheels moved them)
+        inner.angles = st.angles
+        inner.last_speeds, inner.last_rates, inner.last_feedforward = st.last_speeds, st.last_rates, st.last_feedforward
         command = approach.update(pose, dt)
         if approach.finished:  # (its DONE command is not sent: this follower goes on from the last one)
             st.approach = None
             return None
-        inner = approach.state
         st.angles = inner.angles
         st.last_speeds, st.last_rates, st.last_feedforward = inner.last_speeds, inner.last_rates, inner.last_feedforward
         _, _, terms = self.target(pose)
@@ -990,7 +992,17 @@ class PathFollower:
             st.angles = [a + r * dt for a, r in zip(angles, rates)]
         else:
             st.last_speeds = st.last_rates = st.last_feedforward = None
+        self._interrupted(speeds, rates, dt)
         return WheelCommands(tuple(angles), speeds, rates, 0.0, direction, 0.0, st.s, errors, mode)
+
+    def _interrupted(self, speeds: Sequence[float], rates: Sequence[float], dt: float) -> None:
+        """A hold commanded ``speeds``, ``rates`` for ``dt`` [s]: a manoeuvre under way (here
+        or in an approach) goes on from them, not from where it left off."""
+        st = self.state
+        if st.manoeuvres:
+            st.manoeuvres[0].resume(speeds, rates, dt if math.isfinite(dt) else 0.0)
+        if st.approach is not None:
+            st.approach._interrupted(speeds, rates, dt)
 
 
 __all__ = ["ControlTerms", "FollowerState", "Gains", "Mode", "PathFollower", "TrackingErrors",

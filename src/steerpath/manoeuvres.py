@@ -69,6 +69,12 @@ class Reorient:
         ends = list(self.targets) if done else [c + r * dt for c, r in zip(angles, rates)]
         return (0.0,) * len(angles), rates, 0.0, ends, done
 
+    def resume(self, speeds: Sequence[float], rates: Sequence[float], dt: float) -> None:
+        """Go on from the wheels' steering ``rates`` [rad/s] of a hold's command (a hold, a
+        fault, interrupted the manoeuvre); ``speeds``: their drive speeds (at rest here),
+        ``dt``: the hold's period [s] (the set-points move on by the rates, the targets stay)."""
+        self.rates = list(rates)
+
 
 class SpotTurn:
     """Turn in place about Q by ``remaining`` [rad] at up to the yaw rate ``rate`` [rad/s]
@@ -108,6 +114,16 @@ class SpotTurn:
             ux, uy = -omega * ly, omega * lx
             speeds.append(ux * math.cos(a) + uy * math.sin(a))  # signed along the wheel direction
         return speeds, (0.0,) * len(angles), omega, list(angles), done
+
+    def resume(self, speeds: Sequence[float], rates: Sequence[float], dt: float) -> None:
+        """Go on from the wheels' drive ``speeds`` [m/s] of a hold's command (a hold, a fault,
+        interrupted the turn): the yaw rate they give, |speed_i| / |l_i| at the wheel farthest
+        from Q, signed like the turn, which turns the robot over the hold's period ``dt`` [s]
+        (taken off what remains); ``rates``: their steering rates (none here)."""
+        far = max(range(len(self.wheels)), key=lambda i: math.hypot(*self.wheels[i]))
+        reach = math.hypot(*self.wheels[far])
+        self.omega = math.copysign(abs(speeds[far]) / reach, self.remaining) if reach > 0.0 else 0.0
+        self.remaining -= self.omega * dt
 
 
 __all__ = ["Reorient", "SpotTurn", "plan_stops"]
