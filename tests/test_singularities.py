@@ -209,8 +209,9 @@ def test_inner_cusps_are_found_where_the_icr_crosses_an_axis(case):
 def test_t_acc_stops_at_inner_cusps_without_reversal():
     """T*_acc without wheel reversal: the path cut at its two inner cusps ("middle"), each
     stretch planned rest to rest on its own, plus a half turn of the cusp wheel at its rate
-    and acceleration limits (rest to rest, the closed form) at each: the same time, to 1e-7
-    relative. With reversal nothing stops there."""
+    and acceleration limits (rest to rest, the closed form) at each: the same time, to 1e-6
+    relative (each piece's end node there on the cusp itself, its rates interpolated). With
+    reversal nothing stops there."""
     from steerpath.lower_bound import lower_bound_accel, rest_to_rest_time
 
     a, b = CASES["middle"]
@@ -221,11 +222,44 @@ def test_t_acc_stops_at_inner_cusps_without_reversal():
                                    1e-3).time for s0, s1 in zip(cuts, cuts[1:]))
     flips = 2 * rest_to_rest_time(math.pi, WMAX, 0.5)
     whole = lower_bound_accel(robot, line(), LinearHeading(a, b, LENGTH), 1e-3)
-    assert whole.time == pytest.approx(pieces + flips, rel=1e-7)
-    assert whole.junction_time == pytest.approx(flips, rel=1e-8)  # (the angles CUSP_GAP either side)
+    assert whole.time == pytest.approx(pieces + flips, rel=1e-6)
+    assert whole.junction_time == pytest.approx(flips, rel=1e-6)  # (the angles CUSP_EVAL either side)
     with_reversal = lower_bound_accel(dataclasses.replace(robot, wheel_reversal=True), line(),
                                       LinearHeading(a, b, LENGTH), 1e-3)
     assert with_reversal.junction_time == 0.0 and with_reversal.time < pieces
+
+
+@pytest.mark.parametrize("gap", [1e-4, 2e-3])
+def test_t_acc_beside_a_cusp_near_the_start_is_a_lower_bound(gap):
+    """A cusp ``gap`` metres after the start (the heading shifted by 2 gap): T*_acc the same
+    on grids of 1 mm and 0.1 mm (to 1e-5; the rates next to the cusp were rounding noise,
+    hundreds of rad/m, and T*_acc rose with the grid, above the loop's time), and the closed
+    loop, which halts there too, within 1 % above it and not below it by more than a period."""
+    from steerpath.lower_bound import lower_bound_accel
+
+    robot = dataclasses.replace(robot4(False), max_drive_accel=0.05, max_steer_accel=0.5)
+    heading = LinearHeading(TH0 - 2 * gap, TH0 - 2 * gap + math.pi, LENGTH)
+    coarse, fine = (lower_bound_accel(robot, line(), heading, ds).time for ds in (1e-3, 1e-4))
+    assert fine == pytest.approx(coarse, rel=1e-5)
+    res = simulate(robot, line(), heading, start=None, dt=DT, t_max=200.0)
+    assert res.reached_end
+    assert coarse - 2 * DT <= res.traversal_time <= 1.01 * coarse
+
+
+def test_a_cusp_beside_steering_angle_limits_is_passed():
+    """singular_pass without reversal, steering-angle limits [0, 2 pi + 0.04] (the wheel's
+    direction before the cusp lies outside them as atan2 gives it): the held wheel is taken
+    at its equivalent inside the limits, so the halt does not re-orient for ever (it did),
+    every bound is kept and the angles stay inside."""
+    robot = dataclasses.replace(robot4(False), max_drive_accel=0.05, max_steer_accel=0.5,
+                                steer_angle_limits=(0.0, 2 * math.pi + 0.04))
+    res = simulate(robot, line(), LinearHeading(0.0, math.pi, LENGTH), start=None, dt=DT, t_max=300.0)
+    assert res.reached_end and res.traversal_time < 100.0
+    s = res.summary()
+    assert max(s["max_drive_accel_ratio"], s["max_steer_accel_ratio"], s["max_drive_ratio"],
+               s["max_steer_ratio"]) <= 1 + 1e-9
+    angles = res.wheel_columns("phi")
+    assert angles.min() >= -1e-9 and angles.max() <= 2 * math.pi + 0.04 + 1e-9
 
 
 @pytest.mark.parametrize("reversal", [False, True])

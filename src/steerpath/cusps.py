@@ -33,6 +33,11 @@ CHUNK = 20_000
 #: how far [m] either side of a cusp its two directions are taken (a node exactly on it has
 #: none: dr_i/ds = 0)
 CUSP_GAP = 1e-9
+#: how far [m] from a cusp the zero-error rates of the nodes next to it are evaluated: the
+#: rounding of dr_i/ds (about 1e-16), divided by |dr_i/ds|^2 in the steering rate, would make
+#: it hundreds of rad/m at CUSP_GAP; here it stays below 1e-4 rad/m (the rates are smooth
+#: through the cusp)
+CUSP_EVAL = 1e-6
 
 
 def _angles(robot: Robot, path: Path, heading: HeadingProfile, index: int, s: np.ndarray) -> np.ndarray:

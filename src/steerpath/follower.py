@@ -535,7 +535,8 @@ class PathFollower:
             prev, limit, slow = self._angle_rule(terms, pose[2], dt)
         held = self.speed.held = held_at(self._holds, s, len(prev), errors) if self._holds else None
         geometry = (self._wheels, ca, sa, kb, dk * ca, dk * sa, kbp,
-                    prev if held is None else facing(self._wheels, ca, sa, kb, prev, held), self._reversal, limit, slow)
+                    prev if held is None else facing(self._wheels, ca, sa, kb, prev, held, self._angle_limits),
+                    self._reversal, limit, slow)
         look_ahead, catch_up = self.look_ahead, self.catch_up
         guess = self.speed.guess(dt) if look_ahead and catch_up else None
         steps = self._steps if catch_up and st.angles is not None else None

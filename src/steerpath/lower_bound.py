@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .analysis import contact_points
-from .cusps import CUSP_GAP, segment_cusps
+from .cusps import CUSP_EVAL, CUSP_GAP, segment_cusps
 from .constraints import Constraint, ConstraintSet, RateProfile, UnitRates, spot_turn_accel, spot_turn_rate
 from .errors import check_number
 from .heading import HeadingProfile
@@ -429,11 +429,13 @@ def _pieces(robot: Robot, path: Path, heading: HeadingProfile, cs: ConstraintSet
             s = np.union1d(s, edges)
         if cut or index > 0:  # a heading breakpoint answers its left side at s: start just past it
             s[0] = math.nextafter(a, math.inf)
+        at = s.copy()  # (where the rates are evaluated: next to a cusp, CUSP_EVAL from it)
         if a in cusps:
-            s[0] = a + CUSP_GAP
+            s[0], at[0] = a + CUSP_GAP, a + CUSP_EVAL
         if b in cusps:
-            s[-1] = b - CUSP_GAP
-        profile, phi = zero_error_profile(robot, path, heading, index, s)
+            s[-1], at[-1] = b - CUSP_GAP, b - CUSP_EVAL
+        profile, phi = zero_error_profile(robot, path, heading, index, at)
+        profile = profile._replace(d=s - s[0])
         first = a if a in cusps else s[0]  # (the heading at the cusp itself: it is continuous there)
         left = (phi[0], float(heading.evaluate(first, path.frame(first, index)).theta))
         right = (phi[-1], float(heading.evaluate(b, path.frame(b, index)).theta))

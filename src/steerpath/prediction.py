@@ -102,7 +102,7 @@ class Predictor:
             dk = terms.velocity_turn - terms.yaw
             held = held_at(self.holds, s, len(self.wheels), terms.errors) if self.holds else None
             wp = wheel_pass(self.wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change,
-                            prev if held is None else facing(self.wheels, ca, sa, terms.yaw, prev, held),
+                            prev if held is None else facing(self.wheels, ca, sa, terms.yaw, prev, held, self.angle_limits),
                             self.reversal, angle_limits=self.angle_limits)
             if held is not None:
                 wp = held_wheels(wp, held, prev)

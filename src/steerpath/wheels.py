@@ -211,13 +211,21 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
                             mean_steer, peak_mean_drive, peak_mean_steer, 0.0 if v_catch < 0.0 else v_catch))
 
 
-def facing(wheels: Wheels, ca: float, sa: float, kb: float, prev: Sequence[float],
-           held: Sequence[bool]) -> list[float]:
+def facing(wheels: Wheels, ca: float, sa: float, kb: float, prev: Sequence[float], held: Sequence[bool],
+           angle_limits: Sequence[tuple[float, float]] | None = None) -> list[float]:
     """The set-points ``prev`` [rad] with each wheel ``held`` (True) replaced by its direction
     now (w_i of the wheel at ``wheels``, as :func:`wheel_pass` takes it from ``ca``, ``sa``,
-    ``kb``): a pass over these
-    finds no jump for it (its angle is taken back by :func:`held_wheels`)."""
-    return [math.atan2(sa + kb * lx, ca - kb * ly) if h else p for (lx, ly), p, h in zip(wheels, prev, held)]
+    ``kb``), the equivalent (mod 2 pi) nearest its set-point, inside its ``angle_limits``
+    when given: a pass over these finds no jump for it (its angle is taken back by
+    :func:`held_wheels`)."""
+    out = []
+    for i, ((lx, ly), p, h) in enumerate(zip(wheels, prev, held)):
+        if h:
+            p += (math.atan2(sa + kb * lx, ca - kb * ly) - p + _PI) % _TWO_PI - _PI
+            if angle_limits is not None:
+                p = within_limits(p, 1.0, *angle_limits[i], False)[0]
+        out.append(p)
+    return out
 
 
 def held_wheels(wp: WheelPass, held: Sequence[bool], prev: Sequence[float] | None) -> WheelPass:
