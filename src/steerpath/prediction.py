@@ -101,8 +101,8 @@ class Predictor:
             ca, sa = math.cos(alpha), math.sin(alpha)
             dk = terms.velocity_turn - terms.yaw
             held = held_at(self.holds, s, len(self.wheels), terms.errors) if self.holds else None
-            wp = wheel_pass(self.wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change,
-                            prev if held is None else facing(self.wheels, ca, sa, terms.yaw, prev, held, self.angle_limits),
+            given = prev if held is None else facing(self.wheels, ca, sa, terms.yaw, prev, held, self.angle_limits)
+            wp = wheel_pass(self.wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change, given,
                             self.reversal, angle_limits=self.angle_limits)
             if held is not None:
                 wp = held_wheels(wp, held, prev)
