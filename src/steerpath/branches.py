@@ -58,7 +58,7 @@ def zero_error_angles(robot: Robot, path: Path, heading: HeadingProfile, s: np.n
     ``path`` at the ``heading``) at the increasing path parameters ``s`` (m, n), unwrapped
     along s (by P: π with wheel reversal, else 2π) so that it changes continuously where the
     wheel does; a sample exactly at a wheel's singularity repeats the one before it."""
-    from .lower_bound import _node_angles, _samples, _wheel_geometry
+    from .lower_bound import segment_angles
 
     s = np.asarray(s, dtype=float)
     index = np.array([path.segment_index(float(x)) for x in s[[0, -1]]])
@@ -67,9 +67,7 @@ def zero_error_angles(robot: Robot, path: Path, heading: HeadingProfile, s: np.n
         lo, hi = path.segment_start(k), path.segment_start(k + 1) if k + 1 < len(path.segments) else math.inf
         on = s[(s >= lo) & (s < hi)] if k < index[1] else s[s >= lo]
         if len(on):
-            frames, head = _samples(path, heading, k, on)
-            _, d, _, th = _wheel_geometry(robot, frames, head, second=False)
-            parts.append(_node_angles(d, th))
+            parts.append(segment_angles(robot, path, heading, k, on))
     phi = np.concatenate(parts)
     for i in range(phi.shape[1]):  # a singular sample repeats the one before (the first: after)
         col = phi[:, i]

@@ -41,11 +41,9 @@ CUSP_EVAL = 1e-6
 
 
 def _angles(robot: Robot, path: Path, heading: HeadingProfile, index: int, s: np.ndarray) -> np.ndarray:
-    from .lower_bound import _node_angles, _samples, _wheel_geometry
+    from .lower_bound import segment_angles  # (lower_bound imports this module)
 
-    frames, head = _samples(path, heading, index, s)
-    _, d, _, th = _wheel_geometry(robot, frames, head, second=False)
-    return _node_angles(d, th)
+    return segment_angles(robot, path, heading, index, s)
 
 
 def _turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -67,7 +65,7 @@ def _narrowed(robot: Robot, path: Path, heading: HeadingProfile, index: int, whe
             a = m
         else:
             b = m
-        if m in (a, b) and b - a <= 4.0 * math.ulp(b):
+        if b - a <= 4.0 * math.ulp(b):  # (as fine as the floats go: far from the origin)
             break
     ends = _angles(robot, path, heading, index, np.array([a, b]))[:, wheel]
     return 0.5 * (a + b) if _turn(ends[0], ends[1]) > 0.5 * math.pi else None

@@ -286,21 +286,22 @@ class PathFollower:
             found = cusp_stops(self.robot, path, heading)
             known = {s for s, _ in self._stops}
             extra = [(c + CUSP_GAP, k) for c, k, _ in found if c + CUSP_GAP not in known]
-            halt_of = dict(zip(self._stops, self._halts))
-            self._stops = sorted(self._stops + extra, key=lambda stop: stop[0])
-            self._halts = [halt_of.get(stop, True) for stop in self._stops]
+            self._add_halts(extra)
             self._cusps = frozenset(s for s, _ in extra)
             self._holds = hold_windows(found)
         if self._angle_limits is not None and self.constraints.has_acceleration:
             # the unwinding stops are known ahead (steerpath.branches): the plan brakes for them
-            halt_of = dict(zip(self._stops, self._halts))
-            self._unwinds = frozenset(unwinding_stops(self.robot, path, heading, [s for (s, _), halt in
-                                                                                  halt_of.items() if halt]))
-            self._stops = sorted(self._stops + [(s, path.segment_index(s)) for s in self._unwinds],
-                                 key=lambda stop: stop[0])
-            self._halts = [stop[0] in self._unwinds or halt_of[stop] for stop in self._stops]
+            self._unwinds = frozenset(unwinding_stops(self.robot, path, heading,
+                                                      [s for (s, _), halt in zip(self._stops, self._halts) if halt]))
+            self._add_halts([(s, path.segment_index(s)) for s in self._unwinds])
         if self.constraints.has_acceleration:
             self.horizon = self._horizon(self._horizon_config)
+
+    def _add_halts(self, extra: Sequence[tuple[float, int]]) -> None:
+        """The stops ``extra`` ((s [m], segment) each) added where the robot halts, in order."""
+        halt_of, added = dict(zip(self._stops, self._halts)), set(extra)
+        self._stops = sorted(self._stops + list(extra), key=lambda stop: stop[0])
+        self._halts = [stop in added or halt_of[stop] for stop in self._stops]
 
     def set_path(self, path: Path, heading: HeadingProfile, s: float | None = None,
                  pose: Pose2d | None = None) -> None:

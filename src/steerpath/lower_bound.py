@@ -154,6 +154,15 @@ def _node_angles(d: np.ndarray, theta: np.ndarray) -> np.ndarray:
     return np.where(norm > 1e-12, phi, np.nan)
 
 
+def segment_angles(robot: Robot, path: Path, heading: HeadingProfile, index: int, s: np.ndarray) -> np.ndarray:
+    """Each wheel's body-frame angle [rad] of its zero-error direction dr_i/ds (``robot`` on
+    ``path`` at the ``heading``) at the path parameters ``s`` [m] of segment ``index`` (m, n);
+    NaN where the wheel is exactly singular."""
+    frames, head = _samples(path, heading, index, s)
+    _, d, _, th = _wheel_geometry(robot, frames, head, second=False)
+    return _node_angles(d, th)
+
+
 def _angle_steps(phi: np.ndarray, period: float, carry: np.ndarray) -> np.ndarray:
     """|change| of each wheel angle over each interval (m - 1, n), modulo ``period``. A
     singular node (NaN) is bridged: its neighbours' difference is put on the interval after

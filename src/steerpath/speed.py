@@ -18,7 +18,7 @@ from typing import Callable, Sequence
 from .constraints import ConstraintSet, UnitRates
 from .errors import InvalidParameter, check_number
 from .geometry import _new
-from .wheels import Ahead, WheelPass, WheelRates, held_wheels, signed_drive, wheel_pass
+from .wheels import Ahead, WheelPass, WheelRates, held_wheels, signed_drive, wheel_pass, without_held
 
 
 @dataclass(frozen=True)
@@ -269,7 +269,7 @@ class LookAhead:
     def _end_speed(self, other: WheelRates) -> float:
         """The largest v [m/s] the first-order constraints admit at a probed end state's rates
         per unit v ``other``."""
-        steer = other.steer if self.held is None else [0.0 if h else r for r, h in zip(other.steer, self.held)]
+        steer = other.steer if self.held is None else without_held(other.steer, self.held)
         return self.constraints.speed_from_peaks(other.drive, steer, max(other.drive), max(map(abs, steer)))
 
     def _refined(self, pose, terms, geometry: Geometry, steps, lo: float, hi: float, dt: float,

@@ -228,17 +228,19 @@ def facing(wheels: Wheels, ca: float, sa: float, kb: float, prev: Sequence[float
     return out
 
 
+def without_held(values: Sequence[float], held: Sequence[bool]) -> list[float]:
+    """Per-wheel ``values`` with those of the wheels ``held`` (True) set to 0."""
+    return [0.0 if h else x for x, h in zip(values, held)]
+
+
 def held_wheels(wp: WheelPass, held: Sequence[bool], prev: Sequence[float] | None) -> WheelPass:
     """The wheel pass ``wp`` with each wheel ``held`` (True) kept at its set-point ``prev``
     [rad] (None: its angle as found) and steering at no rate: its steering rate per unit v
     and the period's mean are 0, and the peaks are taken again without it. A wheel next to an
     exact cusp of its track (its ICR on it) is held so: its direction there follows the
     tracking errors, not the path (docs/controller.md, "Steering set-points")."""
-    def zeroed(values):
-        return [0.0 if h else x for x, h in zip(values, held)]
-
-    steer = zeroed(wp.steer)
-    mean_steer = steer if wp.mean_steer is wp.steer else zeroed(wp.mean_steer)
+    steer = without_held(wp.steer, held)
+    mean_steer = steer if wp.mean_steer is wp.steer else without_held(wp.mean_steer, held)
     angles = wp.angles if prev is None or not wp.angles else [p if h else a for a, p, h in zip(wp.angles, prev, held)]
     return wp._replace(angles=angles, steer=steer, mean_steer=mean_steer,
                        peak_steer=max(map(abs, steer), default=0.0),
@@ -347,4 +349,4 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
 
 
 __all__ = ["SINGULAR_D", "WheelPass", "WheelRates", "facing", "first_angles", "held_wheels", "setpoints",
-           "signed_drive", "wheel_pass", "wheel_rates", "within_limits", "LIMIT_TOLERANCE"]
+           "signed_drive", "wheel_pass", "wheel_rates", "within_limits", "without_held", "LIMIT_TOLERANCE"]
