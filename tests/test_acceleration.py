@@ -20,6 +20,7 @@ from steerpath import (ConstantHeading, DriveSpeedBound, Faults, KinematicPlant,
                        PlantState, Pose2d, Robot, SteerRateBound, TangentHeading, simulate)
 from steerpath import Path as SPath
 from steerpath.analysis import command_accelerations, measured_bound_ratios
+from steerpath.commands import POSITION_TOLERANCE
 from steerpath.baselines import DesaturateFollower, SlewLimitedFollower
 from steerpath.constraints import DriveSpeed, SteerRate, YawRate
 from steerpath.lower_bound import lower_bound, lower_bound_accel
@@ -200,6 +201,53 @@ def test_cusps_without_reversal_from_an_offset_start(offset):
     assert max(accel_ratios(res)) <= 1 + 1e-9
     measured = measured_bound_ratios(res)
     assert measured["drive"] <= 1.01 and measured["steer"] <= 1.01
+
+
+def _frc_slow(scale: float = 1.0):
+    """frc_accel (4.7 m, 4.5 m/s drives) at 0.05 m/s^2 and 0.5 rad/s^2: the plan's horizon
+    (a replan period and four braking distances at the speed bound, about 800 m) is far
+    longer than the path."""
+    sc = load_scenario(EXAMPLES / "frc_accel.toml")
+    return sc, with_accel(sc.robot, scale)
+
+
+def _ends_at_rest(res) -> None:
+    """The run ended DONE with every command at rest, the step to it within the bounds."""
+    assert res.reached_end and res.modes[-1] == Mode.DONE
+    speeds = np.abs(res.wheel_columns("speed"))
+    assert speeds[-1].max() == 0.0 and np.abs(res.wheel_columns("steer_rate"))[-1].max() == 0.0
+    assert max(accel_ratios(res)) <= 1.0 + 1e-6
+
+
+def test_a_horizon_far_longer_than_the_path_brakes_to_rest_at_the_end():
+    """The plan's nodes used to be 3.4 m apart there (240 over the horizon): it missed the
+    braking, the target landed on the end at 0.21 m/s and the run was DONE in 17.2 s, below
+    T*_acc (20.64 s), the robot still rolling. Before a halt the prediction's step is now at
+    most the target's distance to it over HALT_NODES: the end is reached at rest, the
+    commands within the bounds, T within 1 % of T*_acc and not below it by more than a
+    period."""
+    sc, robot = _frc_slow()
+    res = simulate(robot, sc.path, sc.heading, sc.gains, None, sc.dt, 100.0)
+    _ends_at_rest(res)
+    t_acc = lower_bound_accel(robot, sc.path, sc.heading, 1e-3).time
+    assert t_acc - 2 * sc.dt <= res.traversal_time <= 1.01 * t_acc
+    assert res.summary()["final_position_error"] < 1e-4
+
+
+def test_landing_on_the_end_still_rolling_is_not_done(monkeypatch):
+    """Without the prediction's resolution before a halt (HALT_NODES made useless) the plan
+    misses the braking at the end as it used to. The follower then does not report DONE while
+    rolling: it brakes at the bounds, passes the end, and comes back to it (the arrival), so
+    the run ends at rest on the end, later than T*_acc."""
+    import steerpath.prediction as prediction
+
+    monkeypatch.setattr(prediction, "HALT_NODES", 1e-300)
+    sc, robot = _frc_slow()
+    res = simulate(robot, sc.path, sc.heading, sc.gains, None, sc.dt, 100.0)
+    _ends_at_rest(res)
+    assert res.column("x").max() > sc.path.frame(sc.path.length).x + 0.1  # it overshot while braking
+    assert res.summary()["final_position_error"] <= POSITION_TOLERANCE
+    assert res.traversal_time > lower_bound_accel(robot, sc.path, sc.heading, 1e-3).time
 
 
 def test_braking_scales_every_wheel_alike():

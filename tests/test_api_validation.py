@@ -135,7 +135,7 @@ def test_a_loop_fed_the_wheels_measured_state_arrives_within_the_bounds(accel):
     """Steering and drives lagging their commands by 0.1 s (a first-order lag): fed back the
     wheels' real angles and speeds every period, the follower steers each wheel on from
     where it is (the start of each command is the measured angle), keeps every commanded
-    bound, and the robot arrives."""
+    bound, and the robot arrives (with acceleration bounds: at rest, HorizonConfig.speed_lag)."""
     from steerpath import KinematicPlant, PlantState
     from steerpath.analysis import command_steps
 
@@ -161,6 +161,13 @@ def test_a_loop_fed_the_wheels_measured_state_arrives_within_the_bounds(accel):
     if accel:  # from what the wheels did (the measured speeds) to each command
         t = 0.01 * np.arange(len(commands))
         assert command_steps(t, rates).max() <= robot.max_steer_accel * (1 + 1e-9)
+        assert command_steps(t, speeds).max() <= robot.max_drive_accel * (1 + 1e-9)
+        # done with the commands at rest and the wheels only their lag behind (a 0.1 s lag
+        # trails a ramp at max_drive_accel by 0.1 s of it): the follower ramps from its
+        # commands, not from the lagging speeds, which braked 10x slower than planned
+        # (DONE at 0.047 m/s, and 19 mm past the corner)
+        assert max(abs(s) for _, s in wheels) <= 1.1 * robot.max_drive_accel * 0.1
+        assert speeds[-1].tolist() == [0.0] * 4
 
 
 @pytest.mark.parametrize("accel", [False, True])

@@ -106,6 +106,9 @@ _DT_LO, _DT_HI = _PERIODS.lo, _PERIODS.hi
 
 #: the jitter of the drive rates is smoothed over about this many periods (see _track_jitter)
 JITTER_PERIODS = 50
+#: with acceleration bounds, the path end is done only with every wheel's last commanded speed
+#: within one period's change of rest, times 1 + this (the planned landing's, up to rounding)
+_ROLLING_SLACK = 1e-6
 
 
 def _angle(value: object, key: str) -> float:
@@ -267,6 +270,8 @@ class PathFollower:
         self._coefficients = (None, None)  # the drive rates per unit v of the last two periods
         self._horizon_config = horizon_config
         self._plan(path, heading)
+        self._speed_lags = None if self.horizon is None else tuple(  # [m/s] see HorizonConfig.speed_lag
+            a * self.horizon.config.speed_lag for a in self._drive_accels)
         self.state = FollowerState()
 
     def _plan(self, path: Path, heading: HeadingProfile) -> None:
@@ -484,6 +489,10 @@ class PathFollower:
         if st.manoeuvres:
             return self._manoeuvre(pose, dt)
         if st.at_end:
+            if self.horizon is not None and self._rolling(1.0 + _ROLLING_SLACK):
+                # landed on the end still rolling (not planned: the last period's step to rest
+                # keeps the bounds): not done before the wheels are at rest, then back if past it
+                return self._hold(pose, Mode.TRACK, dt)
             if not self.arrival or self._arrived(pose, True):
                 st.finished = True
                 return self._hold(pose, Mode.DONE, dt)
@@ -515,6 +524,11 @@ class PathFollower:
             angles = [nearest_wheel_direction(a, p, False)[0] for a, p in zip(angles, st.angles)]
         st.angles = angles
         if self.horizon is not None and None not in speeds:
+            # a wheel following its last command with a lag goes on from the command (ramping
+            # from the lagging speed would brake slower than planned, by the lag); one that did
+            # not (a stall, an e-stop, a push) from the nearest speed within the lag of its own
+            last, lags = st.last_speeds or self._zeros, self._speed_lags
+            speeds = [min(max(c, m - lag), m + lag) for c, m, lag in zip(last, speeds, lags)]
             st.last_speeds = tuple(speeds) if any(speeds) else None  # (None: at rest)
 
     def _track(self, pose: Pose2d, dt: float) -> WheelCommands:
@@ -707,11 +721,11 @@ class PathFollower:
         self._coefficients = (now, last)
         plan.jitter = frac if frac > plan.jitter else plan.jitter + (frac - plan.jitter) / JITTER_PERIODS
 
-    def _rolling(self) -> bool:
-        """Whether some wheel's last commanded speed is more than one period's change of its
-        drive acceleration from rest (it cannot stop within the next period)."""
+    def _rolling(self, slack: float = 1.0) -> bool:
+        """Whether some wheel's last commanded speed is more than ``slack`` times one period's
+        change of its drive acceleration from rest (it cannot stop within the next period)."""
         last = self.state.last_speeds
-        return last is not None and any(abs(c) > room for c, room in zip(last, self._rooms[0]))
+        return last is not None and any(abs(c) > slack * room for c, room in zip(last, self._rooms[0]))
 
     def _braking_speed(self, remaining: float, drive: Sequence[float], steer: Sequence[float],
                        dt: float) -> float:
@@ -829,9 +843,9 @@ class PathFollower:
         constraints and settings), or at the end with only the heading off, a spot turn; with
         acceleration bounds, the wheels first come to rest at their bounds."""
         st = self.state
-        if self.horizon is not None and st.last_speeds is not None:  # (None: at rest)
+        if self.horizon is not None and self._rolling(1.0 + _ROLLING_SLACK):
             # come to rest first, by one period's change at a time (a landing under pose noise
-            # can leave the wheels rolling)
+            # can leave the wheels rolling; measured speeds lagging their commands, too)
             return self._hold(pose, Mode.TRACK, dt)
         frame, theta = self._stop_pose()
         distance = math.hypot(frame.x - pose[0], frame.y - pose[1])

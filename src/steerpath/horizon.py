@@ -45,6 +45,11 @@ class HorizonConfig:
         the speed bound).
     align_periods: a stop the robot passes (where the rates jump) is approached at its
         capped speed from this many periods out (the follower passes it within a period).
+    speed_lag: [s] fed the wheels' measured speeds (``update(..., wheels=...)``), a wheel
+        whose speed is within its drive acceleration limit times this of its last command is
+        taken as following it (a speed loop's lag): the next command ramps from the command;
+        farther off (a stall, an e-stop, a push), from the nearest speed that close to the
+        measured one.
     """
 
     margin: float = 0.02
@@ -53,9 +58,10 @@ class HorizonConfig:
     error_jump: float = 0.008
     nodes: int = 240
     align_periods: int = 8
+    speed_lag: float = 0.25
 
     def __post_init__(self) -> None:
-        for name in ("replan_period", "braking_distances", "error_jump"):
+        for name in ("replan_period", "braking_distances", "error_jump", "speed_lag"):
             object.__setattr__(self, name, check_number(getattr(self, name), name, "> 0"))
         if check_number(self.margin, "margin", ">= 0") >= 0.5:
             raise InvalidParameter("margin", "a number in [0, 0.5)", self.margin)

@@ -30,6 +30,10 @@ from .wheels import facing, held_wheels, wheel_pass
 #: the prediction's step halves after one over which the speed bound changed by more than this
 #: fraction (see Predictor.run)
 REFINE = 0.1
+#: before a stop where the robot halts (the path end), a step is at most the target's distance
+#: to it over this many (down to step / 64): the braking there is resolved even when the
+#: horizon is far longer than the rest of the path (slow acceleration bounds, fast drives)
+HALT_NODES = 16
 
 
 class Prediction(NamedTuple):
@@ -88,7 +92,9 @@ class Predictor:
         largest magnitudes, as :meth:`~steerpath.constraints.ConstraintSet.speed_from_peaks`)
         the step halves, down to step / 64, after one over which that bound changed by more
         than REFINE (a wheel nearing its ICR: its steering rate per unit v spikes between
-        nodes), and grows back by half after one that did not."""
+        nodes), and grows back by half after one that did not. Before a stop where the robot
+        halts, a step is at most the target's distance to it over HALT_NODES (not below
+        step / 64)."""
         x, y, th = pose
         prev = list(angles)
         d = 0.0
@@ -124,6 +130,8 @@ class Predictor:
                 v_last = v_node
             stop_s, next_segment = self.stops[stop_index]
             h = min(h_next, length - d)
+            if self.halts[stop_index] or next_segment is None:
+                h = min(h, max((stop_s - s) / HALT_NODES, step / 64.0))
             ks = rates[3]
             if ks > 0.0 and s + ks * h >= stop_s:  # land on the stop exactly
                 h = max((stop_s - s) / ks, 1e-12)
