@@ -170,6 +170,40 @@ def test_a_loop_fed_the_wheels_measured_state_arrives_within_the_bounds(accel):
         assert speeds[-1].tolist() == [0.0] * 4
 
 
+def test_measured_speeds_within_the_lag_ramp_from_the_command_others_from_the_wheel():
+    """With acceleration bounds and measured wheel speeds: a wheel within max_drive_accel x
+    speed_lag of its last command (a speed loop's lag) gets a next command within one
+    period's change (a dt) of that command; a stalled wheel (measured 0 while commanded at
+    speed) one within a (speed_lag + dt) of its measured speed, not of the command."""
+    from steerpath import KinematicPlant, PlantState
+    from steerpath.horizon import HorizonConfig
+
+    robot = dataclasses.replace(ROBOT, max_drive_accel=0.05, max_steer_accel=0.5)
+    path = SPath([Line((0.0, 0.0), (2.0, 0.0))])
+    a, dt, lag = robot.max_drive_accel, 0.01, HorizonConfig().speed_lag
+
+    def cruising():
+        f, plant = PathFollower(robot, path, ConstantHeading(0.0)), KinematicPlant(robot)
+        state = None
+        pose = Pose2d(0.0, 0.0, 0.0)
+        for _ in range(300):  # 3 s: at 0.05 m/s^2 from rest, 1 s to the 0.05 m/s bound
+            cmd = f.update(pose, dt)
+            state = plant.step(state or PlantState(pose, cmd.angles, (0.0,) * 4), cmd, dt)
+            pose = state.pose
+        return f, pose, cmd
+
+    f, pose, cmd = cruising()
+    assert min(cmd.speeds) > 0.02
+    behind = [(angle, s - 0.8 * a * lag) for angle, s in zip(cmd.angles, cmd.speeds)]
+    nxt = f.update(pose, dt, wheels=behind)
+    assert max(abs(n - c) for n, c in zip(nxt.speeds, cmd.speeds)) <= a * dt * (1 + 1e-9)
+    assert min(n - m for n, (_, m) in zip(nxt.speeds, behind)) > 0.5 * a * lag  # not from the lagging speed
+    f, pose, cmd = cruising()
+    stalled = [(angle, 0.0) for angle in cmd.angles]
+    nxt = f.update(pose, dt, wheels=stalled)
+    assert max(abs(n) for n in nxt.speeds) <= a * (lag + dt) * (1 + 1e-9)
+
+
 @pytest.mark.parametrize("accel", [False, True])
 def test_set_path_replans_mid_run_without_a_jump(accel):
     """Half-way along a 2 m line the follower is given a new path, 3 cm to the side and
