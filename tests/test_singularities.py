@@ -552,3 +552,91 @@ def test_near_singular_pose_overshoot():
     plain = PathFollower(robot4(False), line(), heading, look_ahead=False, catch_up=False)
     res = simulate(robot4(False), line(), heading, dt=0.01, t_max=60.0, controller=plain)
     assert res.summary()["measured_max_steer_ratio"] > 1.005
+
+
+# -- a near pass made by the tracking errors ----------------------------------------------
+@pytest.mark.parametrize("jump", [1e-5, 6e-4, 1e-3])
+def test_a_near_pass_made_by_tracking_errors_costs_no_stop(jump, monkeypatch):
+    """The "middle" case with wheel reversal: its front wheels pass exactly through their ICR
+    at zero error. A heading jump of ``jump`` rad just before the first pass makes the ICR
+    miss the wheel, whose direction then turns half a turn within about that much travel; at
+    the steering bound that was a crawl of about pi / max_steer_rate (+6.4 s, 42 %, at 1e-5
+    rad). Taken along dw_i/dd (wheels.ICR_ZONE) it costs at most 2 % over the undisturbed
+    run, every command within the bounds, and no wheel slips: each steering axis' motion
+    across its commanded angle (from the poses, per period, the jump's period left out)
+    stays within 0.2 % of Q's speed, as in the undisturbed run (0.1 %, the period's
+    discretisation). With the shortcut made unreachable (ICR_RATE = inf) the crawl comes
+    back."""
+    import steerpath.wheels as wheels
+    from steerpath import Faults
+
+    heading = LinearHeading(*CASES["middle"], LENGTH)
+    plain = simulate(robot4(True), line(), heading, dt=DT, t_max=60.0)
+    s_pass = min(s for _, s in MIDDLE_POINTS)
+    t_jump = float(plain.column("t")[np.searchsorted(plain.column("s"), s_pass - 0.02)])
+    faults = Faults(pose_jumps=((t_jump, 0.0, 0.0, jump),))
+    res = simulate(robot4(True), line(), heading, dt=DT, t_max=60.0, faults=faults)
+    assert res.reached_end and res.traversal_time <= 1.02 * plain.traversal_time
+    assert np.max(np.abs(res.wheel_columns("speed"))) <= VMAX * (1 + 1e-9)
+    assert np.max(np.abs(res.wheel_columns("steer_rate"))) <= WMAX * (1 + 1e-9)
+    x, y, th = res.column("x"), res.column("y"), res.column("theta")
+    phi = res.wheel_columns("phi")
+    q_speed = np.hypot(np.diff(x), np.diff(y))
+    counted = np.abs(res.column("t")[:-1] - t_jump) > 1.5 * DT  # (the jump shows in a displacement)
+    for i, (lx, ly) in enumerate(W4):  # each steering axis' displacement over a period, body frame
+        dx = np.diff(x + np.cos(th) * lx - np.sin(th) * ly)
+        dy = np.diff(y + np.sin(th) * lx + np.cos(th) * ly)
+        c, s = np.cos(th[:-1]), np.sin(th[:-1])
+        along = np.arctan2(-s * dx + c * dy, c * dx + s * dy)
+        across = np.hypot(dx, dy) * np.abs(np.sin(along - phi[:-1, i]))
+        assert np.all(across[counted] <= 2e-3 * q_speed[counted] + 1e-15), i
+    monkeypatch.setattr(wheels, "ICR_RATE", math.inf)
+    crawl = simulate(robot4(True), line(), heading, dt=DT, t_max=60.0, faults=faults)
+    assert crawl.traversal_time > plain.traversal_time + 0.5 * math.pi / WMAX
+
+
+@pytest.mark.parametrize("gap", [1e-3, -1e-3])
+def test_a_near_pass_by_the_paths_design_is_steered_through(gap, monkeypatch):
+    """A pass the path itself makes |gap| from the ICR (no tracking error) is found by
+    cusps.near_passes (the zero-error direction turns half a turn there) and steered
+    through at the bound, as T* counts, with wheel reversal too: no shortcut that T* does
+    not know of (T stays within test_near_singular_pass's margin of T*)."""
+    import steerpath.follower
+    from steerpath.cusps import near_passes
+
+    start, rate = near_heading(gap)
+    heading = LinearHeading(start, math.pi, LENGTH)
+    passes = near_passes(robot4(True), line(), heading)
+    assert [w for _, _, (w,) in passes] == [0, 3]  # front-left, front-right
+    for (lo, hi, (w,)) in passes:
+        s_pass = (math.atan2(*W4[w]) - start) / rate
+        assert lo < s_pass < hi and hi - lo < 0.05
+    assert near_passes(robot4(True), line(), LinearHeading(*CASES["middle"], LENGTH)) == []  # exact passes
+    assert near_passes(robot4(False), line(), heading) == []
+    res = simulate(robot4(True), line(), heading, dt=DT, t_max=60.0)
+    t_star = lower_bound(robot4(True), line(), heading, 1e-4).time
+    assert_time_near(res.traversal_time, t_star)
+    # without the windows the passes would be taken along dw_i/dd, faster than T* allows
+    monkeypatch.setattr(steerpath.follower, "near_passes", lambda *args: [])
+    assert simulate(robot4(True), line(), heading, dt=DT, t_max=60.0).traversal_time < t_star - 1.0
+
+
+def test_pose_measured_rates_skip_a_wheel_slower_than_the_icr_zone_with_reversal():
+    """analysis.measured_rates: a wheel moving at under wheels.ICR_ZONE times Q's speed (here
+    its ICR passing 1 mm from it, its track turning half a turn within a few periods) sets no
+    pose-measured steering rate with wheel reversal (the follower may steer it along the
+    pass instead); without reversal it does, and a wheel at 10 % of Q's speed does in both."""
+    from steerpath.analysis import measured_rates
+    from steerpath.wheels import ICR_ZONE
+
+    t = np.arange(41) * 1e-3
+    theta = 2.0 * (t - t[20])  # 2 rad/s at 1 m/s along x: the ICR 0.5 m left of Q
+    x, y = t.copy(), np.zeros_like(t)
+    for gap, counted in ((1e-3, False), (0.05, True)):
+        wheels = [(0.0, 0.5 + gap), (0.3, -0.2)]  # the first |gap| from the ICR at t[20]
+        for reversal in (True, False):
+            speed, rate = measured_rates(Robot(wheels, 0.1, 1.0, 1.0, reversal), t, x, y, theta)
+            slow = speed[:, 0] < ICR_ZONE * 1.0
+            assert slow.any() == (gap < 0.01)
+            assert np.isfinite(rate[:, 1]).all()
+            assert np.isfinite(rate[:, 0]).all() == (counted or not reversal)

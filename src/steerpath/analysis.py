@@ -27,8 +27,13 @@ def measured_rates(robot, t, x, y, theta, min_motion: float = 1e-3) -> tuple[np.
     (a wheel's axis; a reversal of the drive is not a steering motion). The rate between two
     periods is the wrapped difference over the time between their midpoints, NaN where a
     wheel moved less than ``min_motion * max_drive_speed * dt`` in either period (direction
-    undefined).
+    undefined), and with wheel reversal also where it moved less than wheels.ICR_ZONE times
+    as far as the reference point did: the follower may steer such a wheel along its pass
+    next to the ICR rather than after its track (docs/controller.md, "Singularities"), and
+    it scrubs at most that little.
     """
+    from .wheels import ICR_ZONE
+
     t, x, y, theta = (np.asarray(a, dtype=float) for a in (t, x, y, theta))
     r = contact_points(robot, x, y, theta)
     dr = np.diff(r, axis=0)
@@ -39,6 +44,8 @@ def measured_rates(robot, t, x, y, theta, min_motion: float = 1e-3) -> tuple[np.
     dphi = np.diff(phi, axis=0)
     dphi = (dphi + 0.5 * np.pi) % np.pi - 0.5 * np.pi
     moving = speed > min_motion * robot.max_drive_speed
+    if robot.wheel_reversal:
+        moving &= speed > ICR_ZONE * (np.hypot(np.diff(x), np.diff(y)) / np.diff(t))[:, None]
     ok = moving[1:] & moving[:-1]
     gap = 0.5 * (dt[1:] + dt[:-1])
     rate = np.where(ok, np.abs(dphi) / gap, np.nan)

@@ -147,8 +147,83 @@ def held_at(windows: list[tuple[float, float, tuple[int, ...]]], s: float, n: in
     """Per wheel of ``n``, whether it is held at the path parameter ``s`` [m] (inside one of
     the ``windows`` of its cusps, with the tracking ``errors`` (xe, ye, theta_e, ...) within
     CUSP_ERROR: :func:`exact`); None where none is."""
-    if not exact(errors):
-        return None
+    return within_windows(windows, s, n) if exact(errors) else None
+
+
+#: most samples per segment in which :func:`near_passes` looks for the dips of |dr_i/ds| (a
+#: longer segment is sampled more coarsely than SEARCH_SPACING: cost and memory stay bounded)
+PASS_SEARCH_NODES = 200_000
+#: a dip whose least |dr_i/ds| is below this is an exact pass (the ICR through the wheel, to
+#: rounding): its direction there is not defined
+PASS_EXACT = 1e-9
+
+
+def near_passes(robot: Robot, path: Path, heading: HeadingProfile) -> list[tuple[float, float, tuple[int, ...]]]:
+    """(from, to [m], (wheel,)) of each stretch where, at zero error, a wheel of ``robot``
+    (with wheel reversal; none without) on ``path`` at the ``heading`` passes next to its
+    ICR by the path's own design: its |dr_i/ds| dips below twice wheels.ICR_ZONE (sampled
+    every SEARCH_SPACING, or at PASS_SEARCH_NODES per segment, whichever is coarser), not
+    to 0 (PASS_EXACT), and its direction at the dip's least |dr_i/ds| is more than an eighth
+    of a turn, modulo pi, from the one where the dip starts (it turns half a turn through
+    the dip, a quarter of it by the middle). There the follower steers it through as T*
+    does, at the steering bound. An exact pass only flips the direction; one that the
+    tracking errors make near is taken along dw_i/dd (wheels.ICR_ZONE)."""
+    from .lower_bound import segment_directions  # (lower_bound imports this module)
+    from .wheels import ICR_ZONE
+
+    if not robot.wheel_reversal:
+        return []
+    found = []
+    for index, segment in enumerate(path.segments):
+        start = path.segment_start(index)
+        n = min(max(2, int(math.ceil(segment.length / SEARCH_SPACING))), PASS_SEARCH_NODES) + 1
+        for lo in range(0, n - 1, CHUNK):  # (chunks sharing their end node)
+            s = start + segment.length * np.arange(lo, min(lo + CHUNK, n - 1) + 1) / (n - 1)
+            d, _ = segment_directions(robot, path, heading, index, s)
+            low = np.hypot(d[..., 0], d[..., 1]) < 2.0 * ICR_ZONE
+            for wheel in range(robot.n_wheels):
+                for a, b in _runs(low[:, wheel]):
+                    s0, s1 = float(s[max(a - 1, 0)]), float(s[min(b + 1, len(s) - 1)])
+                    if _designed(lambda x: segment_directions(robot, path, heading, index, np.array([x]))[0][0, wheel],
+                                 s0, s1):
+                        found.append((s0, s1, (wheel,)))
+    return sorted(found)
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) index of each run of True in ``mask``."""
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1))
+
+
+def _designed(direction, s0: float, s1: float) -> bool:
+    """Whether the dip of |``direction(s)``| (a 2-vector) on [s0, s1] is a near pass by
+    design (see :func:`near_passes`): its least magnitude found by golden-section search."""
+    norm = lambda x: float(np.hypot(*direction(x)))  # noqa: E731
+    a, b = s0, s1
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    c, e = b - g * (b - a), a + g * (b - a)
+    fc, fe = norm(c), norm(e)
+    while b - a > 4.0 * math.ulp(max(abs(a), abs(b), 1.0)):
+        if fc < fe:
+            b, e, fe = e, c, fc
+            c = b - g * (b - a)
+            fc = norm(c)
+        else:
+            a, c, fc = c, e, fe
+            e = a + g * (b - a)
+            fe = norm(e)
+    middle = 0.5 * (a + b)
+    if norm(middle) < PASS_EXACT:
+        return False
+    (x0, y0), (xm, ym) = direction(s0), direction(middle)
+    turn = (math.atan2(ym, xm) - math.atan2(y0, x0) + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+    return abs(turn) > 0.25 * math.pi
+
+
+def within_windows(windows: list[tuple[float, float, tuple[int, ...]]], s: float, n: int) -> tuple[bool, ...] | None:
+    """Per wheel of ``n``, whether ``s`` [m] lies in one of its ``windows`` ((from, to,
+    wheels)); None where it lies in none."""
     hit = {w for lo, hi, wheels in windows if lo <= s <= hi for w in wheels}
     return tuple(i in hit for i in range(n)) if hit else None
 

@@ -46,7 +46,7 @@ from .prediction import Predictor
 from .paths import Line, Path, PathFrame
 from .robot import Robot
 from .branches import choose_branches, unwinding_stops, zero_error_angles
-from .cusps import CUSP_GAP, cusp_stops, exact, held_at, hold_windows
+from .cusps import CUSP_GAP, cusp_stops, exact, held_at, hold_windows, near_passes, within_windows
 from .speed import LookAhead, SpeedConfig
 from .wheels import (WheelPass, WheelRates, facing, first_angles, held_wheels, setpoints, wheel_pass, wheel_rates,
                      within_limits)
@@ -285,6 +285,9 @@ class PathFollower:
         self._halts = [self._halts_at(s, right) for s, right in self._stops]
         self._unwinds = self._cusps = frozenset()
         self._holds = []
+        # where the path itself passes a wheel next to its ICR (steered through at the bound,
+        # as T* counts; elsewhere a near pass is the tracking errors', see wheels.ICR_ZONE)
+        self._passes = near_passes(self.robot, path, heading)
         if self.constraints.has_acceleration and not self.robot.wheel_reversal:
             # an exact cusp of a wheel track (steerpath.cusps): a halt just past it, the speed
             # plan braking for it, that wheel held about it and steered half a turn there
@@ -366,7 +369,7 @@ class PathFollower:
                  rate_jump(self.robot, self.path, self.heading, self.constraints, self._left_of(s, right), right, s)
                  for s, right in self._stops]
         predictor = Predictor(self.path, self.heading, self.gains, self._wheels, self.robot.wheel_reversal,
-                              self._stops, self._halts, self._angle_limits, self._holds)
+                              self._stops, self._halts, self._angle_limits, self._holds, self._passes)
         return HorizonPlan(self.constraints, predictor, jumps, self.robot.max_wheel_distance, config)
 
     @property
@@ -549,13 +552,14 @@ class PathFollower:
         else:
             prev, limit, slow = self._angle_rule(terms, pose[2], dt)
         held = self.speed.held = held_at(self._holds, s, len(prev), errors) if self._holds else None
+        designed = self.speed.designed = within_windows(self._passes, s, len(prev)) if self._passes else None
         geometry = (self._wheels, ca, sa, kb, dk * ca, dk * sa, kbp,
                     prev if held is None else facing(self._wheels, ca, sa, kb, prev, held, self._angle_limits),
                     self._reversal, limit, slow)
         look_ahead, catch_up = self.look_ahead, self.catch_up
         guess = self.speed.guess(dt) if look_ahead and catch_up else None
         steps = self._steps if catch_up and st.angles is not None else None
-        wheels = wheel_pass(*geometry, guess, steps, self._near, dt, self._angle_limits)
+        wheels = wheel_pass(*geometry, guess, steps, self._near, dt, self._angle_limits, designed)
         if held is not None:
             wheels = held_wheels(wheels, held, prev)
         if wheels.jumped:

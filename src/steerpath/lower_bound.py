@@ -154,13 +154,21 @@ def _node_angles(d: np.ndarray, theta: np.ndarray) -> np.ndarray:
     return np.where(norm > 1e-12, phi, np.nan)
 
 
+def segment_directions(robot: Robot, path: Path, heading: HeadingProfile, index: int,
+                       s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each wheel's zero-error direction dr_i/ds (world frame, m/m; (m, n, 2)) and the
+    heading theta_d [rad] (m,) of ``robot`` on ``path`` at the ``heading``, at the path
+    parameters ``s`` [m] of segment ``index``."""
+    frames, head = _samples(path, heading, index, s)
+    _, d, _, th = _wheel_geometry(robot, frames, head, second=False)
+    return d, th
+
+
 def segment_angles(robot: Robot, path: Path, heading: HeadingProfile, index: int, s: np.ndarray) -> np.ndarray:
     """Each wheel's body-frame angle [rad] of its zero-error direction dr_i/ds (``robot`` on
     ``path`` at the ``heading``) at the path parameters ``s`` [m] of segment ``index`` (m, n);
     NaN where the wheel is exactly singular."""
-    frames, head = _samples(path, heading, index, s)
-    _, d, _, th = _wheel_geometry(robot, frames, head, second=False)
-    return _node_angles(d, th)
+    return _node_angles(*segment_directions(robot, path, heading, index, s))
 
 
 def _angle_steps(phi: np.ndarray, period: float, carry: np.ndarray) -> np.ndarray:

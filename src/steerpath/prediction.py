@@ -23,7 +23,7 @@ from .feedback import control_terms
 from .geometry import Pose2d
 from .heading import HeadingProfile
 from .paths import Path
-from .cusps import held_at
+from .cusps import held_at, within_windows
 from .wheels import facing, held_wheels, wheel_pass
 
 
@@ -60,14 +60,16 @@ class Predictor:
     must come to rest there (its wheel configuration jumps; the path end), and the wheels'
     steering-angle limits ``angle_limits`` (None: none) and the ``holds`` (from, to [m],
     wheels) where a wheel next to an exact cusp of its track is held
-    (:func:`steerpath.cusps.hold_windows`)."""
+    (:func:`steerpath.cusps.hold_windows`), and the ``passes`` (from, to [m], wheels) where
+    the path itself passes a wheel next to its ICR (:func:`steerpath.cusps.near_passes`)."""
 
     def __init__(self, path: Path, heading: HeadingProfile, gains: Gains, wheels: Sequence[tuple[float, float]],
                  reversal: bool, stops: Sequence[tuple[float, int | None]], halts: Sequence[bool],
-                 angle_limits: Sequence[tuple[float, float]] | None = None, holds: Sequence = ()):
+                 angle_limits: Sequence[tuple[float, float]] | None = None, holds: Sequence = (),
+                 passes: Sequence = ()):
         self.path, self.heading, self.gains = path, heading, gains
         self.angle_limits = angle_limits
-        self.holds = list(holds)
+        self.holds, self.passes = list(holds), list(passes)
         self.wheels, self.reversal = tuple(wheels), reversal
         self.stops, self.halts = list(stops), list(halts)
         self._segment_end = [path.segment_start(k) + seg.length for k, seg in enumerate(path.segments)]
@@ -109,7 +111,8 @@ class Predictor:
             held = held_at(self.holds, s, len(self.wheels), terms.errors) if self.holds else None
             given = prev if held is None else facing(self.wheels, ca, sa, terms.yaw, prev, held, self.angle_limits)
             wp = wheel_pass(self.wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change, given,
-                            self.reversal, angle_limits=self.angle_limits)
+                            self.reversal, angle_limits=self.angle_limits,
+                            designed=within_windows(self.passes, s, len(self.wheels)) if self.passes else None)
             if held is not None:
                 wp = held_wheels(wp, held, prev)
             prev = wp.angles

@@ -98,6 +98,7 @@ class LookAhead:
         self.angle_limits = angle_limits
         self.probes = 0  # periods whose end state was probed (a count for tests and studies)
         self.held = None  # per wheel, whether it is held this period (steerpath.wheels.held_wheels)
+        self.designed = None  # per wheel, whether the path passes it next to its ICR (wheel_pass)
         cfg = self.config  # the thresholds as factors, for the period that keeps its guess
         self._rise, self._keep, self._slack = 1.0 + cfg.fast_rise, 1.0 - cfg.fast_change, 1.0 - cfg.rescale
         self.reset()
@@ -187,7 +188,7 @@ class LookAhead:
         with the steering ``steps`` [rad] (None: none)."""
         third_drive, third_steer = (other_drive, other_steer) if third is None else third[:2]
         wp = wheel_pass(*geometry, (other_drive, other_steer, third_drive, third_steer, *weights),
-                        steps, self.config.catch_up, dt, self.angle_limits)
+                        steps, self.config.catch_up, dt, self.angle_limits, self.designed)
         return wp if self.held is None else held_wheels(wp, self.held, None)
 
     def _corrected(self, pose, terms, geometry: Geometry, wheels: WheelPass, steps, v: float, dt: float,

@@ -22,6 +22,21 @@ from .planner import ramp_rate
 #: below this |w_i|^2 a wheel is treated as exactly singular (ICR on its axis): it keeps its
 #: angle and sets no steering limit
 SINGULAR_D = 1e-24
+#: with wheel reversal, a tracking wheel rolling slower than ICR_ZONE times v (|w_i| <
+#: ICR_ZONE) whose direction turns faster than ICR_RATE [rad/m] per metre of Q is passing
+#: next to its ICR, missed by a tracking error e: w_i runs along the line of dw_i/dd past
+#: the origin at about e, and its direction turns half a turn within about e of travel, which
+#: at the steering bound cost a stop of pi / max_steer_rate (singular_pass: 15.27 s -> 21.7 s
+#: after a 1e-5 rad heading jump; 22.2 s on the MuJoCo plant). Such a wheel is steered along
+#: that line instead (the direction of dw_i/dd, where w_i comes from and goes to; the
+#: equivalent nearest its set-point, as any other), at steering rate 0 (so it sets no
+#: steering limit), its drive the sign of w_i's component there; it is misaligned only while
+#: it rolls at under ICR_ZONE v. An exact pass (zero error) turns at a finite rate, below
+#: ICR_RATE, and is followed as before; so is a near pass the path itself makes (the
+#: zero-error direction turning by a quarter turn or more there, modulo pi:
+#: :func:`steerpath.cusps.near_passes`), which T* counts.
+ICR_ZONE = 0.01
+ICR_RATE = 3.0
 
 Wheels = Sequence[tuple[float, float]]
 
@@ -36,6 +51,8 @@ _ZEROS = itertools.repeat(0.0)
 LIMIT_TOLERANCE = 0.02
 #: no steering-angle limits
 _NO_LIMITS = itertools.repeat(None)
+#: no wheel passing next to its ICR by the path's design
+_NO_DESIGN = itertools.repeat(False)
 
 
 def within_limits(angle: float, sign: float, lo: float, hi: float, reversal: bool) -> tuple[float, float]:
@@ -100,7 +117,8 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
                prev: Sequence[float] | None = None, reversal: bool = True, limit: float = math.inf,
                slow: float = 0.0, ahead: Ahead | None = None, steps: Sequence[float] | None = None,
                near: float = 0.0, dt: float = 1.0,
-               angle_limits: Sequence[tuple[float, float]] | None = None) -> WheelPass:
+               angle_limits: Sequence[tuple[float, float]] | None = None,
+               designed: Sequence[bool] | None = None) -> WheelPass:
     """The rates per unit v of every wheel at ``wheels`` (l_i [m], body frame), for the body
     velocity direction (``ca``, ``sa``) = v_hat, ``kb`` [rad/m], g = (``gx``, ``gy``) =
     (kv - kb) v_hat [rad/m] and ``kbp`` = kb' [rad/m^2].
@@ -123,7 +141,12 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
     step_i; larger lags (pose noise, a wheel near the ICR) are steered out without slowing
     down. With ``angle_limits`` (per wheel (min, max) [rad]) the desired angle is the
     equivalent nearest the set-point inside them (then a wheel may have to stop and steer
-    round: ``jumped``); a direction up to LIMIT_TOLERANCE past a limit is held at the limit."""
+    round: ``jumped``); a direction up to LIMIT_TOLERANCE past a limit is held at the limit.
+    With set-points and ``reversal``, a wheel with |w_i| < ICR_ZONE turning faster than
+    ICR_RATE is steered along dw_i/dd (at steering rate 0), its drive sign that of w_i along
+    it, unless ``designed`` (per wheel) says the path itself passes it that close to its ICR
+    (:func:`steerpath.cusps.near_passes`); every wheel at |w_i|^2 <= SINGULAR_D keeps its
+    set-point."""
     dirs, drive, steer, angles, signs, mean_drive, mean_steer = [], [], [], [], [], [], []
     jumped = False
     choose = prev is not None
@@ -135,10 +158,11 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
     else:
         other_drive, other_steer, third_drive, third_steer, wa, wb = ahead
     sqrt, atan2, pi, two_pi, quarter = math.sqrt, math.atan2, _PI, _TWO_PI, _QUARTER
+    zone = ICR_ZONE * ICR_ZONE if reversal and choose else 0.0  # (see ICR_ZONE)
     # (each wheel's limits as one item, looked at only when the robot has them)
-    for (lx, ly), p, po, ro, pt, rt, step, lim in zip(
+    for (lx, ly), p, po, ro, pt, rt, step, lim, by_design in zip(
             wheels, prev if choose else _ZEROS, other_drive, other_steer, third_drive, third_steer,
-            steps or _ZEROS, angle_limits or _NO_LIMITS):
+            steps or _ZEROS, angle_limits or _NO_LIMITS, designed or _NO_DESIGN):
         wx = ca - kb * ly
         wy = sa + kb * lx
         d = wx * wx + wy * wy
@@ -148,8 +172,9 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
             peak_drive = q
         sign = 1.0
         lag = 0.0
-        if d > SINGULAR_D:
-            r = (wx * (gx + kbp * lx) + wy * (gy + kbp * ly)) / d
+        n = wx * (gx + kbp * lx) + wy * (gy + kbp * ly)
+        if d > SINGULAR_D and (d >= zone or abs(n) <= ICR_RATE * d or by_design):  # (else at, next to the ICR)
+            r = n / d
             if r > peak_steer:
                 peak_steer = r
             elif -r > peak_steer:
@@ -179,6 +204,16 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
         else:
             r = 0.0
             if choose:
+                if d > SINGULAR_D:  # passing next to the ICR (see ICR_ZONE): along dw_i/dd = J g_i
+                    ux, uy = -(gy + kbp * ly), gx + kbp * lx
+                    if ux * ux + uy * uy > SINGULAR_D:
+                        a = p + ((atan2(uy, ux) - p + pi) % two_pi - pi)
+                        a = a - pi if a - p > quarter else a + pi if a - p < -quarter else a  # (mod pi)
+                        if lim is not None and not lim[0] <= a <= lim[1]:
+                            a = within_limits(a, 1.0, lim[0], lim[1], True)[0]
+                        p = a
+                    if wx * math.cos(p) + wy * math.sin(p) < 0.0:  # w_i points back along it
+                        sign = -1.0
                 angles.append(p)
             else:
                 dirs.append((wx, wy))
@@ -348,5 +383,5 @@ def setpoints(signs: Sequence[float], mean_drive: Sequence[float], angles: Seque
     return tuple(start), tuple(speeds), tuple(rates)
 
 
-__all__ = ["SINGULAR_D", "WheelPass", "WheelRates", "facing", "first_angles", "held_wheels", "setpoints",
-           "signed_drive", "wheel_pass", "wheel_rates", "within_limits", "without_held", "LIMIT_TOLERANCE"]
+__all__ = ["ICR_RATE", "ICR_ZONE", "SINGULAR_D", "WheelPass", "WheelRates", "facing", "first_angles", "held_wheels",
+           "setpoints", "signed_drive", "wheel_pass", "wheel_rates", "within_limits", "without_held", "LIMIT_TOLERANCE"]
