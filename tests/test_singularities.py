@@ -640,3 +640,26 @@ def test_pose_measured_rates_skip_a_wheel_slower_than_the_icr_zone_with_reversal
             assert slow.any() == (gap < 0.01)
             assert np.isfinite(rate[:, 1]).all()
             assert np.isfinite(rate[:, 0]).all() == (counted or not reversal)
+
+
+@pytest.mark.parametrize("reversal", [True, False])
+@pytest.mark.parametrize("cut", [0.0, 1e-6])
+def test_an_icr_at_or_just_past_the_path_end_with_acceleration_bounds(reversal, cut):
+    """The "end" case with acceleration bounds (0.05 m/s^2, 0.5 rad/s^2): the front-left
+    wheel is exactly singular at the path end, or (``cut``) 1 um past it. The plan now
+    resolves the braking there (prediction.HALT_NODES) and, with reversal, the pass next to
+    the ICR is taken along dw_i/dd (wheels.ICR_ZONE): T 59.8 s / 146.3 s before with reversal,
+    150.1 s / 70.5 s without, against T*_acc 19.28 s and 28.43 s; now within 1 % of T*_acc
+    with reversal and 12 % without (1.09, 1.05 seen), every command within the bounds."""
+    from steerpath.lower_bound import lower_bound_accel
+
+    length = LENGTH - cut
+    heading = LinearHeading(TH0 - math.pi, TH0 - math.pi + 2.0 * length, length)
+    robot = dataclasses.replace(robot4(reversal), max_drive_accel=0.05, max_steer_accel=0.5)
+    res = simulate(robot, line(0.0, length), heading, dt=DT, t_max=200.0)
+    assert res.reached_end
+    s = res.summary()
+    assert max(s["max_drive_accel_ratio"], s["max_steer_accel_ratio"]) <= 1 + 1e-9
+    assert max(s["max_drive_ratio"], s["max_steer_ratio"]) <= 1 + 1e-9
+    t_acc = lower_bound_accel(robot, line(0.0, length), heading, 1e-3).time
+    assert t_acc - 2 * DT <= res.traversal_time <= (1.01 if reversal else 1.12) * t_acc
