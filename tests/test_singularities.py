@@ -663,3 +663,27 @@ def test_an_icr_at_or_just_past_the_path_end_with_acceleration_bounds(reversal, 
     assert max(s["max_drive_ratio"], s["max_steer_ratio"]) <= 1 + 1e-9
     t_acc = lower_bound_accel(robot, line(0.0, length), heading, 1e-3).time
     assert t_acc - 2 * DT <= res.traversal_time <= (1.01 if reversal else 1.12) * t_acc
+
+
+@pytest.mark.parametrize("where", ["split at the pass", "started at the pass"])
+def test_a_designed_near_pass_cut_by_a_junction_or_the_path_start_is_steered_through(where):
+    """The front wheels 0.1 % farther out than the ICR's radius: a near pass by design, 0.5 mm
+    off. A junction in the middle of the dip (or the path starting there) cuts the dip, so its
+    turn is not seen whole; it still counts as designed (cusps.near_passes), and T stays
+    within 1 % above T* (it fell 108 periods below it when the half-dips were taken as
+    exact)."""
+    k = 1.001
+    robot = Robot(((0.4 * k, 0.3 * k), (-0.4, 0.3), (-0.4, -0.3), (0.4 * k, -0.3 * k)), 0.1, VMAX, WMAX)
+    middle = math.atan2(0.4, 0.3) / 2.0  # theta = 2 s reaches the front-left wheel's direction
+    if where == "split at the pass":
+        path, heading = Path([Line((0, 0), (middle, 0)), Line((middle, 0), (LENGTH, 0))]), LinearHeading(0, math.pi, LENGTH)
+    else:
+        path, heading = line(0.0, LENGTH - middle), LinearHeading(2 * middle, math.pi, LENGTH - middle)
+    from steerpath.cusps import near_passes
+
+    assert any(w == (0,) and lo <= middle + (0 if where == "split at the pass" else -middle) <= hi
+               for lo, hi, w in near_passes(robot, path, heading))
+    res = simulate(robot, path, heading, dt=DT, t_max=60.0)
+    assert res.reached_end
+    t_star = lower_bound(robot, path, heading, 1e-4).time
+    assert t_star - 2 * DT <= res.traversal_time <= 1.01 * t_star

@@ -165,8 +165,9 @@ def near_passes(robot: Robot, path: Path, heading: HeadingProfile) -> list[tuple
     every SEARCH_SPACING, or at PASS_SEARCH_NODES per segment, whichever is coarser), not
     to 0 (PASS_EXACT), and its direction at the dip's least |dr_i/ds| is more than an eighth
     of a turn, modulo pi, from the one where the dip starts (it turns half a turn through
-    the dip, a quarter of it by the middle). There the follower steers it through as T*
-    does, at the steering bound. An exact pass only flips the direction; one that the
+    the dip, a quarter of it by the middle); a dip cut by a segment's start or end (a
+    junction, the path's ends), whose turn is not seen whole, is taken as one unless exact.
+    There the follower steers it through as T* does, at the steering bound. An exact pass only flips the direction; one that the
     tracking errors make near is taken along dw_i/dd (wheels.ICR_ZONE)."""
     from .lower_bound import segment_directions  # (lower_bound imports this module)
     from .wheels import ICR_ZONE
@@ -184,8 +185,11 @@ def near_passes(robot: Robot, path: Path, heading: HeadingProfile) -> list[tuple
             for wheel in range(robot.n_wheels):
                 for a, b in _runs(low[:, wheel]):
                     s0, s1 = float(s[max(a - 1, 0)]), float(s[min(b + 1, len(s) - 1)])
+                    # a dip cut by the segment's start or end (a junction, the path's ends):
+                    # its turn is not seen whole, so it counts as designed unless exact
+                    cut = (a == 0 and lo == 0) or (b == len(s) - 1 and lo + len(s) == n + 1)
                     if _designed(lambda x: segment_directions(robot, path, heading, index, np.array([x]))[0][0, wheel],
-                                 s0, s1):
+                                 s0, s1, cut):
                         found.append((s0, s1, (wheel,)))
     return sorted(found)
 
@@ -196,9 +200,10 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1))
 
 
-def _designed(direction, s0: float, s1: float) -> bool:
+def _designed(direction, s0: float, s1: float, cut: bool = False) -> bool:
     """Whether the dip of |``direction(s)``| (a 2-vector) on [s0, s1] is a near pass by
-    design (see :func:`near_passes`): its least magnitude found by golden-section search."""
+    design (see :func:`near_passes`): its least magnitude found by golden-section search;
+    a dip ``cut`` by a segment's end is, unless exact."""
     norm = lambda x: float(np.hypot(*direction(x)))  # noqa: E731
     a, b = s0, s1
     g = 0.5 * (math.sqrt(5.0) - 1.0)
@@ -216,6 +221,8 @@ def _designed(direction, s0: float, s1: float) -> bool:
     middle = 0.5 * (a + b)
     if norm(middle) < PASS_EXACT:
         return False
+    if cut:
+        return True
     (x0, y0), (xm, ym) = direction(s0), direction(middle)
     turn = (math.atan2(ym, xm) - math.atan2(y0, x0) + 0.5 * math.pi) % math.pi - 0.5 * math.pi
     return abs(turn) > 0.25 * math.pi

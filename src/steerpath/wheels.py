@@ -32,9 +32,9 @@ SINGULAR_D = 1e-24
 #: equivalent nearest its set-point, as any other), at steering rate 0 (so it sets no
 #: steering limit), its drive the sign of w_i's component there; it is misaligned only while
 #: it rolls at under ICR_ZONE v. An exact pass (zero error) turns at a finite rate, below
-#: ICR_RATE, and is followed as before; so is a near pass the path itself makes (the
-#: zero-error direction turning by a quarter turn or more there, modulo pi:
-#: :func:`steerpath.cusps.near_passes`), which T* counts.
+#: ICR_RATE, and is followed as before; so is a near pass the path itself makes (its
+#: zero-error direction turning through the dip of |dr_i/ds|: :func:`steerpath.cusps.near_passes`),
+#: which T* counts.
 ICR_ZONE = 0.01
 ICR_RATE = 3.0
 
