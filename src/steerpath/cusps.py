@@ -164,11 +164,11 @@ def near_passes(robot: Robot, path: Path, heading: HeadingProfile) -> list[tuple
     ICR by the path's own design: its |dr_i/ds| dips below twice wheels.ICR_ZONE (sampled
     every SEARCH_SPACING, or at PASS_SEARCH_NODES per segment, whichever is coarser), not
     to 0 (PASS_EXACT), and its direction at the dip's least |dr_i/ds| is more than an eighth
-    of a turn, modulo pi, from the one where the dip starts (it turns half a turn through
-    the dip, a quarter of it by the middle); a dip cut by a segment's start or end (a
-    junction, the path's ends), whose turn is not seen whole, is taken as one unless exact.
-    There the follower steers it through as T* does, at the steering bound. An exact pass only flips the direction; one that the
-    tracking errors make near is taken along dw_i/dd (wheels.ICR_ZONE)."""
+    of a turn, modulo pi, from the one where the dip starts or ends (it turns half a turn
+    through the dip, a quarter of it by the middle); a dip cut by a junction or by the end of
+    a CHUNK of samples, whose turn is not seen whole, is taken as one unless exact. There the follower steers it through as T* does, at
+    the steering bound. An exact pass only flips the direction; one that the tracking errors
+    make near is taken along dw_i/dd (wheels.ICR_ZONE)."""
     from .lower_bound import segment_directions  # (lower_bound imports this module)
     from .wheels import ICR_ZONE
 
@@ -185,9 +185,12 @@ def near_passes(robot: Robot, path: Path, heading: HeadingProfile) -> list[tuple
             for wheel in range(robot.n_wheels):
                 for a, b in _runs(low[:, wheel]):
                     s0, s1 = float(s[max(a - 1, 0)]), float(s[min(b + 1, len(s) - 1)])
-                    # a dip cut by the segment's start or end (a junction, the path's ends):
-                    # its turn is not seen whole, so it counts as designed unless exact
-                    cut = (a == 0 and lo == 0) or (b == len(s) - 1 and lo + len(s) == n + 1)
+                    # a dip cut by a junction or a chunk's end continues beyond: its turn is not
+                    # seen whole, so it counts as designed unless exact (at the path's ends what
+                    # is seen is all there is)
+                    first, last = a == 0 and lo == 0, b == len(s) - 1 and lo + len(s) == n
+                    cut = ((a == 0 and not (first and index == 0))
+                           or (b == len(s) - 1 and not (last and index == len(path.segments) - 1)))
                     if _designed(lambda x: segment_directions(robot, path, heading, index, np.array([x]))[0][0, wheel],
                                  s0, s1, cut):
                         found.append((s0, s1, (wheel,)))
@@ -223,9 +226,12 @@ def _designed(direction, s0: float, s1: float, cut: bool = False) -> bool:
         return False
     if cut:
         return True
-    (x0, y0), (xm, ym) = direction(s0), direction(middle)
-    turn = (math.atan2(ym, xm) - math.atan2(y0, x0) + 0.5 * math.pi) % math.pi - 0.5 * math.pi
-    return abs(turn) > 0.25 * math.pi
+    xm, ym = direction(middle)
+    for x0, y0 in (direction(s0), direction(s1)):  # (either side: a dip the path's end cuts)
+        turn = (math.atan2(ym, xm) - math.atan2(y0, x0) + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+        if abs(turn) > 0.25 * math.pi:
+            return True
+    return False
 
 
 def within_windows(windows: list[tuple[float, float, tuple[int, ...]]], s: float, n: int) -> tuple[bool, ...] | None:
