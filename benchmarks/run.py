@@ -9,7 +9,8 @@ steerpath.baselines run in the same simulator. Then, in the same run: the median
 one PathFollower.update() beside robotpy-wpimath's toSwerveModuleStates +
 desaturateWheelSpeeds, and the wall time of `steerpath run` on the 50 m path. Then the
 acceleration-bounded section of benchmarks/acceleration.py (T*_acc against toppra, the closed
-loop and the trapezoid baseline, robustness, cost) and of benchmarks/short_runs.py (short runs
+loop and the trapezoid baseline, robustness, cost), benchmarks/near_passes.py (near passes of
+the ICR that tracking errors make) and benchmarks/short_runs.py (short runs
 and `steerpath bound` on a 1 km line), benchmarks/noise.py (pose noise, with and without the
 pose filter) and benchmarks/physics.py (the MuJoCo plant beside the kinematic one).
 """
@@ -260,12 +261,13 @@ def main(argv=None) -> int:
     wall = run_wall_time()
     import acceleration
     import angle_limits
+    import near_passes
     import noise
     import physics
     import short_runs
 
-    text = "\n".join([render(rows, upd, by_path, wpi, wall), acceleration.section(), angle_limits.section(),
-                      noise.section(), short_runs.section(), physics.section()])
+    text = "\n".join([render(rows, upd, by_path, wpi, wall), acceleration.section(), near_passes.section(),
+                      angle_limits.section(), noise.section(), short_runs.section(), physics.section()])
     Path(args.out).write_text(text)
     print(text)
     return 0
