@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from steerpath import Faults, simulate
+from steerpath.analysis import motion_across_wheels
 import steerpath.wheels as wheels
 from steerpath.scenario import load_scenario
 
@@ -32,19 +33,11 @@ JUMPS = (0.0, 1e-5, 6e-4, 1e-3, 1e-2)
 
 def slip(res, skip: float) -> float:
     """Largest |motion of a steering axis across its commanded angle| / |Q's motion| per
-    period, from the poses, periods within 1.5 dt of the time ``skip`` [s] left out."""
-    x, y, th = res.column("x"), res.column("y"), res.column("theta")
-    phi = res.wheel_columns("phi")
-    q = np.hypot(np.diff(x), np.diff(y))
+    period (steerpath.analysis.motion_across_wheels), periods within 1.5 dt of the time
+    ``skip`` [s] left out."""
+    across, q = motion_across_wheels(res)
     keep = (np.abs(res.column("t")[:-1] - skip) > 1.5 * res.dt) & (q > 0.0)
-    worst = 0.0
-    for i, (lx, ly) in enumerate(res.robot.wheels):
-        dx = np.diff(x + np.cos(th) * lx - np.sin(th) * ly)
-        dy = np.diff(y + np.sin(th) * lx + np.cos(th) * ly)
-        c, s = np.cos(th[:-1]), np.sin(th[:-1])
-        across = np.hypot(dx, dy) * np.abs(np.sin(np.arctan2(-s * dx + c * dy, c * dx + s * dy) - phi[:-1, i]))
-        worst = max(worst, float(np.max(across[keep] / q[keep], initial=0.0)))
-    return worst
+    return float(np.max(across[keep] / q[keep, None], initial=0.0))
 
 
 def table() -> list[str]:

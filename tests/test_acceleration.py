@@ -203,12 +203,12 @@ def test_cusps_without_reversal_from_an_offset_start(offset):
     assert measured["drive"] <= 1.01 and measured["steer"] <= 1.01
 
 
-def _frc_slow(scale: float = 1.0):
+def _frc_slow():
     """frc_accel (4.7 m, 4.5 m/s drives) at 0.05 m/s^2 and 0.5 rad/s^2: the plan's horizon
     (a replan period and four braking distances at the speed bound, about 800 m) is far
     longer than the path."""
     sc = load_scenario(EXAMPLES / "frc_accel.toml")
-    return sc, with_accel(sc.robot, scale)
+    return sc, with_accel(sc.robot)
 
 
 def _ends_at_rest(res) -> None:

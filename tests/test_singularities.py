@@ -26,7 +26,7 @@ import pytest
 
 from steerpath import (Arc, Bezier, Line, LinearHeading, Mode, Path, PathFollower,
                        Pose2d, Robot, SmoothstepHeading, TangentHeading, simulate)
-from steerpath.analysis import pose_measured_rates
+from steerpath.analysis import motion_across_wheels, pose_measured_rates
 from steerpath.lower_bound import lower_bound
 
 W4 = ((0.4, 0.3), (-0.4, 0.3), (-0.4, -0.3), (0.4, -0.3))  # FL, RL, RR, FR; |l| = 0.5 m
@@ -579,17 +579,10 @@ def test_a_near_pass_made_by_tracking_errors_costs_no_stop(jump, monkeypatch):
     assert res.reached_end and res.traversal_time <= 1.02 * plain.traversal_time
     assert np.max(np.abs(res.wheel_columns("speed"))) <= VMAX * (1 + 1e-9)
     assert np.max(np.abs(res.wheel_columns("steer_rate"))) <= WMAX * (1 + 1e-9)
-    x, y, th = res.column("x"), res.column("y"), res.column("theta")
-    phi = res.wheel_columns("phi")
-    q_speed = np.hypot(np.diff(x), np.diff(y))
+    across, q_motion = motion_across_wheels(res)
     counted = np.abs(res.column("t")[:-1] - t_jump) > 1.5 * DT  # (the jump shows in a displacement)
-    for i, (lx, ly) in enumerate(W4):  # each steering axis' displacement over a period, body frame
-        dx = np.diff(x + np.cos(th) * lx - np.sin(th) * ly)
-        dy = np.diff(y + np.sin(th) * lx + np.cos(th) * ly)
-        c, s = np.cos(th[:-1]), np.sin(th[:-1])
-        along = np.arctan2(-s * dx + c * dy, c * dx + s * dy)
-        across = np.hypot(dx, dy) * np.abs(np.sin(along - phi[:-1, i]))
-        assert np.all(across[counted] <= 2e-3 * q_speed[counted] + 1e-15), i
+    for i in range(len(W4)):
+        assert np.all(across[counted, i] <= 2e-3 * q_motion[counted] + 1e-15), i
     monkeypatch.setattr(wheels, "ICR_RATE", math.inf)
     crawl = simulate(robot4(True), line(), heading, dt=DT, t_max=60.0, faults=faults)
     assert crawl.traversal_time > plain.traversal_time + 0.5 * math.pi / WMAX

@@ -124,6 +124,20 @@ def setpoint_steer_rates(t, angles, rates, first: bool = True) -> np.ndarray:
     return np.where(out > rate * (1.0 + SETPOINT_ROUNDING) + 1e-12, out, rate)
 
 
+def motion_across_wheels(result) -> tuple[np.ndarray, np.ndarray]:
+    """How far [m] each steering axis of ``result`` (a
+    :class:`~steerpath.sim.SimulationResult`) moved across its commanded angle in each
+    period, from the logged poses and angles (rows - 1, n), and how far the reference point
+    Q moved (rows - 1,): a wheel's slip, the part of its motion its heading does not take."""
+    x, y, th = result.column("x"), result.column("y"), result.column("theta")
+    r = contact_points(result.robot, x, y, th)
+    dx, dy = np.diff(r[..., 0], axis=0), np.diff(r[..., 1], axis=0)
+    c, s = np.cos(th[:-1])[:, None], np.sin(th[:-1])[:, None]
+    along = np.arctan2(-s * dx + c * dy, c * dx + s * dy)  # its direction in the body frame
+    across = np.hypot(dx, dy) * np.abs(np.sin(along - result.wheel_columns("phi")[:-1]))
+    return across, np.hypot(np.diff(x), np.diff(y))
+
+
 def command_accelerations(result) -> tuple[np.ndarray, np.ndarray]:
     """Each wheel's commanded drive acceleration [m/s^2] and steering acceleration [rad/s^2]
     at every row of ``result`` (a :class:`~steerpath.sim.SimulationResult`): the change of

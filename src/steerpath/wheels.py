@@ -17,6 +17,7 @@ from typing import NamedTuple, Sequence
 
 from .feedback import ControlTerms
 from .geometry import _new
+from .kinematics import nearest_wheel_direction
 from .planner import ramp_rate
 
 #: below this |w_i|^2 a wheel is treated as exactly singular (ICR on its axis): it keeps its
@@ -207,8 +208,7 @@ def wheel_pass(wheels: Wheels, ca: float, sa: float, kb: float, gx: float, gy: f
                 if d > SINGULAR_D:  # passing next to the ICR (see ICR_ZONE): along dw_i/dd = J g_i
                     ux, uy = -(gy + kbp * ly), gx + kbp * lx
                     if ux * ux + uy * uy > SINGULAR_D:
-                        a = p + ((atan2(uy, ux) - p + pi) % two_pi - pi)
-                        a = a - pi if a - p > quarter else a + pi if a - p < -quarter else a  # (mod pi)
+                        a = nearest_wheel_direction(atan2(uy, ux), p, True)[0]
                         if lim is not None and not lim[0] <= a <= lim[1]:
                             a = within_limits(a, 1.0, lim[0], lim[1], True)[0]
                         p = a
