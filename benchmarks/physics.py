@@ -3,7 +3,8 @@ spline route): T and its ratio, the largest cross-track error once Q has travell
 the joints' own rates over their bounds in steady tracking (track-mode periods at least 0.5 s
 from a junction or a mode change) and in the transients (the other periods: corners,
 arc-to-arc joints, manoeuvres, arrival), with acceleration bounds the joints' per-period rate
-changes, and the wheels' slip (centre velocity against the commanded wheel velocity). make
+changes, and the wheels' slip (centre velocity against the commanded wheel velocity); T also
+without the latency compensation. make
 bench appends the table to benchmarks/RESULTS.md (:func:`section`).
 
     .venv/bin/python benchmarks/physics.py
@@ -17,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from report import intro
+from steerpath.filters import LatencyCompensation
 from steerpath.physics import MujocoPlant
 from steerpath.scenario import load_scenario
 from steerpath.sim import simulate
@@ -51,13 +53,25 @@ def steady_mask(res) -> np.ndarray:
     return np.array([m == "track" for m in modes]) & ~near
 
 
+def mujoco_run(sc, plant: MujocoPlant | None):
+    """``sc`` on ``plant`` (None: a new one, the controller not told its lag) with the
+    latency compensation a scenario run gives it."""
+    compensate = plant is not None
+    plant = plant or MujocoPlant(sc.robot, sc.physics)
+    latency = sc.run_latency(plant) if compensate else 0.0
+    return simulate(sc.robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, sc.t_max, plant=plant,
+                    position_tolerance=sc.position_tolerance, heading_tolerance=sc.heading_tolerance,
+                    pose_filter=LatencyCompensation(latency) if latency > 0.0 else None)
+
+
 def row(path: Path) -> str:
     sc = load_scenario(path)
     kin = sc.run()
+    raw = mujoco_run(sc, None)
     plant = MujocoPlant(sc.robot, sc.physics)
+    latency = sc.run_latency(plant)
     t0 = time.perf_counter()
-    res = simulate(sc.robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, sc.t_max, plant=plant,
-                   position_tolerance=sc.position_tolerance, heading_tolerance=sc.heading_tolerance)
+    res = mujoco_run(sc, plant)
     wall = time.perf_counter() - t0
     s = plant.summary()
     trace = np.array([(a, b) for _, a, b in plant.trace])
@@ -67,8 +81,9 @@ def row(path: Path) -> str:
     if sc.robot.has_acceleration_bounds:
         accel = " / ".join(f"{s[k]:.3f}" for k in ("joint_max_drive_accel_ratio", "joint_max_steer_accel_ratio")
                            if k in s) or "–"  # (a chassis bound only: no joint ratio)
-    return (f"| {path.stem} | {kin.traversal_time:.2f} | {res.traversal_time:.2f} | "
+    return (f"| {path.stem} | {kin.traversal_time:.2f} | {1000 * latency:.2f} | {res.traversal_time:.2f} | "
             f"{res.traversal_time / kin.traversal_time:.4f} | {'yes' if res.reached_end else 'NO'} | "
+            f"{raw.traversal_time / kin.traversal_time:.4f} | "
             f"{1000 * late_cross_track(kin):.3f} | {1000 * late_cross_track(res):.3f} | "
             f"{pick(steady, 1)} / {pick(steady, 0)} | {pick(~steady, 1)} / {pick(~steady, 0)} | {accel} | "
             f"{1000 * s['rms_slip_speed']:.2f} / {1000 * s['max_slip_speed']:.1f} | {wall:.1f} |")
@@ -76,16 +91,20 @@ def row(path: Path) -> str:
 
 def table() -> list[str]:
     files = [p for p in sorted((ROOT / "examples").glob("*.toml")) if p.name not in SKIP]
-    lines = ["| scenario | T kinematic [s] | T MuJoCo [s] | ratio | reached | max \\|ye\\| after 1 m, kinematic [mm] | "
+    lines = ["| scenario | T kinematic [s] | latency compensated [ms] | T MuJoCo [s] | ratio | reached | "
+             "ratio uncompensated | max \\|ye\\| after 1 m, kinematic [mm] | "
              "MuJoCo [mm] | joints, steady: drive / steer ratio | transients: drive / steer | "
              "joint accel. ratios drive / steer | slip rms / max [mm/s] | MuJoCo wall time [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     return lines + [row(p) for p in files]
 
 
 def section() -> str:
     note = ("Default physics (steerpath.physics.PhysicsParameters): 20 kg chassis, 0.5 kg wheels, friction 1.0, "
-            "1 ms steps; ground-truth feedback.")
+            "1 ms steps; ground-truth feedback. The controller is told the plant's lag as a scenario run "
+            "does (steerpath.filters.LatencyCompensation, MujocoPlant.lag: half a period where the drives "
+            "ramp under acceleration bounds, else none); 'ratio uncompensated' is T without that against the "
+            "kinematic T.")
     return "\n".join(["## Physics plant (MuJoCo)", "", intro(__doc__), "", note, "", *table()]) + "\n"
 
 

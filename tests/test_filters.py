@@ -1,5 +1,7 @@
 """steerpath.filters.PoseFilter: its error against the alpha filter's closed form, exact
-where the prediction is, and what it does to the steering under pose noise."""
+where the prediction is, and what it does to the steering under pose noise.
+steerpath.filters.LatencyCompensation: its prediction against the kinematic plant's motion,
+and a pose one period late made up in closed loop."""
 
 from __future__ import annotations
 
@@ -9,7 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from steerpath import Faults, InvalidParameter, Pose2d, PoseFilter, simulate
+from steerpath import Faults, InvalidParameter, KinematicPlant, LatencyCompensation, PlantState, Pose2d, PoseFilter, simulate
+from steerpath.commands import Mode, TrackingErrors, WheelCommands
 from steerpath.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -74,3 +77,95 @@ def test_a_dropout_passes_through_and_the_estimate_is_kept():
     f.update(Pose2d(1.0, 2.0, 0.3), None, 0.01)
     assert math.isnan(f.update(Pose2d(math.nan, 0.0, 0.0), None, 0.01).x)
     assert f.update(Pose2d(1.0, 2.0, 0.3), None, 0.01) == Pose2d(1.0, 2.0, 0.3)
+
+
+# -- LatencyCompensation ------------------------------------------------------------------
+
+class _Late:
+    """A pose filter that hands on the pose measured one period before (the first as it is)."""
+
+    def __init__(self):
+        self.last = None
+
+    def update(self, measured, command, dt):
+        out = self.last if self.last is not None else measured
+        self.last = measured
+        return out
+
+
+def _rigid_command(robot, theta: float, vx: float, vy: float, omega: float) -> WheelCommands:
+    """The wheel commands of the body twist (vx, vy, omega) at heading ``theta``: each wheel
+    at the direction and speed of its velocity (vx - omega ly, vy + omega lx), not steering."""
+    angles, speeds = [], []
+    for lx, ly in robot.wheels:
+        ux, uy = vx - omega * ly, vy + omega * lx
+        angles.append(math.atan2(uy, ux))
+        speeds.append(math.hypot(ux, uy))
+    n = robot.n_wheels
+    return WheelCommands(tuple(angles), tuple(speeds), (0.0,) * n, math.hypot(vx, vy), theta + math.atan2(vy, vx),
+                         omega, 0.0, TrackingErrors(0.0, 0.0, 0.0, 0.0), Mode.TRACK)
+
+
+@pytest.mark.parametrize("twist", [(0.04, 0.0, 0.0), (0.02, -0.01, 0.05), (0.0, 0.01, -0.08)])
+def test_the_prediction_is_where_the_plant_takes_the_robot(twist):
+    """For wheels that do not steer, the pose taken forward by tau is where the kinematic
+    plant (forward kinematics of the wheels, exact integration) puts the robot in tau (the
+    twists within the iMoro drives' 0.05 m/s, which the plant would saturate)."""
+    sc = load_scenario(ROOT / "examples" / "imoro_demo.toml")
+    pose, tau = Pose2d(1.2, -0.4, 0.7), 0.037
+    cmd = _rigid_command(sc.robot, pose.theta, *twist)
+    moved = KinematicPlant(sc.robot).step(PlantState(pose, cmd.angles, cmd.speeds), cmd, tau).pose
+    got = LatencyCompensation(tau).update(pose, cmd, 0.01)
+    assert np.allclose(got, moved, rtol=0.0, atol=1e-13)
+    assert got != pose
+
+
+@pytest.mark.parametrize("name", ["frc_accel", "bezier_spin", "speed_zone"])
+def test_a_pose_one_period_late_is_made_up(name):
+    """The controller fed the pose of one period before: late, it overshoots and tracks worse
+    (frc_accel: 101 periods instead of 84, 115 mm off the plain run's path); taken forward by
+    the last command over one period, the run is the plain run again: the same number of
+    periods and poses within 3 mm (2.8 mm measured on frc_accel, whose wheels steer fast within
+    a period; 0.2 um on bezier_spin; exact on speed_zone's straight line)."""
+    sc = load_scenario(ROOT / "examples" / f"{name}.toml")
+    args = (sc.robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, sc.t_max)
+    plain = simulate(*args)
+    late = simulate(*args, pose_filter=_Late())
+    made_up = simulate(*args, pose_filter=LatencyCompensation(sc.dt, _Late()))
+
+    def off(res):
+        n = min(res.rows, plain.rows)
+        return float(np.max(np.abs(res.data[:n, 1:3] - plain.data[:n, 1:3])))
+
+    assert made_up.rows == plain.rows and made_up.reached_end
+    assert off(made_up) < 3e-3 and off(made_up) < 0.05 * off(late)
+    assert late.rows > plain.rows
+
+
+def test_latency_passes_what_it_cannot_predict():
+    """No command yet, a zero latency or a dropout: the pose as it is; with an inner filter,
+    its estimate taken forward."""
+    sc = load_scenario(ROOT / "examples" / "imoro_demo.toml")
+    pose = Pose2d(0.5, 0.2, -0.3)
+    cmd = _rigid_command(sc.robot, pose.theta, 0.05, 0.0, 0.1)
+    assert LatencyCompensation(0.02).update(pose, None, 0.01) == pose
+    assert LatencyCompensation(0.0).update(pose, cmd, 0.01) == pose
+    assert math.isnan(LatencyCompensation(0.02).update(Pose2d(math.nan, 0.0, 0.0), cmd, 0.01).x)
+    inner = PoseFilter(0.5, 0.5)
+    chained = LatencyCompensation(0.02, inner)
+    first = chained.update(pose, cmd, 0.01)
+    assert first == pose.exp(cmd.body_twist(pose.theta), 0.02)
+    second = chained.update(Pose2d(0.6, 0.2, -0.3), cmd, 0.01)
+    assert second == inner.estimate.exp(cmd.body_twist(inner.estimate.theta), 0.02)
+    assert chained.summary() == {"latency": 0.02}
+
+
+@pytest.mark.parametrize("latency", [-0.01, math.nan, math.inf, 1.5, "a", None])
+def test_a_latency_outside_zero_one_second_is_refused(latency):
+    with pytest.raises(InvalidParameter, match="latency"):
+        LatencyCompensation(latency)
+
+
+def test_an_inner_filter_without_update_is_refused():
+    with pytest.raises(InvalidParameter, match="inner"):
+        LatencyCompensation(0.01, inner=object())

@@ -1,6 +1,7 @@
 """The MuJoCo plant (the `sim` extra): the model generated from the robot, a short scenario
 beside the kinematic plant (time, tracking, joint-measured bounds), odometry feedback, the
-[plant] table and the command line without the extra."""
+plant's lag and the controller told of it, the [plant] table and the command line without
+the extra."""
 
 from __future__ import annotations
 
@@ -160,6 +161,48 @@ def test_acceleration_bounds_hold_at_the_joints():
     for key in ("joint_max_drive_ratio", "joint_max_steer_ratio", "joint_max_drive_accel_ratio",
                 "joint_max_steer_accel_ratio"):
         assert s[key] <= 1.02, (key, s[key])
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.02])
+def test_the_plants_lag_is_the_measured_one(dt):
+    """With acceleration bounds the drives ramp over the period: driven straight through a
+    4 m/s^2 ramp to 2 m/s, the robot trails the integral of the commanded speed (the
+    kinematic plant's motion) by v lag(dt), lag(dt) = dt / 2, up to the servos' own lag
+    (0.6 ms measured); without such bounds lag() is 0, and the trail that of the servos
+    behind the speed's steps (1.4 ms measured at 10 ms periods; at 20 ms each 0.08 m/s step
+    slips the wheels and the trail is 3.8 ms: not a lag of the plant's own)."""
+    for accel in (9.0, None):
+        robot = Robot([(0.28, 0.28), (-0.28, 0.28), (-0.28, -0.28), (0.28, -0.28)], 0.0508, 4.5, 10.0,
+                      max_drive_accel=accel)
+        plant = MujocoPlant(robot)
+        state, commanded, v = PlantState(Pose2d(0.0, 0.0, 0.0), (0.0,) * 4, (0.0,) * 4), 0.0, 0.0
+        for k in range(round(0.8 / dt)):
+            v = min(v + 4.0 * dt, 2.0)
+            go = WheelCommands((0.0,) * 4, (v,) * 4, (0.0,) * 4, v, 0.0, 0.0, 0.0, TrackingErrors(0, 0, 0, 0),
+                               Mode.TRACK)
+            state = plant.step(state, go, dt)
+            commanded += v * dt
+        trail = (commanded - state.pose.x) / v
+        assert plant.lag(dt) == (0.5 * dt if accel else 0.0)
+        if accel:
+            assert 0.0 < trail - plant.lag(dt) < 1e-3, trail
+        elif dt == 0.01:
+            assert 0.0 < trail < 2e-3, trail
+
+
+def test_told_its_lag_the_robot_is_on_time():
+    """The FRC example (20 ms periods, 9 m/s^2 drives) on MuJoCo: told the plant's lag
+    (the default), T is the kinematic plant's within 1 % and the robot lands on the end; not
+    told (``latency = 0``), it runs past the end by the half period's 4 cm and comes back
+    (T 14 % longer measured)."""
+    text = (ROOT / "examples" / "frc_accel.toml").read_text()
+    kin = parse_scenario(text, "frc.toml").run().summary()
+    told = parse_scenario(text + PLANT, "frc.toml").run().summary()
+    untold = parse_scenario(text.replace("[robot]", "[controller]\nlatency = 0.0\n\n[robot]") + PLANT,
+                            "frc.toml").run().summary()
+    assert told["latency"] == 0.01 and "latency" not in untold
+    assert told["reached_end"] and abs(told["traversal_time"] / kin["traversal_time"] - 1.0) <= 0.01
+    assert untold["traversal_time"] >= 1.05 * kin["traversal_time"]
 
 
 @pytest.mark.parametrize("table, key, expected", [

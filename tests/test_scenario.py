@@ -514,6 +514,29 @@ def test_gains_at_range_limit_and_mapping():
     assert isinstance(s.spec["controller"]["k2"], float)
 
 
+@pytest.mark.parametrize("value,rule", [(-0.01, ">= 0"), (1.5, "[0, 1]"), ("a", "number"), (True, "number")])
+def test_latency_out_of_range(value, rule):
+    text = message(setter("controller", {"latency": value}))
+    assert text.startswith("s.toml: controller.latency: expected") and rule in text, text
+
+
+def test_latency_is_given_or_absent():
+    """[controller] latency: in the spec (and the TOML written back) only when given; a run on
+    the kinematic plant compensates exactly what is given, none when absent; the summary
+    says how much."""
+    d = base()
+    plain = scenario_from_dict(d)
+    assert plain.latency is None and "latency" not in plain.spec["controller"] and plain.run_latency() == 0.0
+    d["controller"] = {"latency": 0.02}
+    s = scenario_from_dict(d)
+    assert s.latency == 0.02 and s.run_latency() == 0.02
+    again = parse_scenario(s.to_toml())
+    assert again.latency == 0.02 and again.to_toml() == s.to_toml()
+    short = {"sim": {"dt": 0.01, "t_max": 3.0}}
+    ran = scenario_from_dict({**d, **short}).run().summary()
+    assert ran["latency"] == 0.02 and "latency" not in scenario_from_dict({**base(), **short}).run().summary()
+
+
 # -- segment and heading types ---------------------------------------------------------
 
 @pytest.mark.parametrize("kind,shown", [("clothoid", '"clothoid" (a string)'), (3, "3"), (["line"], '["line"]')])

@@ -22,7 +22,7 @@ _EXPORTS = {
     "ConstraintSet": "constraints", "DriveAccel": "constraints", "DriveSpeed": "constraints",
     "DriveSpeedBound": "constraints", "SteerAccel": "constraints", "SteerRate": "constraints",
     "SteerRateBound": "constraints", "UnitRates": "constraints", "YawRate": "constraints",
-    "InvalidParameter": "errors", "Faults": "faults", "PoseFilter": "filters", "PathFollower": "follower",
+    "InvalidParameter": "errors", "Faults": "faults", "PoseFilter": "filters", "LatencyCompensation": "filters", "PathFollower": "follower",
     "Pose2d": "geometry", "Twist2d": "geometry", "WheelState": "geometry",
     "ConstantHeading": "heading", "KeyframesHeading": "heading", "LinearHeading": "heading",
     "SmoothstepHeading": "heading", "TangentHeading": "heading",

@@ -1,4 +1,4 @@
-"""An optional filter of the measured pose, against pose noise.
+"""Optional filters of the measured pose: against pose noise, and against latency.
 
 The follower's gains are per metre, so pose noise of a few millimetres moves the desired
 wheel directions by its full size every period: the steering set-points chase the noise at
@@ -9,6 +9,10 @@ prediction by a fixed fraction of its difference from the measurement. With an e
 prediction and white measurement noise of standard deviation sigma, the estimate's error has
 standard deviation sigma sqrt(g / (2 - g)) for a gain g, at the price of a lag of about
 (1 - g) / g periods in following whatever the prediction misses (slip, actuator lag).
+
+:class:`LatencyCompensation` takes the pose forward along the last command's body twist over
+a fixed time: the follower then acts on where the robot will be once it has done what it was
+told, for a pose measured late or drives that lag their commands.
 """
 
 from __future__ import annotations
@@ -60,4 +64,64 @@ class PoseFilter:
         return self.estimate
 
 
-__all__ = ["PoseFilter"]
+#: [s] the longest latency taken (a longer one is not a lag a control period can make up)
+MAX_LATENCY = 1.0
+
+
+class LatencyCompensation:
+    """The measured pose taken forward by ``latency`` [s] along the last command's body twist
+    (world frame, REP-103): p + exp(twist * latency), the twist constant (a pose
+    prediction, as dead-time compensation does).
+
+    The follower models its command as done from the moment it is given: over a period the
+    robot moves by the command's twist times dt. A robot that does the same later by a time
+    tau is tau v behind that model, and at a stop it runs on by tau v where the follower had
+    it at rest (an overshoot the arrival then drives back). Predicting the pose forward by tau
+    puts it where the model has it again, exactly for a constant command. What lags so:
+    - a pose measured tau late (localisation, the bus);
+    - drives that ramp their speed linearly over the period to the command, as an
+      acceleration-limited motor does: half a period (for the first-order-hold ramp the model
+      counts as a step at the period's start);
+    - a first-order speed loop: its time constant.
+    The lags add up; :meth:`steerpath.physics.MujocoPlant.lag` gives the physics plant's.
+
+    ``inner``: a pose filter applied first (e.g. :class:`PoseFilter`, wheel odometry), None:
+    the measurement as it is. Same use as :class:`PoseFilter`: :meth:`update` once per
+    period, before the follower's update; :func:`steerpath.sim.simulate`'s ``pose_filter``.
+    """
+
+    def __init__(self, latency: float, inner=None):
+        self.latency = check_number(latency, "latency", ">= 0")
+        if self.latency > MAX_LATENCY:
+            raise InvalidParameter("latency", f"a time in [0, {MAX_LATENCY}] s", latency)
+        if inner is not None and not callable(getattr(inner, "update", None)):
+            raise InvalidParameter("inner", "a pose filter: update(measured, command, dt) -> Pose2d",
+                                   type(inner).__name__)
+        self.inner = inner
+
+    def update(self, measured: Pose2d, command: WheelCommands | None, dt: float) -> Pose2d:
+        """The pose ``latency`` seconds after ``measured`` (first passed through ``inner``
+        with the period ``dt`` [s] since the last) under ``command``, the last one given
+        (None: none yet, the pose as it is). A non-finite pose (a dropout) is returned as it
+        is."""
+        pose = measured if self.inner is None else self.inner.update(measured, command, dt)
+        if not isinstance(pose, Pose2d):
+            raise InvalidParameter("measured", "a Pose2d (x, y, theta)", pose)
+        if command is None or self.latency == 0.0 or not pose.is_finite():
+            return pose
+        return pose.exp(command.body_twist(pose.theta), self.latency)
+
+    def reset(self) -> None:
+        """Reset ``inner`` (the compensation itself keeps nothing)."""
+        if self.inner is not None and callable(getattr(self.inner, "reset", None)):
+            self.inner.reset()
+
+    def summary(self) -> dict:
+        """summary.json: ``latency`` [s], and ``inner``'s figures if it has any."""
+        out = {"latency": self.latency}
+        if self.inner is not None and callable(getattr(self.inner, "summary", None)):
+            out.update(self.inner.summary())
+        return out
+
+
+__all__ = ["MAX_LATENCY", "LatencyCompensation", "PoseFilter"]

@@ -14,8 +14,12 @@ Actuators (every physics step of ``timestep`` seconds):
   STEER_GAIN times the error to the command's angle at that instant (angle + rate * tau),
   clipped at the robot's steering-rate limit;
 - drive: a velocity servo on the axle at the commanded ground speed / wheel radius, clipped
-  at the drive-speed limit;
+  at the drive-speed limit: a step at the period's start, or with acceleration bounds a
+  linear ramp over the period from the last command (a first-order hold);
 - with acceleration bounds, each servo's target moves at most its bound per second.
+
+The robot so does its commands later than the kinematic plant, by :meth:`MujocoPlant.lag`;
+a scenario run tells the controller (:class:`steerpath.filters.LatencyCompensation`).
 
 What :func:`steerpath.sim.simulate` needs is :meth:`MujocoPlant.step`; the joints' own rates,
 measured every physics step, are summed up by :meth:`MujocoPlant.summary` (summary.json),
@@ -206,6 +210,8 @@ class MujocoPlant:
         ctrl_steer, ctrl_drive = d.ctrl[0::2], d.ctrl[1::2]  # views: written in place
         if self._drive_accel is None:
             ctrl_drive[:] = drive_target
+        else:
+            ramp_from = ctrl_drive.copy()
         peak_steer = np.zeros(self.n)
         peak_drive = np.zeros(self.n)
         lo, hi, gain = -self._wmax, self._wmax, STEER_GAIN
@@ -218,7 +224,8 @@ class MujocoPlant:
             ctrl_steer[:] = want
             if self._drive_accel is not None:
                 room = self._drive_accel * h / r
-                ctrl_drive[:] = np.minimum(np.maximum(drive_target, ctrl_drive - room), ctrl_drive + room)
+                ramp = ramp_from + (drive_target - ramp_from) * ((k + 1) / steps)
+                ctrl_drive[:] = np.minimum(np.maximum(ramp, ctrl_drive - room), ctrl_drive + room)
             mj.mj_step(m, d)
             np.maximum(peak_steer, np.abs(v_steer), out=peak_steer)
             np.maximum(peak_drive, np.abs(v_drive), out=peak_drive)
@@ -240,6 +247,14 @@ class MujocoPlant:
         self.last = PlantState(Pose2d(x, y, theta), tuple(float(a) for a in q_steer),
                                tuple(float(v) for v in speeds), tuple(float(w) for w in steer_rates))
         return self.last
+
+    def lag(self, dt: float) -> float:
+        """How much later [s] than the kinematic plant this plant does a command of period
+        ``dt`` [s]: with drive-acceleration bounds half the period (its drives ramp over the
+        period where the kinematic plant steps at its start), else 0. The drive servos' own
+        lag is left out: with the default parameters 0.6 ms measured behind a ramp of 4 m/s^2
+        (tests/test_physics.py), 2 mm at 4 m/s."""
+        return 0.5 * dt if self._drive_accel is not None else 0.0
 
     def _views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The steering joints' positions and velocities and the drive joints' velocities, as

@@ -291,7 +291,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
         start = imports[0].path.start_pose
         spec["start"] = {"pose": [float(v) for v in start]}
 
-    t = ctx.table(data.get("controller", {}), "controller", tuple(_CONTROLLER_DEFAULTS), "[controller]")
+    t = ctx.table(data.get("controller", {}), "controller", (*_CONTROLLER_DEFAULTS, "latency"), "[controller]")
     k = {key: t.get(key, d) for key, d in _CONTROLLER_DEFAULTS.items()}
     for key, rng in (("k1", ranges.GAIN), ("k3", ranges.GAIN), ("epsilon", ranges.BOUNDARY_LAYER)):
         ctx.limit(k[key], f"controller.{key}", rng)
@@ -299,6 +299,11 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
                                                   heading=k["k3"], boundary_layer=k["epsilon"]))
     spec["controller"] = {"k1": gains.along_track, "k2": gains.approach_sine, "k3": gains.heading,
                           "epsilon": gains.boundary_layer}
+    latency = {}
+    if "latency" in t:  # (in the spec only when given)
+        ctx.limit(t["latency"], "controller.latency", ranges.LATENCY)
+        latency["latency"] = spec["controller"]["latency"] = ctx.build(
+            "controller", lambda: check_number(t["latency"], "latency", ">= 0"))
 
     t = ctx.table(data.get("sim", {}), "sim", tuple(_SIM_DEFAULTS) + tuple(_TOLERANCES), "[sim]")
     for key, rng in (("dt", ranges.PERIOD), ("t_max", ranges.T_MAX)):
@@ -324,7 +329,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
         plant, spec["plant"] = _plant(ctx, data["plant"], dt)
 
     return Scenario(name, robot, path, heading, gains, start, dt, t_max, spec, faults, tuple(ctx.warnings),
-                    **tolerances, **plant)
+                    **tolerances, **plant, **latency)
 
 
 def _plant(ctx: _Context, value: object, dt: float) -> tuple[dict, dict]:
@@ -844,7 +849,8 @@ class Scenario:
     be for the end to count as reached (:func:`steerpath.sim.simulate`); plant: ``"kinematic"``
     or ``"mujoco"`` (:mod:`steerpath.physics`), with its ``physics``
     (:class:`~steerpath.physics.PhysicsParameters`) and ``feedback`` (``"truth"``: the
-    controller sees the true pose; ``"odometry"``: the pose integrated from the wheel joints).
+    controller sees the true pose; ``"odometry"``: the pose integrated from the wheel joints);
+    latency [s]: ``[controller] latency``, None when not given (see :meth:`run_latency`).
     """
 
     name: str
@@ -863,6 +869,7 @@ class Scenario:
     plant: str = field(default="kinematic", compare=False)
     feedback: str = field(default="truth", compare=False)
     physics: Any = field(default=None, compare=False)
+    latency: float | None = field(default=None, compare=False)
 
     def __hash__(self) -> int:
         return hash(self.to_toml())
@@ -871,6 +878,15 @@ class Scenario:
         """The normalised scenario as TOML text; :func:`parse_scenario` reads it back to an
         equal scenario (floats are written with ``repr``, so they round-trip exactly)."""
         return spec_to_toml(self.spec)
+
+    def run_latency(self, plant=None) -> float:
+        """The controller's latency compensation [s] in a run on ``plant``: ``[controller]
+        latency`` when given, else the physics plant's own lag (:meth:`MujocoPlant.lag
+        <steerpath.physics.MujocoPlant.lag>`), 0 on the kinematic plant (which does each
+        command at once)."""
+        if self.latency is not None:
+            return self.latency
+        return plant.lag(self.dt) if plant is not None else 0.0
 
     def run(self, progress: Callable[[float, float], None] | None = None, recorder=None,
             should_stop: Callable[[], bool] | None = None, controller=None, name: str | None = None):
@@ -888,6 +904,11 @@ class Scenario:
 
             plant = MujocoPlant(self.robot, self.physics)
             pose_filter = JointOdometry(self.robot, plant) if self.feedback == "odometry" else None
+        latency = self.run_latency(plant)
+        if latency > 0.0:
+            from .filters import LatencyCompensation
+
+            pose_filter = LatencyCompensation(latency, pose_filter)
         result = simulate(self.robot, self.path, self.heading, self.gains, self.start,
                           self.dt, self.t_max, self.name if name is None else name, progress,
                           controller=controller, recorder=recorder,
@@ -896,8 +917,8 @@ class Scenario:
                           plant=plant, pose_filter=pose_filter)
         if plant is not None:
             result.extra.update(plant.summary())
-            if pose_filter is not None:
-                result.extra.update(pose_filter.summary())
+        if pose_filter is not None:
+            result.extra.update(pose_filter.summary())
         return result
 
 

@@ -13,7 +13,10 @@ parameters): the steering joints' positions [rad] on ``steering_topic`` and the 
 velocities [rad/s] on ``drive_topic``, and all of it as a sensor_msgs/JointState on
 ``~/wheel_commands``, the mode (std_msgs/String) on ``~/mode``. The std_srvs/Trigger services
 ``~/stop``, ``~/e_stop`` and ``~/resume`` (and std_msgs/Empty on the topics of those names)
-bring the robot to rest along the path, at once, or let it go on.
+bring the robot to rest along the path, at once, or let it go on. The scenario's
+``[controller] latency`` (the robot's lag behind its commands, or the odometry's age) takes
+each odometry pose forward along the last command by that time
+(:class:`steerpath.filters.LatencyCompensation`).
 Launch example: docs/ros.md.
 """
 
@@ -57,6 +60,7 @@ def make_node(name: str = "steerpath", **overrides):
     from std_msgs.msg import Empty, Float64MultiArray, String
     from std_srvs.srv import Trigger
 
+    from ..filters import LatencyCompensation
     from ..follower import PathFollower
     from ..scenario import load_scenario
 
@@ -83,6 +87,8 @@ def make_node(name: str = "steerpath", **overrides):
             self.follower = PathFollower(sc.robot, sc.path, sc.heading, sc.gains,
                                          position_tolerance=sc.position_tolerance,
                                          heading_tolerance=sc.heading_tolerance)
+            latency = sc.run_latency()  # ([controller] latency: the robot's lag, 0 if not given)
+            self.compensation = LatencyCompensation(latency) if latency > 0.0 else None
             self.types = MessageTypes.from_rclpy()
             self.pose = None
             self.wheels = None
@@ -137,7 +143,8 @@ def make_node(name: str = "steerpath", **overrides):
             if self.pose is None:
                 self.get_logger().warning("waiting for odometry", throttle_duration_sec=5.0)
                 return
-            cmd = self.follower.update(self.pose, self.dt, wheels=self.wheels if self.use_joints else None)
+            pose = self.pose if self.compensation is None else self.compensation.update(self.pose, self.last, self.dt)
+            cmd = self.follower.update(pose, self.dt, wheels=self.wheels if self.use_joints else None)
             self.last = cmd
             self.ticks += 1
             steer, drive = forward_commands(cmd, self.dt, self.robot.wheel_radius)
