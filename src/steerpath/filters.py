@@ -22,6 +22,7 @@ import math
 from .commands import WheelCommands
 from .errors import InvalidParameter, check_number
 from .geometry import Pose2d, wrap_angle
+from .ranges import LATENCY
 
 
 class PoseFilter:
@@ -64,10 +65,6 @@ class PoseFilter:
         return self.estimate
 
 
-#: [s] the longest latency taken (a longer one is not a lag a control period can make up)
-MAX_LATENCY = 1.0
-
-
 class LatencyCompensation:
     """The measured pose taken forward by ``latency`` [s] along the last command's body twist
     (world frame, REP-103): p + exp(twist * latency), the twist constant (a pose
@@ -91,9 +88,8 @@ class LatencyCompensation:
     """
 
     def __init__(self, latency: float, inner=None):
+        LATENCY.check(latency, "latency")  # (a longer one is not a lag a period can make up)
         self.latency = check_number(latency, "latency", ">= 0")
-        if self.latency > MAX_LATENCY:
-            raise InvalidParameter("latency", f"a time in [0, {MAX_LATENCY}] s", latency)
         if inner is not None and not callable(getattr(inner, "update", None)):
             raise InvalidParameter("inner", "a pose filter: update(measured, command, dt) -> Pose2d",
                                    type(inner).__name__)
@@ -124,4 +120,4 @@ class LatencyCompensation:
         return out
 
 
-__all__ = ["MAX_LATENCY", "LatencyCompensation", "PoseFilter"]
+__all__ = ["LatencyCompensation", "PoseFilter"]

@@ -111,7 +111,7 @@ PHYSICS_STEP = Range(1e-5, 1e-2, "s", "> 0")
 POSITION_NOISE = Range(0.0, 1e3, "m", ">= 0")
 HEADING_NOISE = Range(0.0, 1e3, "rad", ">= 0")
 ACTUATOR_LAG = Range(0.0, 1e3, "s", ">= 0")
-#: the controller's latency compensation (steerpath.filters.MAX_LATENCY)
+#: the controller's latency compensation (steerpath.filters.LatencyCompensation)
 LATENCY = Range(0.0, 1.0, "s", ">= 0")
 
 #: most control periods a run may take: sim.t_max / sim.dt (or / faults.dt_min)
