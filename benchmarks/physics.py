@@ -61,7 +61,7 @@ def mujoco_run(sc, plant: MujocoPlant | None):
     latency = sc.run_latency(plant) if compensate else 0.0
     return simulate(sc.robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, sc.t_max, plant=plant,
                     position_tolerance=sc.position_tolerance, heading_tolerance=sc.heading_tolerance,
-                    pose_filter=LatencyCompensation(latency) if latency > 0.0 else None)
+                    pose_filter=LatencyCompensation(latency, robot=sc.robot) if latency > 0.0 else None)
 
 
 def row(path: Path) -> str:

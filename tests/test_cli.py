@@ -83,6 +83,34 @@ def test_t_max_exit_status_3(tmp_path):
     assert (out / "log.csv").exists() and (out / "speed.png").exists()
 
 
+def test_stopped_off_the_end_is_said_so(tmp_path, capsys):
+    """A latency larger than the robot's lag (the kinematic plant has none) makes the
+    controller finish short of the end: exit status 3, and the line says where the run
+    ended, not t_max."""
+    f = tmp_path / "late.toml"
+    f.write_text(SHORT_LINE + "[controller]\nlatency = 0.2\n")
+    assert main(["run", str(f), "--out", str(tmp_path / "out"), "--no-figures"]) == 3
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["reached_end"] is False and s["final_position_error"] > 0.01 and s["traversal_time"] < 10.0
+    assert "stopped outside the end tolerances after" in capsys.readouterr().out
+
+
+SHORT_LINE = """
+name = "short-line"
+[robot]
+wheels = [[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]]
+wheel_radius = 0.1
+max_drive_speed = 0.2
+max_steer_rate = 2.0
+[[path]]
+type = "line"
+to = [0.5, 0.0]
+[heading]
+type = "constant"
+value = 0.0
+"""
+
+
 def _cli(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "steerpath.cli", *args], capture_output=True,
                           text=True, cwd=cwd)

@@ -160,12 +160,33 @@ def test_latency_passes_what_it_cannot_predict():
     assert chained.summary() == {"latency": 0.02}
 
 
+def test_a_braking_hold_is_predicted_from_its_wheels():
+    """A hold under acceleration bounds brakes wheels still rolling while its base speed and
+    yaw rate read 0: given the robot, the prediction is the motion of those wheels (as the
+    kinematic plant makes it); without, the pose as it is."""
+    sc = load_scenario(ROOT / "examples" / "imoro_demo.toml")
+    pose, tau = Pose2d(0.3, 0.1, 0.4), 0.02
+    rolling = _rigid_command(sc.robot, pose.theta, 0.02, 0.01, 0.04)
+    hold = rolling._replace(base_speed=0.0, yaw_rate=0.0, mode=Mode.STOPPED)
+    moved = KinematicPlant(sc.robot).step(PlantState(pose, hold.angles, hold.speeds), hold, tau).pose
+    assert np.allclose(LatencyCompensation(tau, robot=sc.robot).update(pose, hold, 0.01), moved, rtol=0.0, atol=1e-13)
+    assert LatencyCompensation(tau).update(pose, hold, 0.01) == pose
+    assert LatencyCompensation(tau, robot=sc.robot).update(pose, rolling, 0.01) == LatencyCompensation(tau).update(
+        pose, rolling, 0.01)
+
+
 @pytest.mark.parametrize("latency", [-0.01, math.nan, math.inf, 1.5, "a", None])
 def test_a_latency_outside_zero_one_second_is_refused(latency):
     with pytest.raises(InvalidParameter, match="latency"):
         LatencyCompensation(latency)
 
 
-def test_an_inner_filter_without_update_is_refused():
+@pytest.mark.parametrize("inner", [object(), PoseFilter])
+def test_an_inner_filter_that_is_not_one_is_refused(inner):
     with pytest.raises(InvalidParameter, match="inner"):
-        LatencyCompensation(0.01, inner=object())
+        LatencyCompensation(0.01, inner=inner)
+
+
+def test_a_command_that_is_not_one_is_refused():
+    with pytest.raises(InvalidParameter, match="command"):
+        LatencyCompensation(0.01).update(Pose2d(0.0, 0.0, 0.0), "go", 0.01)

@@ -47,6 +47,7 @@ SLIPS = [
     ("max_drive_speed = 0.5", "max_drive_speed = 4.5", "sim.dt = 0.05 s: at max_drive_speed", "period",
      "[sim]\ndt = 0.05\n"),
     ("to = 0.5", "to = 0.5\n[start]\npose = [0.0, 0.0, 45.0]", "start.pose[2] = 45 rad", "degrees"),
+    ("to = 0.5", "to = 0.5\n[controller]\nlatency = 0.8", "controller.latency = 0.8 s", "milliseconds"),
 ]
 
 

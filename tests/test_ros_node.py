@@ -118,6 +118,51 @@ def test_stop_and_resume_services(tmp_path):
     assert r["finished"]
 
 
+LATENCY = """
+import json, sys
+import rclpy
+from steerpath.geometry import Pose2d
+from steerpath.ros.node import make_node
+
+rclpy.init()
+node = make_node(scenario=sys.argv[1])
+seen = []
+update = node.follower.update
+node.follower.update = lambda pose, dt, wheels=None: seen.append(pose) or update(pose, dt, wheels)
+node.pose = Pose2d(0.1, 0.02, 0.05)
+node._tick()  # no command yet: the pose as it is
+node._tick()  # then taken forward along the last command
+print(json.dumps({"latency": node.compensation.latency, "seen": [list(p) for p in seen]}))
+node.destroy_node()
+rclpy.shutdown()
+"""
+
+
+def test_the_node_takes_the_odometry_forward_by_the_latency(tmp_path):
+    """[controller] latency in the node's scenario: the first odometry pose reaches the
+    follower as it is; the next, taken forward by the latency along the last command (the
+    pose the filter gives, computed here again)."""
+    from steerpath.filters import LatencyCompensation
+    from steerpath.geometry import Pose2d
+    from steerpath.scenario import load_scenario
+
+    f = tmp_path / "late.toml"
+    f.write_text(SCENARIO.read_text().replace("[sim]", "[controller]\nlatency = 0.05\n[sim]"))
+    done = subprocess.run([sys.executable, "-c", LATENCY, str(f)], capture_output=True, text=True,
+                          timeout=180, env=_env(), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    r = json.loads(done.stdout.strip().splitlines()[-1])
+    assert r["latency"] == 0.05
+    first, second = (Pose2d(*p) for p in r["seen"])
+    assert first == Pose2d(0.1, 0.02, 0.05) and second != first
+    sc = load_scenario(f)
+    from steerpath.follower import PathFollower
+
+    command = PathFollower(sc.robot, sc.path, sc.heading, sc.gains, position_tolerance=sc.position_tolerance,
+                           heading_tolerance=sc.heading_tolerance).update(first, sc.dt)
+    assert second == LatencyCompensation(0.05, robot=sc.robot).update(first, command, sc.dt)
+
+
 def test_steerpath_ros_without_a_scenario_says_so(tmp_path):
     done = subprocess.run([sys.executable, "-m", "steerpath.ros.node"], capture_output=True, text=True,
                           timeout=120, env=_env(), cwd=tmp_path)

@@ -339,7 +339,13 @@ def _report(scenario, result, failure: str | None, skipped: list[str], out: str,
         console.say(f"{scenario.name}: interrupted after {s['traversal_time']:.2f} s ({s['steps']} steps); "
                     f"the steps done are in {out}", err=True)
         return EXIT_INTERRUPTED
-    console.say(f"{scenario.name}: {'end reached' if s['reached_end'] else 't_max reached'} after "
+    if s["reached_end"]:
+        outcome = "end reached"
+    elif result.modes and result.modes[-1] == "done":  # the controller finished, the robot not there
+        outcome = "stopped outside the end tolerances"
+    else:
+        outcome = "t_max reached"
+    console.say(f"{scenario.name}: {outcome} after "
                 f"{s['traversal_time']:.2f} s ({s['steps']} steps); final position error "
                 f"{1000 * s['final_position_error']:.3f} mm; max drive ratio {s['max_drive_ratio']:.4f}, "
                 f"max steer ratio {s['max_steer_ratio']:.4f}; outputs in {out}")

@@ -21,7 +21,8 @@ import math
 
 from .commands import WheelCommands
 from .errors import InvalidParameter, check_number
-from .geometry import Pose2d, wrap_angle
+from .geometry import Pose2d, Twist2d, wrap_angle
+from .kinematics import ForwardKinematics
 from .ranges import LATENCY
 
 
@@ -83,17 +84,24 @@ class LatencyCompensation:
     The lags add up; :meth:`steerpath.physics.MujocoPlant.lag` gives the physics plant's.
 
     ``inner``: a pose filter applied first (e.g. :class:`PoseFilter`, wheel odometry), None:
-    the measurement as it is. Same use as :class:`PoseFilter`: :meth:`update` once per
-    period, before the follower's update; :func:`steerpath.sim.simulate`'s ``pose_filter``.
+    the measurement as it is. The twist is the command's base speed, direction and yaw rate
+    (:meth:`~steerpath.commands.WheelCommands.body_twist`); given the ``robot`` (its wheel
+    layout), a command whose base speed and yaw rate read 0 while its wheels still roll (a
+    stop braking under acceleration bounds) is taken at the twist its wheels make (the
+    least-squares fit to their velocities at the angles the period ends at,
+    :class:`~steerpath.kinematics.ForwardKinematics`). Same use as :class:`PoseFilter`:
+    :meth:`update` once per period, before the follower's update;
+    :func:`steerpath.sim.simulate`'s ``pose_filter``.
     """
 
-    def __init__(self, latency: float, inner=None):
+    def __init__(self, latency: float, inner=None, robot=None):
         LATENCY.check(latency, "latency")  # (a longer one is not a lag a period can make up)
         self.latency = check_number(latency, "latency", ">= 0")
-        if inner is not None and not callable(getattr(inner, "update", None)):
-            raise InvalidParameter("inner", "a pose filter: update(measured, command, dt) -> Pose2d",
-                                   type(inner).__name__)
+        if inner is not None and (isinstance(inner, type) or not callable(getattr(inner, "update", None))):
+            raise InvalidParameter("inner", "a pose filter object: update(measured, command, dt) -> Pose2d",
+                                   getattr(inner, "__name__", type(inner).__name__))
         self.inner = inner
+        self._fk = None if robot is None else ForwardKinematics(robot.wheels)
 
     def update(self, measured: Pose2d, command: WheelCommands | None, dt: float) -> Pose2d:
         """The pose ``latency`` seconds after ``measured`` (first passed through ``inner``
@@ -105,7 +113,21 @@ class LatencyCompensation:
             raise InvalidParameter("measured", "a Pose2d (x, y, theta)", pose)
         if command is None or self.latency == 0.0 or not pose.is_finite():
             return pose
-        return pose.exp(command.body_twist(pose.theta), self.latency)
+        if not isinstance(command, WheelCommands):
+            raise InvalidParameter("command", "the last WheelCommands (or None)", type(command).__name__)
+        return pose.exp(self._twist(command, pose.theta, dt), self.latency)
+
+    def _twist(self, command: WheelCommands, theta: float, dt: float) -> Twist2d:
+        """The body twist ``command`` asks for at heading ``theta`` (see the class)."""
+        if self._fk is None or command.base_speed != 0.0 or command.yaw_rate != 0.0 or not any(command.speeds):
+            return command.body_twist(theta)
+        n = len(self._fk.rows[0]) // 2
+        if len(command.speeds) != n:
+            raise InvalidParameter("command", f"{n} wheel speeds (the robot's wheels)", len(command.speeds))
+        tau = dt if math.isfinite(dt) and dt > 0.0 else 0.0
+        return self._fk.twist_from_velocities([
+            (s * math.cos(a + r * tau), s * math.sin(a + r * tau))
+            for a, s, r in zip(command.angles, command.speeds, command.steer_rates)])
 
     def reset(self) -> None:
         """Reset ``inner`` (the compensation itself keeps nothing)."""

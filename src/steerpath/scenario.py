@@ -908,7 +908,7 @@ class Scenario:
         if latency > 0.0:
             from .filters import LatencyCompensation
 
-            pose_filter = LatencyCompensation(latency, pose_filter)
+            pose_filter = LatencyCompensation(latency, pose_filter, self.robot)
         result = simulate(self.robot, self.path, self.heading, self.gains, self.start,
                           self.dt, self.t_max, self.name if name is None else name, progress,
                           controller=controller, recorder=recorder,

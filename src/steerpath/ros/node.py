@@ -88,7 +88,7 @@ def make_node(name: str = "steerpath", **overrides):
                                          position_tolerance=sc.position_tolerance,
                                          heading_tolerance=sc.heading_tolerance)
             latency = sc.run_latency()  # ([controller] latency: the robot's lag, 0 if not given)
-            self.compensation = LatencyCompensation(latency) if latency > 0.0 else None
+            self.compensation = LatencyCompensation(latency, robot=sc.robot) if latency > 0.0 else None
             self.types = MessageTypes.from_rclpy()
             self.pose = None
             self.wheels = None
