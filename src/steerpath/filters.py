@@ -68,7 +68,7 @@ class PoseFilter:
 
 class LatencyCompensation:
     """The measured pose taken forward by ``latency`` [s] along the last command's body twist
-    (world frame, REP-103): p + exp(twist * latency), the twist constant (a pose
+    (world frame, REP-103): p exp(latency twist), the twist held constant (a pose
     prediction, as dead-time compensation does).
 
     The follower models its command as done from the moment it is given: over a period the

@@ -883,10 +883,11 @@ class Scenario:
         """The controller's latency compensation [s] in a run on ``plant``: ``[controller]
         latency`` when given, else the physics plant's own lag (:meth:`MujocoPlant.lag
         <steerpath.physics.MujocoPlant.lag>`), 0 on the kinematic plant (which does each
-        command at once)."""
+        command at once) and on any plant without ``lag(dt)``."""
         if self.latency is not None:
             return self.latency
-        return plant.lag(self.dt) if plant is not None else 0.0
+        lag = getattr(plant, "lag", None)
+        return lag(self.dt) if callable(lag) else 0.0
 
     def run(self, progress: Callable[[float, float], None] | None = None, recorder=None,
             should_stop: Callable[[], bool] | None = None, controller=None, name: str | None = None):
