@@ -205,6 +205,22 @@ def test_told_its_lag_the_robot_is_on_time():
     assert untold["traversal_time"] >= 1.05 * kin["traversal_time"]
 
 
+def test_a_pose_jump_moves_the_physical_robot():
+    """A pose-jump fault moves the robot (docs/scenario.md, [faults]): on MuJoCo as on the
+    kinematic plant the chassis stays where it was put, 2 cm to the side, and the follower
+    steers it back from there (the physics keeps its own state: it is moved, not reset)."""
+    text = ROUTE.replace("[start]\npose = [-0.05, 0.04, 0.1]\n", "") + "[faults]\npose_jumps = [[1.0, 0.0, 0.02, 0.0]]\n"
+    ys = []
+    for extra in ("", PLANT):
+        res = parse_scenario(text + extra, "jump.toml").run()
+        k = int(np.searchsorted(res.column("t"), 1.0 - 1e-9))
+        ys.append(res.column("y")[k - 1:k + 4])
+        assert res.summary()["reached_end"]
+    kinematic, physics = ys
+    assert kinematic[1] - kinematic[0] == pytest.approx(0.02, abs=1e-3)
+    assert np.max(np.abs(physics - kinematic)) < 1e-3, (kinematic, physics)
+
+
 @pytest.mark.parametrize("table, key, expected", [
     ('[plant]\ntype = "physx"\n', "plant.type", 'one of "kinematic", "mujoco"'),
     ('[plant]\nmass = 10.0\n', "plant.mass", 'type = "mujoco" beside it'),

@@ -190,12 +190,21 @@ class MujocoPlant:
         mj.mj_forward(self.model, d)
         self._started = True
 
+    def _move(self, pose: Pose2d) -> None:
+        """Put the chassis at ``pose``, its velocities kept: a pose the caller changed since
+        the last period (a pose-jump fault: the robot pushed)."""
+        self.data.qpos[self._pose_q] = tuple(pose)
+        self.mj.mj_forward(self.model, self.data)
+
     # -- one period ------------------------------------------------------------------
     def step(self, state: PlantState, command, dt: float) -> PlantState:
         """The state ``dt`` [s] after ``state`` under ``command`` (held over the period); the
-        first call places the robot at ``state`` (its pose, its wheels' angles) on the floor."""
+        first call places the robot at ``state`` (its pose, its wheels' angles) on the floor,
+        a later one whose pose differs from the last state returned moves the chassis there."""
         if not self._started:
             self._start(state)
+        elif self.last is not None and tuple(state.pose) != tuple(self.last.pose):
+            self._move(state.pose)
         mj, m, d = self.mj, self.model, self.data
         steps = max(1, int(round(dt / self.params.timestep)))
         h = dt / steps
