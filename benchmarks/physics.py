@@ -12,16 +12,15 @@ bench appends the table to benchmarks/RESULTS.md (:func:`section`).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
 import numpy as np
 
 from report import intro
-from steerpath.filters import LatencyCompensation
 from steerpath.physics import MujocoPlant
 from steerpath.scenario import load_scenario
-from steerpath.sim import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 SKIP = {"spline_route.toml"}  # 166 s of path: long, and like the others
@@ -53,25 +52,14 @@ def steady_mask(res) -> np.ndarray:
     return np.array([m == "track" for m in modes]) & ~near
 
 
-def mujoco_run(sc, plant: MujocoPlant | None):
-    """``sc`` on ``plant`` (None: a new one, the controller not told its lag) with the
-    latency compensation a scenario run gives it."""
-    compensate = plant is not None
-    plant = plant or MujocoPlant(sc.robot, sc.physics)
-    latency = sc.run_latency(plant) if compensate else 0.0
-    return simulate(sc.robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, sc.t_max, plant=plant,
-                    position_tolerance=sc.position_tolerance, heading_tolerance=sc.heading_tolerance,
-                    pose_filter=LatencyCompensation(latency, robot=sc.robot) if latency > 0.0 else None)
-
-
 def row(path: Path) -> str:
     sc = load_scenario(path)
     kin = sc.run()
-    raw = mujoco_run(sc, None)
+    raw = dataclasses.replace(sc, latency=0.0).run(plant=MujocoPlant(sc.robot, sc.physics))  # not told its lag
     plant = MujocoPlant(sc.robot, sc.physics)
     latency = sc.run_latency(plant)
     t0 = time.perf_counter()
-    res = mujoco_run(sc, plant)
+    res = sc.run(plant=plant)
     wall = time.perf_counter() - t0
     s = plant.summary()
     trace = np.array([(a, b) for _, a, b in plant.trace])

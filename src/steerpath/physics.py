@@ -203,7 +203,7 @@ class MujocoPlant:
         a later one whose pose differs from the last state returned moves the chassis there."""
         if not self._started:
             self._start(state)
-        elif self.last is not None and tuple(state.pose) != tuple(self.last.pose):
+        elif self.last is not None and state.pose != self.last.pose:
             self._move(state.pose)
         mj, m, d = self.mj, self.model, self.data
         steps = max(1, int(round(dt / self.params.timestep)))

@@ -890,17 +890,21 @@ class Scenario:
         return lag(self.dt) if callable(lag) else 0.0
 
     def run(self, progress: Callable[[float, float], None] | None = None, recorder=None,
-            should_stop: Callable[[], bool] | None = None, controller=None, name: str | None = None):
+            should_stop: Callable[[], bool] | None = None, controller=None, name: str | None = None,
+            plant=None):
         """Simulate the closed loop (:func:`steerpath.sim.simulate`) -> SimulationResult.
         ``progress``: called as ``progress(s, length)`` [m] about every 1000 steps.
         ``recorder``: a :class:`steerpath.sim.Recorder` to stream the rows into.
         ``should_stop``: polled every period; True ends the run there, marked incomplete.
         ``controller``: replaces the steerpath follower (e.g. a baseline,
-        :mod:`steerpath.baselines`); ``name``: the result's name (default the scenario's)."""
+        :mod:`steerpath.baselines`); ``name``: the result's name (default the scenario's);
+        ``plant``: drives this plant instead of the one ``[plant]`` makes (e.g. a
+        :class:`~steerpath.physics.MujocoPlant` to read afterwards), with the same latency
+        compensation (:meth:`run_latency`)."""
         from .sim import simulate
 
-        plant, pose_filter = None, None
-        if self.plant == "mujoco":
+        pose_filter = None
+        if plant is None and self.plant == "mujoco":
             from .physics import JointOdometry, MujocoPlant
 
             plant = MujocoPlant(self.robot, self.physics)
