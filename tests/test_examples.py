@@ -35,8 +35,13 @@ def test_example_runs_to_the_end_within_bounds(stem):
     speed = np.abs(r.wheel_columns("speed")).max() / s.robot.max_drive_speed
     steer = np.abs(r.wheel_columns("steer_rate")).max() / s.robot.max_steer_rate
     assert speed <= 1.0 + 1e-9 and steer <= 1.0 + 1e-9
-    # some actuator works at its bound (the speed is the largest admissible)
-    assert max(speed, steer) > 1.0 - 1e-9
+    # some bound binds (the speed is the largest admissible): a wheel's speed or steering
+    # rate, or a chassis or acceleration limit the robot has (summary ratios, from the commands)
+    summary = r.summary()
+    limits = [summary[k] for k in ("max_base_speed_ratio", "max_yaw_rate_ratio", "max_base_accel_ratio",
+                                   "max_drive_accel_ratio", "max_steer_accel_ratio") if k in summary]
+    assert all(x <= 1.01 for x in limits)
+    assert max(speed, steer, *limits) > 1.0 - 1e-9
     # the run ends at the path end with the desired heading
     end = s.path.frame(s.path.length)
     x, y, theta = r.data[-1, 1:4]

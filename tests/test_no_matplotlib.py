@@ -60,4 +60,5 @@ sys.exit(main(["run", %r, "--out", "out"]))
     note = [line for line in done.stderr.splitlines() if "no figures written" in line]
     assert len(note) == 1 and "pip install 'steerpath[plot]'" in note[0]
     quiet = _python(code.replace('"out"])', '"out2", "--no-figures"])'), tmp_path)
-    assert quiet.returncode == 0 and quiet.stderr == ""
+    others = [line for line in done.stderr.splitlines() if line not in note]  # (the file's own warnings)
+    assert quiet.returncode == 0 and quiet.stderr.splitlines() == others
