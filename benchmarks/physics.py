@@ -3,8 +3,8 @@ spline route): T and its ratio, the largest cross-track error once Q has travell
 the joints' own rates over their bounds in steady tracking (track-mode periods at least 0.5 s
 from a junction or a mode change) and in the transients (the other periods: corners,
 arc-to-arc joints, manoeuvres, arrival), with acceleration bounds the joints' per-period rate
-changes, and the wheels' slip (centre velocity against the commanded wheel velocity); T also
-without the latency compensation. make
+changes, and the wheels' slip (centre velocity against the commanded wheel velocity); T and
+the cross-track error also without the latency compensation and steering delay. make
 bench appends the table to benchmarks/RESULTS.md (:func:`section`).
 
     .venv/bin/python benchmarks/physics.py
@@ -55,9 +55,10 @@ def steady_mask(res) -> np.ndarray:
 def row(path: Path) -> str:
     sc = load_scenario(path)
     kin = sc.run()
-    raw = dataclasses.replace(sc, latency=0.0).run(plant=MujocoPlant(sc.robot, sc.physics))  # not told its lag
+    raw = dataclasses.replace(sc, latency=0.0, steering_delay=0.0).run(  # not told its lag
+        plant=MujocoPlant(sc.robot, sc.physics))
     plant = MujocoPlant(sc.robot, sc.physics)
-    latency = sc.run_latency(plant)
+    latency, delay = sc.run_latency(plant), sc.run_steering_delay(plant)
     t0 = time.perf_counter()
     res = sc.run(plant=plant)
     wall = time.perf_counter() - t0
@@ -69,9 +70,10 @@ def row(path: Path) -> str:
     if sc.robot.has_acceleration_bounds:
         accel = " / ".join(f"{s[k]:.3f}" for k in ("joint_max_drive_accel_ratio", "joint_max_steer_accel_ratio")
                            if k in s) or "–"  # (a chassis bound only: no joint ratio)
-    return (f"| {path.stem} | {kin.traversal_time:.2f} | {1000 * latency:.2f} | {res.traversal_time:.2f} | "
-            f"{res.traversal_time / kin.traversal_time:.4f} | {'yes' if res.reached_end else 'NO'} | "
-            f"{raw.traversal_time / kin.traversal_time:.4f} | "
+    return (f"| {path.stem} | {kin.traversal_time:.2f} | {1000 * latency:.2f} / {1000 * delay:.2f} | "
+            f"{res.traversal_time:.2f} | {res.traversal_time / kin.traversal_time:.4f} | "
+            f"{'yes' if res.reached_end else 'NO'} | {raw.traversal_time / kin.traversal_time:.4f} / "
+            f"{1000 * late_cross_track(raw):.3f} | "
             f"{1000 * late_cross_track(kin):.3f} | {1000 * late_cross_track(res):.3f} | "
             f"{pick(steady, 1)} / {pick(steady, 0)} | {pick(~steady, 1)} / {pick(~steady, 0)} | {accel} | "
             f"{1000 * s['rms_slip_speed']:.2f} / {1000 * s['max_slip_speed']:.1f} | {wall:.1f} |")
@@ -79,8 +81,8 @@ def row(path: Path) -> str:
 
 def table() -> list[str]:
     files = [p for p in sorted((ROOT / "examples").glob("*.toml")) if p.name not in SKIP]
-    lines = ["| scenario | T kinematic [s] | latency compensated [ms] | T MuJoCo [s] | ratio | reached | "
-             "ratio uncompensated | max \\|ye\\| after 1 m, kinematic [mm] | "
+    lines = ["| scenario | T kinematic [s] | latency / steering delay [ms] | T MuJoCo [s] | ratio | reached | "
+             "without them: ratio / max \\|ye\\| [mm] | max \\|ye\\| after 1 m, kinematic [mm] | "
              "MuJoCo [mm] | joints, steady: drive / steer ratio | transients: drive / steer | "
              "joint accel. ratios drive / steer | slip rms / max [mm/s] | MuJoCo wall time [s] |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -91,8 +93,10 @@ def section() -> str:
     note = ("Default physics (steerpath.physics.PhysicsParameters): 20 kg chassis, 0.5 kg wheels, friction 1.0, "
             "1 ms steps; ground-truth feedback. The controller is told the plant's lag as a scenario run "
             "does (steerpath.filters.LatencyCompensation, MujocoPlant.lag: half a period where the drives "
-            "ramp under acceleration bounds, else none); 'ratio uncompensated' is T without that against the "
-            "kinematic T.")
+            "ramp under acceleration bounds, else none) and delays its steering set-points by as much "
+            "(steerpath.filters.SteeringDelay, MujocoPlant.steering_delay), so that each wheel points where "
+            "its ramping speed goes; 'without them' is the run with neither: its T against the kinematic T, "
+            "and its cross-track error after the first metre.")
     return "\n".join(["## Physics plant (MuJoCo)", "", intro(__doc__), "", note, "", *table()]) + "\n"
 
 

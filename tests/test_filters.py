@@ -1,7 +1,9 @@
 """steerpath.filters.PoseFilter: its error against the alpha filter's closed form, exact
 where the prediction is, and what it does to the steering under pose noise.
 steerpath.filters.LatencyCompensation: its prediction against the kinematic plant's motion,
-and a pose one period late made up in closed loop."""
+and a pose one period late made up in closed loop.
+steerpath.filters.SteeringDelay: its set-points against the planned trajectory shifted in
+time (interpolated independently), jumps passed on, refusals."""
 
 from __future__ import annotations
 
@@ -11,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from steerpath import Faults, InvalidParameter, KinematicPlant, LatencyCompensation, PlantState, Pose2d, PoseFilter, simulate
+from steerpath import (Faults, InvalidParameter, KinematicPlant, LatencyCompensation, PlantState, Pose2d, PoseFilter,
+                       SteeringDelay, WheelState, simulate)
 from steerpath.commands import Mode, TrackingErrors, WheelCommands
 from steerpath.scenario import load_scenario
 
@@ -190,3 +193,97 @@ def test_an_inner_filter_that_is_not_one_is_refused(inner):
 def test_a_command_that_is_not_one_is_refused():
     with pytest.raises(InvalidParameter, match="command"):
         LatencyCompensation(0.01).update(Pose2d(0.0, 0.0, 0.0), "go", 0.01)
+
+
+# -- SteeringDelay -------------------------------------------------------------------
+
+def _command(angles, rates, speed=1.0):
+    return WheelCommands(tuple(angles), (speed,) * len(angles), tuple(rates), speed, 0.0, 0.0, 0.0,
+                         TrackingErrors(0.0, 0.0, 0.0, 0.0), Mode.TRACK)
+
+
+def _plan(rng, n_periods, wheels=3):
+    """A continuous planned steering trajectory: periods of random length and rates; the
+    start times, each command's angles (where the last ended) and rates."""
+    dts = rng.uniform(0.004, 0.03, n_periods)
+    rates = rng.uniform(-3.0, 3.0, (n_periods, wheels))
+    starts = np.r_[0.0, np.cumsum(dts)[:-1]]
+    angles = np.vstack([np.zeros(wheels), np.cumsum(rates * dts[:, None], axis=0)[:-1]]) + 0.3
+    return dts, starts, angles, rates
+
+
+@pytest.mark.parametrize("delay", [0.001, 0.01, 0.017, 0.05])
+def test_the_delayed_set_points_are_the_plan_shifted_in_time(delay):
+    """Each command's start angle is the planned trajectory at t - delay and its end at
+    t + dt - delay (np.interp on the plan's knots; the plan at rest on its first angles
+    before it starts), for periods shorter and longer than the delay; so the commands are
+    continuous and each rate a mean of the plan's."""
+    rng = np.random.default_rng(5)
+    dts, starts, angles, rates = _plan(rng, 60)
+    knots_t = np.r_[starts, starts[-1] + dts[-1]]
+    knots = np.vstack([angles, angles[-1] + rates[-1] * dts[-1]])
+    f = SteeringDelay(delay)
+    out = [f.update(_command(a, r), dt) for a, r, dt in zip(angles, rates, dts)]
+    for k, (t, dt, c) in enumerate(zip(starts, dts, out)):
+        for i in range(angles.shape[1]):
+            want_start = np.interp(t - delay, knots_t, knots[:, i])  # (before the start: the first angles)
+            want_end = np.interp(t + dt - delay, knots_t, knots[:, i])
+            assert c.angles[i] == pytest.approx(want_start, abs=1e-12)
+            assert c.angles[i] + c.steer_rates[i] * dt == pytest.approx(want_end, abs=1e-12)
+            assert abs(c.steer_rates[i]) <= np.max(np.abs(rates[:, i])) + 1e-12
+        if k:
+            prev = out[k - 1]
+            assert c.angles == pytest.approx([a + r * dts[k - 1] for a, r in zip(prev.angles, prev.steer_rates)],
+                                             abs=1e-12)
+        assert c.speeds == (1.0,) * 3 and c.base_speed == 1.0
+
+
+def test_a_jump_of_the_plan_is_passed_on_at_once_and_zero_delay_changes_nothing():
+    """A planned set-point that jumps between two commands (a wheel flipped by pi) jumps by
+    as much in the delayed commands at the same period's start; with a delay of 0 the
+    command is returned as it is."""
+    f = SteeringDelay(0.015)
+    first = f.update(_command([0.0, 0.0], [2.0, 1.0]), 0.01)
+    jumped = f.update(_command([0.02 + math.pi, 0.01], [2.0, 1.0]), 0.01)
+    end = [a + r * 0.01 for a, r in zip(first.angles, first.steer_rates)]
+    assert jumped.angles[0] - end[0] == pytest.approx(math.pi, abs=1e-12)
+    assert jumped.angles[1] == pytest.approx(end[1], abs=1e-12)
+    c = _command([0.1], [1.0])
+    assert SteeringDelay(0.0).update(c, 0.01) is c
+
+
+def test_measured_wheels_are_taken_forward_to_the_plan():
+    """undelayed(): a wheel that followed the delayed set-points exactly is where the plan
+    was a delay ago; taken forward by the plan's travel over the delay it is at the plan's
+    current set-point (angles alone or (angle, speed) pairs, speed kept)."""
+    f = SteeringDelay(0.015)
+    angles, rates = np.array([0.2, -0.1]), np.array([1.5, -2.0])
+    for k in range(4):
+        c = f.update(_command(angles, rates), 0.01)
+        angles, rates = angles + rates * 0.01, rates + 0.5
+    followed = [a + r * 0.01 for a, r in zip(c.angles, c.steer_rates)]  # where the wheels are now
+    assert f.undelayed(followed) == pytest.approx(tuple(angles), abs=1e-12)
+    pairs = f.undelayed([WheelState(followed[0], 0.4), (followed[1], -0.2)])
+    assert isinstance(pairs[0], WheelState) and pairs[0].speed == 0.4 and pairs[1][1] == -0.2
+    assert (pairs[0].angle, pairs[1][0]) == pytest.approx(tuple(angles), abs=1e-12)
+
+
+@pytest.mark.parametrize("delay", [-0.01, 1.5, math.nan, "0.01", True])
+def test_a_steering_delay_outside_zero_one_second_is_refused(delay):
+    with pytest.raises(InvalidParameter, match="delay"):
+        SteeringDelay(delay)
+
+
+def test_steering_delay_refuses_what_is_not_a_command_a_period_or_the_same_wheels():
+    f = SteeringDelay(0.01)
+    with pytest.raises(InvalidParameter, match="command"):
+        f.update((0.0, 1.0), 0.01)
+    for dt in (0.0, -0.01, math.inf):
+        with pytest.raises(InvalidParameter, match="dt"):
+            f.update(_command([0.0], [1.0]), dt)
+    f.update(_command([0.0, 0.0], [1.0, 1.0]), 0.01)
+    with pytest.raises(InvalidParameter, match="command"):
+        f.update(_command([0.0], [1.0]), 0.01)
+    sc = load_scenario(ROOT / "examples" / "straight_crab.toml")
+    with pytest.raises(InvalidParameter, match="command_filter"):
+        simulate(sc.robot, sc.path, sc.heading, command_filter=SteeringDelay)

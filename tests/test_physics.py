@@ -168,9 +168,11 @@ def test_the_plants_lag_is_the_measured_one(dt):
     """With acceleration bounds the drives ramp over the period: driven straight through a
     4 m/s^2 ramp to 2 m/s, the robot trails the integral of the commanded speed (the
     kinematic plant's motion) by v lag(dt), lag(dt) = dt / 2, up to the servos' own lag
-    (0.6 ms measured); without such bounds lag() is 0, and the trail that of the servos
-    behind the speed's steps (1.4 ms measured at 10 ms periods; at 20 ms each 0.08 m/s step
-    slips the wheels and the trail is 3.8 ms: not a lag of the plant's own)."""
+    (1.8 ms measured; at most the drive servo's time constant, armature / gain = 2.5 ms);
+    without such bounds lag() is 0, and the trail that of the servos behind the speed's steps
+    (2.6 ms measured at 10 ms periods, under the half period a ramp would take; at 20 ms
+    each 0.08 m/s step slips the wheels and the trail is 4.0 ms: not a lag of the plant's
+    own). The steering delay is the lag."""
     for accel in (9.0, None):
         robot = Robot([(0.28, 0.28), (-0.28, 0.28), (-0.28, -0.28), (0.28, -0.28)], 0.0508, 4.5, 10.0,
                       max_drive_accel=accel)
@@ -183,26 +185,42 @@ def test_the_plants_lag_is_the_measured_one(dt):
             state = plant.step(state, go, dt)
             commanded += v * dt
         trail = (commanded - state.pose.x) / v
-        assert plant.lag(dt) == (0.5 * dt if accel else 0.0)
+        assert plant.lag(dt) == plant.steering_delay(dt) == (0.5 * dt if accel else 0.0)
+        servo = plant.params.drive_armature / plant.params.drive_gain
         if accel:
-            assert 0.0 < trail - plant.lag(dt) < 1e-3, trail
+            assert 0.0 < trail - plant.lag(dt) < servo, trail
         elif dt == 0.01:
-            assert 0.0 < trail < 2e-3, trail
+            assert 0.0 < trail < 0.5 * dt, trail
 
 
-def test_told_its_lag_the_robot_is_on_time():
-    """The FRC example (20 ms periods, 9 m/s^2 drives) on MuJoCo: told the plant's lag
-    (the default), T is the kinematic plant's within 1 % and the robot lands on the end; not
-    told (``latency = 0``), it runs past the end by the half period's 4 cm and comes back
-    (T 14 % longer measured)."""
+def _late_cross_track(result) -> float:
+    """Largest |ye| [m] once Q has travelled a metre."""
+    x, y = result.column("x"), result.column("y")
+    d = np.r_[0.0, np.cumsum(np.hypot(np.diff(x), np.diff(y)))]
+    return float(np.max(np.abs(result.column("ye")[d > 1.0])))
+
+
+def test_told_its_lag_the_robot_is_on_time_and_on_the_path():
+    """The FRC example (20 ms periods, 9 m/s^2 drives, 4 m/s) on MuJoCo: told the plant's
+    lag (the defaults: latency and steering delay half a period), T is the kinematic plant's
+    within 1 % and the robot lands on the end, 1.9 mm off the path at most after the first
+    metre (measured; 0.19 mm on the kinematic plant). Not told (``latency = 0``), it runs
+    past the end by the half period's 4 cm and comes back (T 20 % longer measured); with its
+    steering not delayed (``steering_delay = 0``) each wheel points where its ramping speed
+    is to be half a period later and slips sideways: 10 mm off the path (and T 17 % longer)."""
     text = (ROOT / "examples" / "frc_accel.toml").read_text()
-    kin = parse_scenario(text, "frc.toml").run().summary()
-    told = parse_scenario(text + PLANT, "frc.toml").run().summary()
-    untold = parse_scenario(text.replace("[robot]", "[controller]\nlatency = 0.0\n\n[robot]") + PLANT,
-                            "frc.toml").run().summary()
-    assert told["latency"] == 0.01 and "latency" not in untold
-    assert told["reached_end"] and abs(told["traversal_time"] / kin["traversal_time"] - 1.0) <= 0.01
-    assert untold["traversal_time"] >= 1.05 * kin["traversal_time"]
+    with_keys = lambda keys: text.replace("[robot]", f"[controller]\n{keys}\n\n[robot]") + PLANT  # noqa: E731
+    kin = parse_scenario(text, "frc.toml").run()
+    told = parse_scenario(text + PLANT, "frc.toml").run()
+    untold = parse_scenario(with_keys("latency = 0.0"), "frc.toml").run()
+    undelayed = parse_scenario(with_keys("steering_delay = 0.0"), "frc.toml").run()
+    s = told.summary()
+    assert s["latency"] == s["steering_delay"] == 0.01
+    assert "latency" not in untold.summary() and "steering_delay" not in undelayed.summary()
+    assert told.reached_end and abs(told.traversal_time / kin.traversal_time - 1.0) <= 0.01
+    assert _late_cross_track(told) < 3e-3
+    assert untold.traversal_time >= 1.05 * kin.traversal_time
+    assert _late_cross_track(undelayed) > 2.0 * _late_cross_track(told) + 2e-3
 
 
 def test_a_pose_jump_moves_the_physical_robot():

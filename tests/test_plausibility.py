@@ -48,6 +48,7 @@ SLIPS = [
      "[sim]\ndt = 0.05\n"),
     ("to = 0.5", "to = 0.5\n[start]\npose = [0.0, 0.0, 45.0]", "start.pose[2] = 45 rad", "degrees"),
     ("to = 0.5", "to = 0.5\n[controller]\nlatency = 0.8", "controller.latency = 0.8 s", "milliseconds"),
+    ("to = 0.5", "to = 0.5\n[controller]\nsteering_delay = 0.5", "controller.steering_delay = 0.5 s", "milliseconds"),
 ]
 
 

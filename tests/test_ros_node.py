@@ -163,6 +163,52 @@ def test_the_node_takes_the_odometry_forward_by_the_latency(tmp_path):
     assert second == LatencyCompensation(0.05, robot=sc.robot).update(first, command, sc.dt)
 
 
+DELAY = """
+import json, sys
+import rclpy
+from steerpath.geometry import Pose2d
+from steerpath.ros.node import make_node
+
+rclpy.init()
+node = make_node(scenario=sys.argv[1], use_joint_states=True)
+planned, given = [], []
+update = node.follower.update
+node.follower.update = lambda pose, dt, wheels=None: given.append(wheels) or planned.append(update(pose, dt, wheels)) \
+    or planned[-1]
+node.pose = Pose2d(0.1, 0.02, 0.05)
+sent = []
+for k in range(3):
+    node._tick()
+    sent.append(node.last)
+    node.wheels = tuple(a + r * node.dt for a, r in zip(node.last.angles, node.last.steer_rates))  # followed
+print(json.dumps({"delay": node.steering_delay.delay, "dt": node.dt, "given": [None if w is None else list(w) for w in given],
+                  "planned": [[list(c.angles), list(c.steer_rates)] for c in planned],
+                  "sent": [[list(c.angles), list(c.steer_rates)] for c in sent]}))
+node.destroy_node()
+rclpy.shutdown()
+"""
+
+
+def test_the_node_delays_its_steering_and_continues_from_the_plan(tmp_path):
+    """[controller] steering_delay in the node's scenario: the steering set-points published
+    are the follower's a delay later (the first as planned, then behind by the plan's rate
+    times the delay); the measured wheels that followed them reach the follower taken forward
+    to where the plan is."""
+    f = tmp_path / "delayed.toml"
+    f.write_text(SCENARIO.read_text().replace("[sim]", "[controller]\nsteering_delay = 0.004\n[sim]"))
+    done = subprocess.run([sys.executable, "-c", DELAY, str(f)], capture_output=True, text=True,
+                          timeout=180, env=_env(), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    r = json.loads(done.stdout.strip().splitlines()[-1])
+    assert r["delay"] == 0.004
+    (a0, r0), (a1, r1), _ = r["planned"]
+    assert max(map(abs, r0)) > 0.0  # (the wheels steer at the start)
+    assert r["sent"][0][0] == pytest.approx(a0, abs=1e-12)
+    assert r["sent"][1][0] == pytest.approx([a - 0.004 * w for a, w in zip(a1, r0)], abs=1e-12)
+    assert r["given"][0] is None
+    assert r["given"][1] == pytest.approx([a + w * r["dt"] for a, w in zip(a0, r0)], abs=1e-12)
+
+
 def test_steerpath_ros_without_a_scenario_says_so(tmp_path):
     done = subprocess.run([sys.executable, "-m", "steerpath.ros.node"], capture_output=True, text=True,
                           timeout=120, env=_env(), cwd=tmp_path)

@@ -17,7 +17,7 @@ import pytest
 from steerpath.cli import main as cli_main
 from steerpath.errors import InvalidParameter
 from steerpath.faults import Faults
-from steerpath.follower import Gains
+from steerpath.follower import Gains, PathFollower
 from steerpath.heading import ConstantHeading, LinearHeading, SmoothstepHeading, TangentHeading
 from steerpath.paths import Arc, Bezier, Line
 from steerpath.scenario import (Scenario, ScenarioError, load_scenario, parse_scenario,
@@ -514,10 +514,11 @@ def test_gains_at_range_limit_and_mapping():
     assert isinstance(s.spec["controller"]["k2"], float)
 
 
+@pytest.mark.parametrize("key", ["latency", "steering_delay"])
 @pytest.mark.parametrize("value,rule", [(-0.01, ">= 0"), (1.5, "[0, 1]"), ("a", "number"), (True, "number")])
-def test_latency_out_of_range(value, rule):
-    text = message(setter("controller", {"latency": value}))
-    assert text.startswith("s.toml: controller.latency: expected") and rule in text, text
+def test_latency_out_of_range(key, value, rule):
+    text = message(setter("controller", {key: value}))
+    assert text.startswith(f"s.toml: controller.{key}: expected") and rule in text, text
 
 
 def test_latency_is_given_or_absent():
@@ -535,6 +536,40 @@ def test_latency_is_given_or_absent():
     short = {"sim": {"dt": 0.01, "t_max": 3.0}}
     ran = scenario_from_dict({**d, **short}).run().summary()
     assert ran["latency"] == 0.02 and "latency" not in scenario_from_dict({**base(), **short}).run().summary()
+
+
+def test_steering_delay_is_given_or_absent():
+    """[controller] steering_delay: in the spec only when given; a run delays the steering
+    set-points by it (the logged angles are the undelayed run's a delay earlier: the first
+    period's at rest, then behind by the plan's rate times the delay), none when absent."""
+    d = {**base(), "sim": {"dt": 0.01, "t_max": 3.0}}
+    plain = scenario_from_dict(d)
+    assert plain.steering_delay is None and "steering_delay" not in plain.spec["controller"]
+    assert plain.run_steering_delay() == 0.0
+    d["controller"] = {"steering_delay": 0.004}
+    s = scenario_from_dict(d)
+    assert s.steering_delay == 0.004 and s.run_steering_delay() == 0.004
+    again = parse_scenario(s.to_toml())
+    assert again.steering_delay == 0.004 and again.to_toml() == s.to_toml()
+    follower = PathFollower(s.robot, s.path, s.heading, s.gains)
+    planned = []
+
+    class Recording:  # the follower, its commands (the plan) kept
+        finished = property(lambda self: follower.finished)
+        path_parameter = property(lambda self: follower.path_parameter)
+
+        def update(self, pose, dt):
+            planned.append(follower.update(pose, dt))
+            return planned[-1]
+
+    ran = s.run(controller=Recording())
+    assert ran.summary()["steering_delay"] == 0.004 and "steering_delay" not in plain.run().summary()
+    logged = ran.wheel_columns("phi")
+    plan = np.array([c.angles for c in planned])
+    rates = np.array([c.steer_rates for c in planned])
+    assert np.max(np.abs(rates[:20])) > 0.0  # (the wheels steer at the start)
+    np.testing.assert_array_equal(logged[0], plan[0])
+    np.testing.assert_allclose(logged[1:], plan[1:] - 0.004 * rates[:-1], atol=1e-12)
 
 
 # -- segment and heading types ---------------------------------------------------------

@@ -312,7 +312,7 @@ def test_the_documented_table_is_the_codes():
               "robot.max_yaw_rate": ranges.STEER_RATE, "robot.max_base_accel": ranges.DRIVE_ACCEL,
               "robot.speed_zones start and end": ranges.COORDINATE,
               "controller.k1, controller.k3": ranges.GAIN, "controller.epsilon": ranges.BOUNDARY_LAYER,
-              "controller.latency": ranges.LATENCY,
+              "controller.latency": ranges.LATENCY, "controller.steering_delay": ranges.STEERING_DELAY,
               "faults.position_noise": ranges.POSITION_NOISE, "faults.heading_noise": ranges.HEADING_NOISE,
               "faults.actuator_lag": ranges.ACTUATOR_LAG, "faults.pose_jumps t, faults.invalid_poses": ranges.EVENT_TIME}
     assert {row[0]: (float(row[1]), float(row[2]), row[3]) for row in values} == {

@@ -23,7 +23,7 @@ _EXPORTS = {
     "DriveSpeedBound": "constraints", "SteerAccel": "constraints", "SteerRate": "constraints",
     "SteerRateBound": "constraints", "UnitRates": "constraints", "YawRate": "constraints",
     "InvalidParameter": "errors", "Faults": "faults", "LatencyCompensation": "filters", "PoseFilter": "filters",
-    "PathFollower": "follower",
+    "SteeringDelay": "filters", "PathFollower": "follower",
     "Pose2d": "geometry", "Twist2d": "geometry", "WheelState": "geometry",
     "ConstantHeading": "heading", "KeyframesHeading": "heading", "LinearHeading": "heading",
     "SmoothstepHeading": "heading", "TangentHeading": "heading",

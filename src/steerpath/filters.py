@@ -1,4 +1,5 @@
-"""Optional filters of the measured pose: against pose noise, and against latency.
+"""Optional filters of the measured pose (against pose noise, against latency) and of the
+commands (steering timed to drives that ramp).
 
 The follower's gains are per metre, so pose noise of a few millimetres moves the desired
 wheel directions by its full size every period: the steering set-points chase the noise at
@@ -13,17 +14,26 @@ standard deviation sigma sqrt(g / (2 - g)) for a gain g, at the price of a lag o
 :class:`LatencyCompensation` takes the pose forward along the last command's body twist over
 a fixed time: the follower then acts on where the robot will be once it has done what it was
 told, for a pose measured late or drives that lag their commands.
+
+:class:`SteeringDelay` delays the steering set-points of the commands by a fixed time, the
+drive speeds left as they are: with drives that ramp over the period to each command (an
+acceleration-limited motor, half a period behind) and steering servos that follow their
+set-points at once, each wheel would point where its speed is to be half a period later and
+push sideways; delayed by the drives' lag, each wheel's direction and speed are those of the
+same instant again (then, with :class:`LatencyCompensation` over the same lag, the robot is
+the follower's model delayed as a whole).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 from .commands import WheelCommands
 from .errors import InvalidParameter, check_number
 from .geometry import Pose2d, Twist2d, wrap_angle
 from .kinematics import ForwardKinematics
-from .ranges import LATENCY
+from .ranges import LATENCY, STEERING_DELAY
 
 
 class PoseFilter:
@@ -142,4 +152,96 @@ class LatencyCompensation:
         return out
 
 
-__all__ = ["LatencyCompensation", "PoseFilter"]
+class SteeringDelay:
+    """Commands whose steering set-points are the planned ones ``delay`` [s] later.
+
+    Each command's steering trajectory (from ``angles`` at the period's start at the constant
+    ``steer_rates``) is the planned trajectory shifted by ``delay``: over the period
+    [t, t + dt] the set-point goes from where the plan was at t - delay to where it is at
+    t + dt - delay, at the constant rate that takes (the plan before the first command: at
+    rest on its angles). A jump of the planned set-points between two commands (a wheel
+    flipped, a manoeuvre's start) is passed on at once, not delayed. Speeds, base speed and
+    the rest are the command's own. The commands so stay continuous, and their rates are
+    means of the plan's over a period (with equal periods no delay changes a rate faster
+    than the plan does).
+
+    :meth:`update` once per period, on the follower's command, with the period ``dt`` [s] it
+    is in force for; :func:`steerpath.sim.simulate`'s ``command_filter``;
+    :meth:`steerpath.physics.MujocoPlant.steering_delay` gives the physics plant's.
+    """
+
+    def __init__(self, delay: float):
+        STEERING_DELAY.check(delay, "delay")
+        self.delay = check_number(delay, "delay", ">= 0")
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the plan so far: the next command starts at rest on its own angles."""
+        #: the planned steering rates of the past periods, newest first: (duration [s], rates)
+        self._past: list[tuple[float, tuple[float, ...]]] = []
+
+    def update(self, command: WheelCommands, dt: float) -> WheelCommands:
+        """``command`` (in force for the next ``dt`` [s]) with its steering set-points
+        delayed (see the class)."""
+        if not isinstance(command, WheelCommands):
+            raise InvalidParameter("command", "a WheelCommands", type(command).__name__)
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise InvalidParameter("dt", "a finite number > 0", dt)
+        delay, rates = self.delay, command.steer_rates
+        if delay == 0.0:
+            return command
+        behind = self._travel(delay, rates)  # the plan's steering over [t - delay, t]
+        if dt >= delay:  # over [t - delay, t + dt - delay]: that, then the command's own
+            moved = [b + r * (dt - delay) for b, r in zip(behind, rates)]
+        else:  # all of it in the past
+            ahead = self._travel(delay - dt, rates)
+            moved = [b - a for b, a in zip(behind, ahead)]
+        self._past.insert(0, (dt, rates))
+        self._forget(delay)
+        return command._replace(angles=tuple(a - b for a, b in zip(command.angles, behind)),
+                                steer_rates=tuple(m / dt for m in moved))
+
+    def undelayed(self, wheels: Sequence) -> tuple:
+        """The measured ``wheels`` (per wheel a steering angle [rad], or (angle, speed)) of a
+        robot that follows the delayed commands, taken forward to the plan: each angle plus
+        how far its planned set-point turned over the last ``delay`` (what a follower given
+        measured wheels continues from)."""
+        ahead = self._travel(self.delay, (0.0,) * len(wheels))
+        out = []
+        for w, a in zip(wheels, ahead):
+            if isinstance(w, Sequence):
+                out.append(type(w)(w[0] + a, *w[1:]) if hasattr(w, "_fields") else (w[0] + a, *w[1:]))
+            else:
+                out.append(w + a)
+        return tuple(out)
+
+    def _travel(self, span: float, rates: tuple[float, ...]) -> list[float]:
+        """How far [rad] each planned set-point turned over the last ``span`` [s] before now
+        (0 before the first command)."""
+        out = [0.0] * len(rates)
+        for duration, past in self._past:
+            if span <= 0.0:
+                break
+            part = duration if duration < span else span
+            if len(past) != len(out):
+                raise InvalidParameter("command", f"{len(past)} wheels (as the last command)", len(out))
+            out = [o + r * part for o, r in zip(out, past)]
+            span -= part
+        return out
+
+    def _forget(self, delay: float) -> None:
+        """Drop the periods that end more than ``delay`` before now."""
+        kept, total = 0, 0.0
+        for duration, _ in self._past:
+            kept += 1
+            total += duration
+            if total >= delay:
+                break
+        del self._past[kept:]
+
+    def summary(self) -> dict:
+        """summary.json: ``steering_delay`` [s]."""
+        return {"steering_delay": self.delay}
+
+
+__all__ = ["LatencyCompensation", "PoseFilter", "SteeringDelay"]

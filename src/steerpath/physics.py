@@ -117,7 +117,7 @@ def robot_mjcf(robot: Robot, params: PhysicsParameters = PhysicsParameters()) ->
   <option timestep="{params.timestep!r}" gravity="0 0 -9.81" integrator="implicitfast" cone="elliptic"/>
   <worldbody>
     <geom name="floor" type="plane" size="0 0 1" contype="1" conaffinity="2" condim="3"
-          friction="{params.friction!r} 0 0"/>
+          friction="{params.friction!r} 0 0" solref="{2 * params.timestep!r} 1"/>
     <body name="chassis" pos="0 0 {r!r}">
       <joint name="x" type="slide" axis="1 0 0"/>
       <joint name="y" type="slide" axis="0 1 0"/>
@@ -261,9 +261,16 @@ class MujocoPlant:
         """How much later [s] than the kinematic plant this plant does a command of period
         ``dt`` [s]: with drive-acceleration bounds half the period (its drives ramp over the
         period where the kinematic plant steps at its start), else 0. The drive servos' own
-        lag is left out: with the default parameters 0.6 ms measured behind a ramp of 4 m/s^2
-        (tests/test_physics.py), 2 mm at 4 m/s."""
+        lag is left out: with the default parameters 1.8 ms measured behind a ramp of 4 m/s^2
+        (tests/test_physics.py), 7 mm at 4 m/s."""
         return 0.5 * dt if self._drive_accel is not None else 0.0
+
+    def steering_delay(self, dt: float) -> float:
+        """How much later [s] this plant's drives do a command of period ``dt`` [s] than its
+        steering: their :meth:`lag` (the steering servos follow their set-points at once);
+        the delay that puts each wheel's direction with its speed
+        (:class:`steerpath.filters.SteeringDelay`)."""
+        return self.lag(dt)
 
     def _views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The steering joints' positions and velocities and the drive joints' velocities, as

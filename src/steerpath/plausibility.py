@@ -38,8 +38,8 @@ MAX_STEER_ACCEL = 5000.0
 PERIOD_RANGE = (1e-4, 0.1)
 #: [m/s^2] gravity, for the physics plant's traction check
 GRAVITY = 9.81
-#: a controller latency [s] above this (a quarter second: more than a camera's and a bus's
-#: delays together) looks like milliseconds
+#: a controller latency or steering delay [s] above this (a quarter second: more than a
+#: camera's and a bus's delays together) looks like milliseconds
 MAX_LATENCY = 0.25
 #: on the physics plant without a drive-acceleration bound: a speed step from rest that
 #: friction needs more than this many control periods to transmit spins the wheels too long
@@ -130,10 +130,12 @@ def _timing(scenario) -> list[str]:
     if not out and step > MAX_STEP_FRACTION * size:  # (a period out of range says enough)
         out.append(f"sim.dt = {dt:g} s: at max_drive_speed the robot moves {step:g} m per period, more than "
                    f"{MAX_STEP_FRACTION:g} of its size ({size:g} m, the farthest wheel): a shorter period tracks better")
-    latency = getattr(scenario, "latency", None)
-    if latency is not None and latency > MAX_LATENCY:
-        out.append(f"controller.latency = {latency:g} s, above {MAX_LATENCY:g} s: milliseconds? (seconds are expected; "
-                   f"a latency larger than the robot's lag stops it short of the end)")
+    for key, effect in (("latency", "a latency larger than the robot's lag stops it short of the end"),
+                        ("steering_delay", "a delay larger than the drives' lag makes the wheels slip")):
+        value = getattr(scenario, key, None)
+        if value is not None and value > MAX_LATENCY:
+            out.append(f"controller.{key} = {value:g} s, above {MAX_LATENCY:g} s: milliseconds? (seconds are "
+                       f"expected; {effect})")
     return out
 
 

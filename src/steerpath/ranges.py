@@ -113,6 +113,8 @@ HEADING_NOISE = Range(0.0, 1e3, "rad", ">= 0")
 ACTUATOR_LAG = Range(0.0, 1e3, "s", ">= 0")
 #: the controller's latency compensation (steerpath.filters.LatencyCompensation)
 LATENCY = Range(0.0, 1.0, "s", ">= 0")
+#: the delay of the steering set-points (steerpath.filters.SteeringDelay)
+STEERING_DELAY = Range(0.0, 1.0, "s", ">= 0")
 
 #: most control periods a run may take: sim.t_max / sim.dt (or / faults.dt_min)
 MAX_STEPS = 10**7

@@ -105,6 +105,9 @@ _HEADING_KEYS = {
 }
 _KEYFRAME_KEYS = ("s", "fraction", "angle", "angle_deg")
 _CONTROLLER_DEFAULTS = {"k1": 1.0, "k2": 0.5, "k3": 1.0, "epsilon": 0.05}
+#: [controller]'s timing keys (absent: the plant's own, see Scenario.run_latency and
+#: Scenario.run_steering_delay) and their ranges
+_CONTROLLER_TIMING = {"latency": ranges.LATENCY, "steering_delay": ranges.STEERING_DELAY}
 _SIM_DEFAULTS = {"dt": 0.01, "t_max": 600.0}
 #: [sim]'s arrival tolerances: default and range
 _TOLERANCES = {"position_tolerance": (POSITION_TOLERANCE, ranges.POSITION_TOLERANCE),
@@ -291,7 +294,8 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
         start = imports[0].path.start_pose
         spec["start"] = {"pose": [float(v) for v in start]}
 
-    t = ctx.table(data.get("controller", {}), "controller", (*_CONTROLLER_DEFAULTS, "latency"), "[controller]")
+    t = ctx.table(data.get("controller", {}), "controller", (*_CONTROLLER_DEFAULTS, *_CONTROLLER_TIMING),
+                  "[controller]")
     k = {key: t.get(key, d) for key, d in _CONTROLLER_DEFAULTS.items()}
     for key, rng in (("k1", ranges.GAIN), ("k3", ranges.GAIN), ("epsilon", ranges.BOUNDARY_LAYER)):
         ctx.limit(k[key], f"controller.{key}", rng)
@@ -299,11 +303,12 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
                                                   heading=k["k3"], boundary_layer=k["epsilon"]))
     spec["controller"] = {"k1": gains.along_track, "k2": gains.approach_sine, "k3": gains.heading,
                           "epsilon": gains.boundary_layer}
-    latency = {}
-    if "latency" in t:  # (in the spec only when given)
-        ctx.limit(t["latency"], "controller.latency", ranges.LATENCY)
-        latency["latency"] = spec["controller"]["latency"] = ctx.build(
-            "controller", lambda: check_number(t["latency"], "latency", ">= 0"))
+    timing = {}
+    for key, rng in _CONTROLLER_TIMING.items():  # (in the spec only when given)
+        if key in t:
+            ctx.limit(t[key], f"controller.{key}", rng)
+            timing[key] = spec["controller"][key] = ctx.build(
+                "controller", lambda key=key: check_number(t[key], key, ">= 0"))
 
     t = ctx.table(data.get("sim", {}), "sim", tuple(_SIM_DEFAULTS) + tuple(_TOLERANCES), "[sim]")
     for key, rng in (("dt", ranges.PERIOD), ("t_max", ranges.T_MAX)):
@@ -329,7 +334,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>", *, default_name: str 
         plant, spec["plant"] = _plant(ctx, data["plant"], dt)
 
     return Scenario(name, robot, path, heading, gains, start, dt, t_max, spec, faults, tuple(ctx.warnings),
-                    **tolerances, **plant, **latency)
+                    **tolerances, **plant, **timing)
 
 
 def _plant(ctx: _Context, value: object, dt: float) -> tuple[dict, dict]:
@@ -850,7 +855,9 @@ class Scenario:
     or ``"mujoco"`` (:mod:`steerpath.physics`), with its ``physics``
     (:class:`~steerpath.physics.PhysicsParameters`) and ``feedback`` (``"truth"``: the
     controller sees the true pose; ``"odometry"``: the pose integrated from the wheel joints);
-    latency [s]: ``[controller] latency``, None when not given (see :meth:`run_latency`).
+    latency [s]: ``[controller] latency``, None when not given (see :meth:`run_latency`);
+    steering_delay [s]: ``[controller] steering_delay``, None when not given (see
+    :meth:`run_steering_delay`).
     """
 
     name: str
@@ -870,6 +877,7 @@ class Scenario:
     feedback: str = field(default="truth", compare=False)
     physics: Any = field(default=None, compare=False)
     latency: float | None = field(default=None, compare=False)
+    steering_delay: float | None = field(default=None, compare=False)
 
     def __hash__(self) -> int:
         return hash(self.to_toml())
@@ -889,6 +897,17 @@ class Scenario:
         lag = getattr(plant, "lag", None)
         return lag(self.dt) if callable(lag) else 0.0
 
+    def run_steering_delay(self, plant=None) -> float:
+        """The delay [s] of the steering set-points in a run on ``plant``: ``[controller]
+        steering_delay`` when given, else the physics plant's own (:meth:`MujocoPlant.steering_delay
+        <steerpath.physics.MujocoPlant.steering_delay>`: how much later its drives do their
+        commands than its steering), 0 on the kinematic plant and on any plant without
+        ``steering_delay(dt)``."""
+        if self.steering_delay is not None:
+            return self.steering_delay
+        own = getattr(plant, "steering_delay", None)
+        return own(self.dt) if callable(own) else 0.0
+
     def run(self, progress: Callable[[float, float], None] | None = None, recorder=None,
             should_stop: Callable[[], bool] | None = None, controller=None, name: str | None = None,
             plant=None):
@@ -900,7 +919,7 @@ class Scenario:
         :mod:`steerpath.baselines`); ``name``: the result's name (default the scenario's);
         ``plant``: drives this plant instead of the one ``[plant]`` makes (e.g. a
         :class:`~steerpath.physics.MujocoPlant` to read afterwards), with the same latency
-        compensation (:meth:`run_latency`)."""
+        compensation and steering delay (:meth:`run_latency`, :meth:`run_steering_delay`)."""
         from .sim import simulate
 
         pose_filter = None
@@ -914,16 +933,21 @@ class Scenario:
             from .filters import LatencyCompensation
 
             pose_filter = LatencyCompensation(latency, pose_filter, self.robot)
+        delay = self.run_steering_delay(plant)
+        command_filter = None
+        if delay > 0.0:
+            from .filters import SteeringDelay
+
+            command_filter = SteeringDelay(delay)
         result = simulate(self.robot, self.path, self.heading, self.gains, self.start,
                           self.dt, self.t_max, self.name if name is None else name, progress,
                           controller=controller, recorder=recorder,
                           faults=self.faults, should_stop=should_stop,
                           position_tolerance=self.position_tolerance, heading_tolerance=self.heading_tolerance,
-                          plant=plant, pose_filter=pose_filter)
-        if plant is not None:
-            result.extra.update(plant.summary())
-        if pose_filter is not None:
-            result.extra.update(pose_filter.summary())
+                          plant=plant, pose_filter=pose_filter, command_filter=command_filter)
+        for part in (plant, pose_filter, command_filter):
+            if part is not None:
+                result.extra.update(part.summary())
         return result
 
 

@@ -422,7 +422,7 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
              should_stop: Callable[[], bool] | None = None,
              position_tolerance: float = POSITION_TOLERANCE,
              heading_tolerance: float = HEADING_TOLERANCE, plant: Plant | None = None,
-             pose_filter=None) -> SimulationResult:
+             pose_filter=None, command_filter=None) -> SimulationResult:
     """Run the closed loop from ``start`` (default: on the path start with theta_d(0))
     until the virtual target reaches the path end or ``t_max`` [s] runs out.
 
@@ -443,6 +443,8 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         run ends there and the result is marked incomplete (e.g. on a signal).
     pose_filter: filters the measured pose before the controller sees it (e.g. a
         :class:`~steerpath.filters.PoseFilter`: ``update(measured, last command, dt)``).
+    command_filter: changes each command before the plant gets it (and the log records it),
+        e.g. a :class:`~steerpath.filters.SteeringDelay`: ``update(command, dt) -> command``.
     plant: what the commands drive (:class:`~steerpath.plant.Plant`: ``step(state, command,
         dt) -> PlantState``); default a :class:`~steerpath.plant.KinematicPlant` of ``robot``
         with the faults' actuator lag (a plant given has its own lag, if any).
@@ -464,6 +466,10 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         plant = KinematicPlant(robot, lag=faults.actuator_lag)
     elif not callable(getattr(plant, "step", None)):
         raise InvalidParameter("plant", "an object with step(state, command, dt) -> PlantState", type(plant).__name__)
+    if command_filter is not None and (isinstance(command_filter, type)
+                                       or not callable(getattr(command_filter, "update", None))):
+        raise InvalidParameter("command_filter", "an object with update(command, dt) -> WheelCommands",
+                               getattr(command_filter, "__name__", type(command_filter).__name__))
     injector = FaultInjector(faults, dt)
     # without pose faults or jitter the injector is the identity: skip its calls
     clean = (not faults.pose_jumps and not faults.invalid_poses and faults.position_noise == 0.0
@@ -495,6 +501,8 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
             if pose_filter is not None:  # (the last period's command over its length)
                 measured = pose_filter.update(measured, None if state is None else cmd, last_period)
             cmd = update(measured, period)
+        if command_filter is not None:
+            cmd = command_filter.update(cmd, period)
         if state is None:
             # the wheels start aligned with the first command, drives at rest
             state = PlantState(pose, cmd.angles, (0.0,) * robot.n_wheels)

@@ -16,7 +16,10 @@ velocities [rad/s] on ``drive_topic``, and all of it as a sensor_msgs/JointState
 bring the robot to rest along the path, at once, or let it go on. The scenario's
 ``[controller] latency`` (the robot's lag behind its commands, or the odometry's age) takes
 each odometry pose forward along the last command by that time
-(:class:`steerpath.filters.LatencyCompensation`).
+(:class:`steerpath.filters.LatencyCompensation`); its ``[controller] steering_delay`` delays
+the steering set-points published by that time (:class:`steerpath.filters.SteeringDelay`;
+with ``use_joint_states`` the measured steering angles are taken forward by the plan's
+steering over the delay before the follower continues from them).
 Launch example: docs/ros.md.
 """
 
@@ -60,7 +63,7 @@ def make_node(name: str = "steerpath", **overrides):
     from std_msgs.msg import Empty, Float64MultiArray, String
     from std_srvs.srv import Trigger
 
-    from ..filters import LatencyCompensation
+    from ..filters import LatencyCompensation, SteeringDelay
     from ..follower import PathFollower
     from ..scenario import load_scenario
 
@@ -89,6 +92,8 @@ def make_node(name: str = "steerpath", **overrides):
                                          heading_tolerance=sc.heading_tolerance)
             latency = sc.run_latency()  # ([controller] latency: the robot's lag, 0 if not given)
             self.compensation = LatencyCompensation(latency, robot=sc.robot) if latency > 0.0 else None
+            delay = sc.run_steering_delay()  # ([controller] steering_delay, 0 if not given)
+            self.steering_delay = SteeringDelay(delay) if delay > 0.0 else None
             self.types = MessageTypes.from_rclpy()
             self.pose = None
             self.wheels = None
@@ -144,7 +149,12 @@ def make_node(name: str = "steerpath", **overrides):
                 self.get_logger().warning("waiting for odometry", throttle_duration_sec=5.0)
                 return
             pose = self.pose if self.compensation is None else self.compensation.update(self.pose, self.last, self.dt)
-            cmd = self.follower.update(pose, self.dt, wheels=self.wheels if self.use_joints else None)
+            wheels = self.wheels if self.use_joints else None
+            if wheels is not None and self.steering_delay is not None:
+                wheels = self.steering_delay.undelayed(wheels)
+            cmd = self.follower.update(pose, self.dt, wheels=wheels)
+            if self.steering_delay is not None:
+                cmd = self.steering_delay.update(cmd, self.dt)
             self.last = cmd
             self.ticks += 1
             steer, drive = forward_commands(cmd, self.dt, self.robot.wheel_radius)
