@@ -193,13 +193,6 @@ def test_the_plants_lag_is_the_measured_one(dt):
             assert 0.0 < trail < 0.5 * dt, trail
 
 
-def _late_cross_track(result) -> float:
-    """Largest |ye| [m] once Q has travelled a metre."""
-    x, y = result.column("x"), result.column("y")
-    d = np.r_[0.0, np.cumsum(np.hypot(np.diff(x), np.diff(y)))]
-    return float(np.max(np.abs(result.column("ye")[d > 1.0])))
-
-
 def test_told_its_lag_the_robot_is_on_time_and_on_the_path():
     """The FRC example (20 ms periods, 9 m/s^2 drives, 4 m/s) on MuJoCo: told the plant's
     lag (the defaults: latency and steering delay half a period), T is the kinematic plant's
