@@ -272,6 +272,28 @@ def test_braking_scales_every_wheel_alike():
         assert k == 0.0 or not keeps(k - 1e-9)
 
 
+@pytest.mark.parametrize("name,yaw_accel,accel", [("pathplanner_route", 3.0, False), ("pathplanner_route", 6.0, False),
+                                                   ("frc_accel", 3.0, False), ("bezier_spin", 0.01, True),
+                                                   ("straight_spin", 0.005, True)])
+def test_a_yaw_acceleration_bound_holds_in_the_closed_loop(name, yaw_accel, accel):
+    """robot.max_yaw_accel (a YawAccel), binding (T*_acc longer than without it): every
+    command's yaw rate v kb changes by at most the bound times the period (computed here
+    from the logged omega, the first from rest), within 1 % (where a velocity bound falls
+    faster than the yaw may slow, the velocity bound wins: up to 1.5x measured on bezier_spin
+    at 0.004 rad/s^2, a change of 2e-5 rad/s in a period), and T is within 1 % of T*_acc."""
+    sc = load_scenario(EXAMPLES / f"{name}.toml")
+    base = with_accel(sc.robot) if accel else sc.robot
+    robot = dataclasses.replace(base, max_yaw_accel=yaw_accel)
+    res = simulate(robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, 3 * sc.t_max)
+    assert res.reached_end
+    steps = np.abs(np.diff(np.r_[0.0, res.column("omega")])) / sc.dt
+    assert steps.max() / yaw_accel <= 1.01
+    assert res.summary()["max_yaw_accel_ratio"] == pytest.approx(steps.max() / yaw_accel)
+    t_acc = lower_bound_accel(robot, sc.path, sc.heading, 1e-3).time
+    assert t_acc > 1.005 * lower_bound_accel(base, sc.path, sc.heading, 1e-3).time  # (it binds)
+    assert t_acc - 2 * sc.dt <= res.traversal_time <= 1.01 * t_acc
+
+
 def test_closed_loop_from_an_offset_start_keeps_every_bound():
     """The iMoro demo (18 cm and 0.2 rad off at the start) with acceleration bounds: commands
     within every bound, the end reached, and the time within 1 % of the same run without

@@ -96,7 +96,8 @@ def test_pathplanner_global_constraints_bound_the_chassis(tmp_path):
     s = _scenario(tmp_path, robot_extra="max_base_speed = 2.0")
     assert s.robot.max_base_speed == 2.0  # the tighter of the robot's and the file's
     assert s.robot.max_base_accel == 1.5 and s.robot.max_yaw_rate == pytest.approx(math.pi)
-    assert any("maxAngularAcceleration (360 deg/s^2) is not applied" in w for w in s.warnings)
+    assert s.robot.max_yaw_accel == pytest.approx(2.0 * math.pi)
+    assert not any("maxAngularAcceleration" in w for w in s.warnings)
     again = parse_scenario(s.to_toml(), "again.toml")  # the scenario as run needs no file
     assert again.robot == s.robot
     r = s.run()
@@ -104,8 +105,10 @@ def test_pathplanner_global_constraints_bound_the_chassis(tmp_path):
     speed = np.hypot(np.diff(r.column("x")), np.diff(r.column("y"))) / s.dt
     assert np.abs(np.diff(speed)).max() / s.dt <= 1.5 * 1.01
     assert r.traversal_time <= 1.01 * r.summary()["lower_bound_time_accel"]
+    assert r.summary()["max_yaw_accel_ratio"] <= 1.01
     plain = _scenario(tmp_path, extra="apply_constraints = false")
     assert plain.robot.max_base_speed is None and plain.robot.max_base_accel is None and plain.robot.max_yaw_rate is None
+    assert plain.robot.max_yaw_accel is None
 
 
 def test_unlimited_and_bad_global_constraints(tmp_path):
@@ -197,7 +200,8 @@ def test_pathplanner_limits_beside_steering_angle_limits_and_odd_files(tmp_path)
     """A file's maxAcceleration beside robot.steer_angle_limits: both apply (the unwinding
     stops are planned, tests/test_angle_limits.py), the run keeps the wheels inside and the
     base acceleration bound; apply_constraints = false leaves the file's limits out. A string
-    'unlimited' is refused; a maxAngularAcceleration of 0 (never applied) is not."""
+    'unlimited' is refused; a maxAngularAcceleration of 0 is not, and applies no bound (a
+    warning says so)."""
     _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "maxAcceleration": 1.5, "unlimited": False})
     s = _scenario(tmp_path, robot_extra="steer_angle_limits = [-3.2, 3.2]")
     assert s.robot.max_base_accel == 1.5 and s.robot.steer_angle_limits == ((-3.2, 3.2),) * s.robot.n_wheels
@@ -211,7 +215,9 @@ def test_pathplanner_limits_beside_steering_angle_limits_and_odd_files(tmp_path)
     with pytest.raises(ScenarioError, match=r"globalConstraints\.unlimited: expected true or false"):
         _scenario(tmp_path)
     _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "maxAngularAcceleration": 0.0, "unlimited": False})
-    assert _scenario(tmp_path).robot.max_base_speed == 2.5
+    s = _scenario(tmp_path)
+    assert s.robot.max_base_speed == 2.5 and s.robot.max_yaw_accel is None
+    assert any("maxAngularAcceleration (0 deg/s^2) is not applied (not > 0)" in w for w in s.warnings)
 
 
 @pytest.mark.parametrize("limit", ["max_base_accel", "max_drive_accel"])

@@ -140,7 +140,8 @@ def test_warnings_name_what_is_ignored_and_the_hook():
     hooked = load_pathplanner(HOOKED).warnings
     text = " | ".join(hooked)
     assert "end hook" in text and "constraint zones limit the speed only (2 m/s over s = " in text
-    assert "'intake' at s = " in text and "globalConstraints.maxAngularAcceleration (720 deg/s^2) is not applied" in text
+    assert "'intake' at s = " in text and "maxAngularAcceleration" not in text  # (applied: max_yaw_accel)
+    assert load_pathplanner(HOOKED).chassis_limits()["max_yaw_accel"] == pytest.approx(4.0 * math.pi)
     old = " | ".join(load_pathplanner(OLD).warnings)
     assert "hook" not in old and "'shoot' at s = " in old
     # nothing to ignore, nothing said

@@ -19,7 +19,7 @@ import pytest
 
 from steerpath import Robot
 from steerpath.constraints import (BaseAccel, BaseSpeed, Canonical, ConstraintSet, DriveAccel, DriveSpeed,
-                                   SteerAccel, SteerRate)
+                                   SteerAccel, SteerRate, YawAccel)
 from steerpath.lower_bound import (_junction_time, _pieces, lower_bound, lower_bound_accel,
                                    rest_to_rest_time, zero_error_profile)
 from steerpath.constraints import spot_turn_accel
@@ -134,9 +134,14 @@ def toppra_time(robot: Robot, cs: ConstraintSet, path, heading, s: np.ndarray, i
         rho[:, i] = np.concatenate([[0.0], np.cumsum(sign[1:] * np.hypot(np.diff(px), np.diff(py)))])
         a = np.arctan2(vy, vx)
         ang[:, i] = (np.unwrap(2 * a) / 2 if robot.wheel_reversal else np.unwrap(a)) - head[:, 0]
-    spline = SplineInterpolator(fine - fine[0], np.concatenate([rho, ang], axis=1))
-    vel = np.concatenate([cs.limits("drive"), cs.limits("steer")])
-    acc = np.concatenate([cs.limits("drive", 2), cs.limits("steer", 2)])
+    joints, vel = [rho, ang], [cs.limits("drive"), cs.limits("steer")]
+    acc = [cs.limits("drive", 2), cs.limits("steer", 2)]
+    if cs.limit("yaw", 2) < math.inf:  # the body heading as one more joint
+        joints.append(head[:, :1])
+        vel.append([min(cs.limit("yaw"), 1e6)])
+        acc.append([cs.limit("yaw", 2)])
+    spline = SplineInterpolator(fine - fine[0], np.concatenate(joints, axis=1))
+    vel, acc = np.concatenate(vel), np.concatenate(acc)
     constraints = [tc.JointVelocityConstraint(np.stack([-vel, vel], axis=1)),
                    tc.JointAccelerationConstraint(np.stack([-acc, acc], axis=1),
                                                   discretization_scheme=tc.DiscretizationType.Collocation)]
@@ -173,6 +178,21 @@ def test_t_acc_matches_toppra_within_a_thousandth(name, scale):
     robot = dataclasses.replace(sc.robot, max_drive_accel=0.05 * scale, max_steer_accel=0.5 * scale)
     ds = 1e-3
     ours = lower_bound_accel(robot, sc.path, sc.heading, ds).time
+    assert ours == pytest.approx(toppra_reference(robot, sc.path, sc.heading, ds), rel=1e-3)
+
+
+@pytest.mark.parametrize("name,yaw_accel", [("bezier_spin", 0.004), ("straight_spin", 0.002)])
+def test_t_acc_with_a_yaw_acceleration_bound_matches_toppra(name, yaw_accel):
+    """A yaw-acceleration bound (robot.max_yaw_accel, a YawAccel in canonical form: a = kb,
+    b = kb') tight enough to bind (T*_acc at least 5 % longer than without it): toppra gets
+    the body heading as one more joint with that acceleration limit."""
+    sc = load_scenario(EXAMPLES / f"{name}.toml")
+    robot = dataclasses.replace(sc.robot, max_drive_accel=0.05, max_steer_accel=0.5)
+    ds = 1e-3
+    plain = lower_bound_accel(robot, sc.path, sc.heading, ds).time
+    robot = dataclasses.replace(robot, max_yaw_accel=yaw_accel)
+    ours = lower_bound_accel(robot, sc.path, sc.heading, ds).time
+    assert ours > 1.05 * plain
     assert ours == pytest.approx(toppra_reference(robot, sc.path, sc.heading, ds), rel=1e-3)
 
 
@@ -217,3 +237,10 @@ def test_every_built_in_constraint_has_the_canonical_form_of_its_quantity():
     np.testing.assert_array_equal(can.g, [0.1, 0.2, 0.3, 0.4, 0.5, 0.5, 0.5, 0.5])
     base = ConstraintSet([BaseSpeed(0.5), BaseAccel(0.25)], 4)
     assert plan(base.canonical(prof), prof.d).time == pytest.approx(trapezoid_time(sc.path.length, 0.5, 0.25))
+    spin = load_scenario(EXAMPLES / "bezier_spin.toml")  # (its heading turns: kb, kb' not 0)
+    prof, _ = zero_error_profile(spin.robot, spin.path, spin.heading, 0, np.linspace(0, spin.path.length, 101))
+    yaw = ConstraintSet([YawAccel(0.3)], 4).canonical(prof)  # (a, b) = (kb, kb')
+    assert np.max(np.abs(prof.yaw)) > 0.0 and np.max(np.abs(prof.yaw_slope)) > 0.0
+    np.testing.assert_array_equal(yaw.a[:, 0], prof.yaw)
+    np.testing.assert_array_equal(yaw.b[:, 0], prof.yaw_slope)
+    assert yaw.g.tolist() == [0.3]

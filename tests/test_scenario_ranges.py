@@ -310,6 +310,7 @@ def test_the_documented_table_is_the_codes():
               "robot.max_drive_accel": ranges.DRIVE_ACCEL, "robot.max_steer_accel": ranges.STEER_ACCEL,
               "robot.max_base_speed, robot.speed_zones max_speed": ranges.DRIVE_SPEED,
               "robot.max_yaw_rate": ranges.STEER_RATE, "robot.max_base_accel": ranges.DRIVE_ACCEL,
+              "robot.max_yaw_accel": ranges.STEER_ACCEL,
               "robot.speed_zones start and end": ranges.COORDINATE,
               "controller.k1, controller.k3": ranges.GAIN, "controller.epsilon": ranges.BOUNDARY_LAYER,
               "controller.latency": ranges.LATENCY, "controller.steering_delay": ranges.STEERING_DELAY,

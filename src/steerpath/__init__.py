@@ -21,7 +21,7 @@ _EXPORTS = {
     "ActuatorBound": "constraints", "BaseAccel": "constraints", "BaseSpeed": "constraints",
     "ConstraintSet": "constraints", "DriveAccel": "constraints", "DriveSpeed": "constraints",
     "DriveSpeedBound": "constraints", "SteerAccel": "constraints", "SteerRate": "constraints",
-    "SteerRateBound": "constraints", "UnitRates": "constraints", "YawRate": "constraints",
+    "SteerRateBound": "constraints", "UnitRates": "constraints", "YawAccel": "constraints", "YawRate": "constraints",
     "InvalidParameter": "errors", "Faults": "faults", "LatencyCompensation": "filters", "PoseFilter": "filters",
     "SteeringDelay": "filters", "PathFollower": "follower",
     "Pose2d": "geometry", "Twist2d": "geometry", "WheelState": "geometry",

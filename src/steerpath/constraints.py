@@ -175,6 +175,13 @@ class BaseAccel(Constraint):
     quantity, order = "base", 2
 
 
+class YawAccel(Constraint):
+    """|d omega / dt| <= limit [rad/s^2]: a cap on the body's yaw acceleration,
+    |kb u + kb' x| <= limit."""
+
+    quantity, order = "yaw", 2
+
+
 class ZoneSpeed:
     """v <= ``limit`` [m/s] while the virtual target is on [``start``, ``end``] (arc length s
     [m] of the path; e.g. a PathPlanner constraint zone). A first-order bound that depends on
@@ -398,10 +405,10 @@ class ConstraintSet:
 def robot_constraints(robot) -> tuple[Constraint, ...]:
     """The constraints of a :class:`~steerpath.robot.Robot`: its drive-speed and steering-rate
     bounds, then each optional limit it has (wheel drive and steering accelerations, chassis
-    speed, yaw rate and acceleration, a :class:`ZoneSpeed` per speed zone)."""
+    speed, yaw rate, acceleration and yaw acceleration, a :class:`ZoneSpeed` per speed zone)."""
     out: list[Constraint] = [DriveSpeed(robot.max_drive_speed), SteerRate(robot.max_steer_rate)]
     for key, kind in (("max_drive_accel", DriveAccel), ("max_steer_accel", SteerAccel), ("max_base_speed", BaseSpeed),
-                      ("max_yaw_rate", YawRate), ("max_base_accel", BaseAccel)):
+                      ("max_yaw_rate", YawRate), ("max_base_accel", BaseAccel), ("max_yaw_accel", YawAccel)):
         if getattr(robot, key, None) is not None:
             out.append(kind(getattr(robot, key)))
     out += [ZoneSpeed(limit, start, end) for start, end, limit in getattr(robot, "speed_zones", None) or ()]
@@ -475,7 +482,8 @@ def admissible_speed(bounds: Sequence[object], rates: UnitRates) -> float:
     return min(b.max_base_speed(rates) for b in bounds)
 
 
-__all__ = ["ActuatorBound", "BaseAccel", "BaseSpeed", "BaseSpeedBound", "Canonical", "Constraint",
-           "ConstraintSet", "DriveAccel", "DriveSpeed", "DriveSpeedBound", "RateProfile", "SteerAccel",
-           "SteerRate", "SteerRateBound", "UnitRates", "YawRate", "ZoneSpeed", "admissible_speed", "robot_constraints",
-           "spot_turn_accel", "spot_turn_rate", "uniform_limits", "within_step"]
+__all__ = ["ActuatorBound", "admissible_speed", "BaseAccel", "BaseSpeed", "BaseSpeedBound", "Canonical",
+           "Constraint", "ConstraintSet", "DriveAccel", "DriveSpeed", "DriveSpeedBound", "RateProfile",
+           "robot_constraints", "spot_turn_accel", "spot_turn_rate", "SteerAccel", "SteerRate",
+           "SteerRateBound", "uniform_limits", "UnitRates", "within_step", "YawAccel", "YawRate",
+           "ZoneSpeed"]

@@ -263,10 +263,12 @@ class PathFollower:
         self._drive_accels = self.constraints.limits("drive", 2)
         self._steer_accels = self.constraints.limits("steer", 2)
         self._base_accel = self.constraints.limit("base", 2)
+        self._yaw_accel = self.constraints.limit("yaw", 2)
         self._spot_accel = spot_turn_accel(self._wheels, self.constraints)
-        self._dt = self._steps = self._track_limit = self._rooms = self._jitter_rooms = self._base_room = None  # see _set_period (all set
+        self._dt = self._steps = self._track_limit = self._rooms = self._jitter_rooms = None  # see _set_period (all set
         # here: attributes first set later would leave the instance's dict unshared, slower to read)
-        self._last_v = 0.0
+        self._base_room = self._yaw_room = None
+        self._last_v = self._last_yaw = 0.0  # the last command's v [m/s] and yaw rate [rad/s]
         self._coefficients = (None, None)  # the drive rates per unit v of the last two periods
         self._horizon_config = horizon_config
         self._plan(path, heading)
@@ -591,10 +593,10 @@ class PathFollower:
             self._track_jitter(signed, dt)
             if v > 0.0:  # the plan and the step from the last command
                 v = min(v, horizon.cap((pose, s, st.floor, st.segment, st.stop_index, prev), errors, v,
-                                       drive, steer, dt),
-                        self._step_range(signed, steer)[1])
+                                       drive, steer, dt, kb),
+                        self._step_range(signed, steer, kb)[1])
                 if ks > 0.0 and halts:  # and braking to the stop itself
-                    v = min(v, self._braking_speed((stop - s) / ks, drive, steer, dt))
+                    v = min(v, self._braking_speed((stop - s) / ks, drive, steer, kb, dt))
         if v > 0.0 and (look_ahead or catch_up):
             unit, v = self.speed.period(pose, terms, geometry, wheels, guess is not None, steps, v, dt,
                                         math.inf if cross else v_land, look_ahead)
@@ -608,7 +610,7 @@ class PathFollower:
                     v_yaw = self._yaw_limit / mean
             v = min(v, v_yaw)
         if horizon is not None:
-            lo, hi = self._step_range(list(map(operator.mul, wheels.signs, unit.drive)), unit.steer)
+            lo, hi = self._step_range(list(map(operator.mul, wheels.signs, unit.drive)), unit.steer, kb)
             # the velocity bounds (at the start and over the period) before the slowest step
             # the last command allows, that before the plan
             v_means = self.constraints.speed_from_peaks(unit.drive, unit.steer, max(map(abs, unit.drive)),
@@ -616,7 +618,7 @@ class PathFollower:
             v = min(max(min(v, hi), lo), v_bound, v_yaw, math.inf if cross else v_land,
                     v_means if v_means > 0.0 else v_bound)
             if not cross and v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
-                rest = self._rest_speed(unit.drive, unit.steer)  # else it lands a period later
+                rest = self._rest_speed(unit.drive, unit.steer, kb)  # else it lands a period later
                 if v_land > rest and lo <= rest:
                     v = rest
             if st.stop_requested:  # braking on request: the slowest the last command allows
@@ -633,7 +635,7 @@ class PathFollower:
         # where the set-points end, a + r dt (map: a comprehension costs 0.2 us more)
         st.angles = list(map(operator.add, angles, map(operator.mul, steer_rates, itertools.repeat(dt))))
         st.last_speeds, st.last_rates = speeds, steer_rates
-        self._last_v = v
+        self._last_v, self._last_yaw = v, v * kb
         self.speed.record(drive, steer, v * dt, dt, wheels.signs)
         if horizon is not None:
             st.last_feedforward = list(map(operator.mul, unit.steer, itertools.repeat(v)))  # v r, as above
@@ -675,16 +677,17 @@ class PathFollower:
         self._track_limit = step if step > self.angle_tolerance else self.angle_tolerance
         self._rooms = (tuple(lim * dt for lim in self._drive_accels), tuple(lim * dt for lim in self._steer_accels))
         self._base_room = self._base_accel * dt
+        self._yaw_room = self._yaw_accel * dt
         self._jitter_rooms = tuple(2.0 * lim * dt for lim in self._drive_accels)  # (see _track_jitter)
 
-    def _step_range(self, signed, steer) -> tuple[float, float]:
+    def _step_range(self, signed, steer, yaw: float) -> tuple[float, float]:
         """The v [m/s] at which every wheel's commanded speed (v x ``signed``, the drive rates
         per unit v with their drive signs) and
         steering rate (its feed-forward v ``steer``; a lag's correction is ramped apart, see
         :func:`~steerpath.wheels.setpoints`) stay within one period's change of the last
-        command under the acceleration bounds, v itself within one period's change of the
-        last v under a base acceleration bound: (lowest, highest); the drive bounds alone
-        where all cannot hold."""
+        command under the acceleration bounds, v itself and the yaw rate v ``yaw`` within one
+        period's change of the last under a base or yaw acceleration bound: (lowest,
+        highest); the drive bounds alone where all cannot hold."""
         st = self.state
         zeros = self._zeros
         drive_rooms, steer_rooms = self._rooms  # (_track set them for dt)
@@ -700,6 +703,11 @@ class PathFollower:
         base = self._base_room
         if base < math.inf:
             low, high = self._last_v - base, self._last_v + base
+            low, high = (low if low > lo else lo), (high if high < hi else hi)
+            if low <= high:
+                lo, hi = low, high
+        if self._yaw_room < math.inf:
+            low, high = step_interval((yaw,), (self._last_yaw,), (self._yaw_room,))
             low, high = (low if low > lo else lo), (high if high < hi else hi)
             if low <= high:
                 lo, hi = low, high
@@ -731,27 +739,30 @@ class PathFollower:
         last = self.state.last_speeds
         return last is not None and any(abs(c) > slack * room for c, room in zip(last, self._rooms[0]))
 
-    def _braking_speed(self, remaining: float, drive: Sequence[float], steer: Sequence[float],
+    def _braking_speed(self, remaining: float, drive: Sequence[float], steer: Sequence[float], yaw: float,
                        dt: float) -> float:
         """The largest v [m/s] from which braking by the steps the rates per unit v ``drive``,
-        ``steer`` allow (delta = a dt, with the plan's margin) lands exactly on a stop ``remaining``
+        ``steer``, ``yaw`` allow (delta = a dt, with the plan's margin) lands exactly on a stop ``remaining``
         [m] ahead, in discrete time: the periods at v, v - delta, ..., down to a last one of
         at most delta cover dt (K + 1) (v - delta K / 2), K = ceil(v / delta) - 1, which must
         not pass ``remaining``. The target's own distance to a stop where the robot halts,
         beside the plan, which predicts it (its condition v^2 <= 2 a (d - v dt / 2) is this one
         at multiples of delta and up to a dt^2 / 8 optimistic between them)."""
-        delta = self.horizon.room * self._rest_speed(drive, steer)
+        delta = self.horizon.room * self._rest_speed(drive, steer, yaw)
         if delta == math.inf:
             return math.inf
         per = max(remaining, 0.0) / (dt * delta)  # in units of delta dt
         k = max(math.ceil(0.5 * (math.sqrt(1.0 + 8.0 * per) - 3.0)), 0)  # (k+1)(k+2)/2 >= per
         return delta * (per / (k + 1) + 0.5 * k)
 
-    def _rest_speed(self, drive: Sequence[float], steer: Sequence[float]) -> float:
+    def _rest_speed(self, drive: Sequence[float], steer: Sequence[float], yaw: float = 0.0) -> float:
         """The largest v [m/s] from which every wheel's speed and steering rate at the rates
-        per unit v ``drive``, ``steer`` can stop within one period of its accelerations, and
-        v within one of the base acceleration's (the period's rooms, :meth:`_set_period`)."""
+        per unit v ``drive``, ``steer`` can stop within one period of its accelerations, v
+        within one of the base acceleration's and the yaw rate v ``yaw`` within one of the yaw
+        acceleration's (the period's rooms, :meth:`_set_period`)."""
         rest = self._base_room
+        if yaw != 0.0 and self._yaw_room < rest * abs(yaw):
+            rest = self._yaw_room / abs(yaw)
         drive_rooms, steer_rooms = self._rooms  # (_track set them for its dt)
         for values, rooms in ((drive, drive_rooms), (steer, steer_rooms)):
             for c, room in zip(values, rooms):
@@ -975,6 +986,7 @@ class PathFollower:
         _, _, terms = self.target(pose)
         manoeuvre = st.manoeuvres[0]
         speeds, rates, omega, st.angles, done = manoeuvre.step(current, dt)
+        self._last_yaw = omega
         if done:
             st.manoeuvres.pop(0)
         mode = Mode.SPOT_TURN if manoeuvre.kind == "spot_turn" else Mode.REORIENT
@@ -989,7 +1001,7 @@ class PathFollower:
         [s] at a time (its set-point following its rate)."""
         st = self.state
         n = self.robot.n_wheels
-        self._last_v = 0.0
+        self._last_v = self._last_yaw = 0.0
         angles = st.angles or [0.0] * n
         if pose.is_finite() and max(abs(pose[0]), abs(pose[1])) <= _POSITION_LIMIT and abs(pose[2]) <= _ANGLE_LIMIT:
             _, _, terms = self.target(pose)

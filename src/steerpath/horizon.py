@@ -142,14 +142,14 @@ class HorizonPlan:
         return abs(errors[0] - xe) > jump or abs(errors[1] - ye) > jump or abs(errors[2] - theta_e) > jump
 
     def cap(self, state, errors, v_bound: float, drive: Sequence[float], steer: Sequence[float],
-            dt: float) -> float:
+            dt: float, yaw: float = 0.0) -> float:
         """The largest v [m/s] whose period of ``dt`` [s] ends inside the controllable sets,
         v^2 <= hi(d + v dt), replanning first when due. ``state``: (pose, s, floor, segment,
         stop index, set-point angles) of the follower; ``errors``: its tracking errors now;
-        ``v_bound``: the first-order constraints' speed now [m/s]; ``drive``, ``steer``: the
-        rates per unit v now (for the horizon's length)."""
+        ``v_bound``: the first-order constraints' speed now [m/s]; ``drive``, ``steer``,
+        ``yaw``: the rates per unit v now (for the horizon's length)."""
         if self._due(errors):
-            self._replan(state, v_bound, drive, steer, dt)
+            self._replan(state, v_bound, drive, steer, yaw, dt)
         v = self._largest(self.distance, dt)
         return v if v < v_bound else v_bound
 
@@ -173,11 +173,12 @@ class HorizonPlan:
             k += 1
         return math.sqrt(ends[-1])
 
-    def _replan(self, state, v_bound: float, drive: Sequence[float], steer: Sequence[float], dt: float) -> None:
+    def _replan(self, state, v_bound: float, drive: Sequence[float], steer: Sequence[float], yaw: float,
+                dt: float) -> None:
         pose, s, floor, segment, stop_index, angles = state
         cfg = self.config
         v_ref = v_bound if 0.0 < v_bound < math.inf else self.size / max(dt, 1e-9)
-        accel = self._reference_accel(drive, steer)
+        accel = self._reference_accel(drive, steer, yaw)
         braking = v_ref * v_ref / (2.0 * accel) if accel > 0.0 else 0.0
         length = v_ref * cfg.replan_period + cfg.braking_distances * braking + 2.0 * v_ref * dt
         length = max(length, 1e-3 * self.size)
@@ -214,12 +215,14 @@ class HorizonPlan:
         half of it)."""
         return max(1.0 - self.config.margin - self.jitter, 0.5)
 
-    def _reference_accel(self, drive: Sequence[float], steer: Sequence[float]) -> float:
+    def _reference_accel(self, drive: Sequence[float], steer: Sequence[float], yaw: float = 0.0) -> float:
         """An estimate of the base acceleration [m/s^2] the second-order limits allow at a
-        state (min over wheels of limit / |rate per unit v|, with the margin); inf without."""
+        state (min over wheels and the yaw of limit / |rate per unit v|, with the margin); inf
+        without."""
         cs = self.constraints
         out = math.inf
-        for limits, values in ((cs.limits("drive", 2), drive), (cs.limits("steer", 2), steer)):
+        for limits, values in ((cs.limits("drive", 2), drive), (cs.limits("steer", 2), steer),
+                               (cs.limits("yaw", 2), (yaw,))):
             for lim, c in zip(limits, values):
                 if lim < math.inf and c != 0.0:
                     out = min(out, lim / abs(c))

@@ -13,10 +13,10 @@ anchor_i+1]; the starting rotation, the rotation targets and the goal end rotati
 keyframes (s, theta) blended by cosine in distance, the short way (PathPlanner's
 ``cosineInterpolate`` of ``Rotation2d.interpolate``); the first anchor and the starting
 rotation -> the default start pose; ``globalConstraints`` -> chassis limits of the robot
-(:meth:`PathPlannerPath.chassis_limits`: maxVelocity, maxAcceleration and maxAngularVelocity as
-max_base_speed, max_base_accel and max_yaw_rate); constraint zones (their maxVelocity, as
-arc-length ranges) -> the robot's speed zones. Parsed and returned, but not applied by a
-run: maxAngularAcceleration, the zones' other constraints, end and start velocities, event markers (names at arc lengths), point-towards zones; each one present
+(:meth:`PathPlannerPath.chassis_limits`: maxVelocity, maxAcceleration, maxAngularVelocity and
+maxAngularAcceleration as max_base_speed, max_base_accel, max_yaw_rate and max_yaw_accel);
+constraint zones (their maxVelocity, as arc-length ranges) -> the robot's speed zones. Parsed
+and returned, but not applied by a run: a maxAngularAcceleration of 0, the zones' other constraints, end and start velocities, event markers (names at arc lengths), point-towards zones; each one present
 gives a warning. A hook (the tangent turning by more than
 :data:`HOOK_TURN` within :data:`HOOK_LENGTH` of an end, the control point beside or behind
 the anchor) gives a warning too. Warnings are returned as strings (``warnings``), not
@@ -103,10 +103,11 @@ class PathPlannerPath:
 
     def chassis_limits(self) -> dict[str, float]:
         """The global constraints a robot takes on, by its limit names: max_base_speed
-        [m/s], max_base_accel [m/s^2], max_yaw_rate [rad/s] (those the file gives)."""
+        [m/s], max_base_accel [m/s^2], max_yaw_rate [rad/s], max_yaw_accel [rad/s^2] (those
+        the file gives; a maxAngularAcceleration of 0 none)."""
         pairs = (("max_base_speed", self.max_velocity), ("max_base_accel", self.max_acceleration),
-                 ("max_yaw_rate", self.max_angular_velocity))
-        return {key: value for key, value in pairs if value is not None}
+                 ("max_yaw_rate", self.max_angular_velocity), ("max_yaw_accel", self.max_angular_acceleration))
+        return {key: value for key, value in pairs if value is not None and value > 0.0}
 
     def path(self) -> Path:
         """The segments chained into a :class:`~steerpath.paths.Path`."""
@@ -337,9 +338,9 @@ def _constraints(top: dict, arc_length, warnings: list[str]) -> tuple[tuple, tup
     if not unlimited:
         limits = tuple((_positive if name != "maxAngularAcceleration" else _number)(glob, name, "globalConstraints")
                        * factor if name in glob else None for name, factor in GLOBAL_CONSTRAINTS)
-        if limits[3] is not None:
+        if limits[3] is not None and not limits[3] > 0.0:
             warnings.append(f"globalConstraints.maxAngularAcceleration ({math.degrees(limits[3]):g} deg/s^2) is "
-                            "not applied (no yaw-acceleration bound); the rest bound the chassis")
+                            "not applied (not > 0); the rest bound the chassis")
     zones = []
     for i, z in enumerate(_objects(top, "constraintZones")):
         key = f"constraintZones[{i}]"

@@ -75,11 +75,18 @@ def interval_time(d: np.ndarray, x: np.ndarray) -> float:
         return float(np.sum(np.where(step > 0.0, 2.0 * step / den, 0.0)))
 
 
+#: a row's |a| below this is 0 (the rounding of a rate that is 0, e.g. a yaw rate kb of
+#: 1e-320 where the heading stops turning: g / a and b / a would overflow)
+FLAT_ROW = 1e-150
+
+
 def _normalised(c: Canonical) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The rows with a >= 0 (a row and its negation are one constraint), and x_max tightened
-    by the rows with a = 0 (|b x| <= g: a velocity-like limit, e.g. a wheel at the ICR)."""
+    """The rows with a >= 0 (a row and its negation are one constraint; a = 0 below
+    FLAT_ROW), and x_max tightened by the rows with a = 0 (|b x| <= g: a velocity-like limit,
+    e.g. a wheel at the ICR)."""
     sign = np.where(c.a < 0.0, -1.0, 1.0)
     a, b = c.a * sign, c.b * sign
+    a = np.where(a < FLAT_ROW, 0.0, a)
     g = np.broadcast_to(c.g, a.shape)
     flat = a <= 0.0
     with np.errstate(divide="ignore", invalid="ignore"):

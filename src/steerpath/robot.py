@@ -11,7 +11,8 @@ from .errors import InvalidParameter, check_array, check_bool, check_number, che
 
 
 #: the optional limits of a Robot, each None or a number > 0, in order of the fields
-OPTIONAL_LIMITS = ("max_drive_accel", "max_steer_accel", "max_base_speed", "max_yaw_rate", "max_base_accel")
+OPTIONAL_LIMITS = ("max_drive_accel", "max_steer_accel", "max_base_speed", "max_yaw_rate", "max_base_accel",
+                   "max_yaw_accel")
 
 
 @dataclass(frozen=True)
@@ -27,9 +28,9 @@ class Robot:
         steering half a turn; False is the paper's v_i >= 0 behaviour.
     max_drive_accel: [m/s^2] > 0, bound on each wheel's |d v_i / dt|; None: unbounded.
     max_steer_accel: [rad/s^2] > 0, bound on each wheel's |d phi_dot_i / dt|; None: unbounded.
-    max_base_speed, max_yaw_rate, max_base_accel: chassis limits, each > 0 or None (none):
-        the speed v of Q [m/s], the body's yaw rate |omega| [rad/s], |dv/dt| of Q [m/s^2]
-        (e.g. a PathPlanner file's global constraints).
+    max_base_speed, max_yaw_rate, max_base_accel, max_yaw_accel: chassis limits, each > 0 or
+        None (none): the speed v of Q [m/s], the body's yaw rate |omega| [rad/s], |dv/dt| of
+        Q [m/s^2], |d omega / dt| [rad/s^2] (e.g. a PathPlanner file's global constraints).
     speed_zones: ((start, end, max_speed), ...): v <= max_speed [m/s] while the virtual
         target is on [start, end] (arc length of the path [m], start < end; e.g. a
         PathPlanner file's constraint zones); None: none.
@@ -57,6 +58,7 @@ class Robot:
     max_yaw_rate: float | None = None
     max_base_accel: float | None = None
     speed_zones: tuple[tuple[float, float, float], ...] | None = None
+    max_yaw_accel: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "wheels", _wheels(self.wheels))
@@ -80,8 +82,8 @@ class Robot:
     @property
     def constraints(self) -> tuple:
         """The robot's limits as constraint objects: DriveSpeed(max_drive_speed),
-        SteerRate(max_steer_rate), and DriveAccel, SteerAccel, BaseSpeed, YawRate and
-        BaseAccel for the optional limits given."""
+        SteerRate(max_steer_rate), and DriveAccel, SteerAccel, BaseSpeed, YawRate, BaseAccel
+        and YawAccel for the optional limits given."""
         return robot_constraints(self)
 
     @property

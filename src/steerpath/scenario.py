@@ -83,11 +83,11 @@ _PHYSICS_KEYS = {"mass": ranges.MASS, "inertia": ranges.YAW_INERTIA, "wheel_mass
 _PLANT_TYPES, _FEEDBACKS = ("kinematic", "mujoco"), ("truth", "odometry")
 _ROBOT_KEYS = ("wheels", "wheel_radius", "max_drive_speed", "max_steer_rate", "wheel_reversal",
                "max_drive_accel", "max_steer_accel", "steer_angle_limits", "footprint", "max_base_speed",
-               "max_yaw_rate", "max_base_accel", "speed_zones")
+               "max_yaw_rate", "max_base_accel", "max_yaw_accel", "speed_zones")
 #: optional robot keys (in the spec only when given) and their ranges
 _ROBOT_OPTIONAL = {"max_drive_accel": ranges.DRIVE_ACCEL, "max_steer_accel": ranges.STEER_ACCEL,
                    "max_base_speed": ranges.DRIVE_SPEED, "max_yaw_rate": ranges.STEER_RATE,
-                   "max_base_accel": ranges.DRIVE_ACCEL}
+                   "max_base_accel": ranges.DRIVE_ACCEL, "max_yaw_accel": ranges.STEER_ACCEL}
 _SEGMENT_KEYS = {
     "line": ("type", "from", "to"),
     "arc": ("type", "from", "direction", "direction_deg", "radius", "angle", "angle_deg"),

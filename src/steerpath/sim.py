@@ -360,18 +360,22 @@ class SimulationResult:
 
     def _chassis_ratios(self) -> dict:
         """summary.json's ratios of the chassis limits the robot has: the commands' largest v
-        (``max_base_speed_ratio``), |omega| (``max_yaw_rate_ratio``) and |dv/dt| between rows
-        (``max_base_accel_ratio``, the first row's from rest a period before it), over them."""
+        (``max_base_speed_ratio``), |omega| (``max_yaw_rate_ratio``), |dv/dt| and |d omega/dt|
+        between rows (``max_base_accel_ratio``, ``max_yaw_accel_ratio``; the first row's from
+        rest a period before it), over them."""
         r, out = self.robot, {}
         t, v, omega = self.data[:, 0], self.data[:, 5], self.data[:, 6]
         peak = lambda values: float(np.nanmax(np.abs(values))) if np.isfinite(values).any() else 0.0  # noqa: E731
+        step = lambda values: np.diff(np.concatenate([[0.0], values])) / np.diff(  # noqa: E731
+            np.concatenate([[t[0] - self.dt], t]))
         if r.max_base_speed is not None:
             out["max_base_speed_ratio"] = peak(v) / r.max_base_speed
         if r.max_yaw_rate is not None:
             out["max_yaw_rate_ratio"] = peak(omega) / r.max_yaw_rate
         if r.max_base_accel is not None:
-            steps = np.diff(np.concatenate([[0.0], v])) / np.diff(np.concatenate([[t[0] - self.dt], t]))
-            out["max_base_accel_ratio"] = peak(steps) / r.max_base_accel
+            out["max_base_accel_ratio"] = peak(step(v)) / r.max_base_accel
+        if r.max_yaw_accel is not None:
+            out["max_yaw_accel_ratio"] = peak(step(omega)) / r.max_yaw_accel
         return out
 
     def _end_hook(self, hook: EndTurn) -> dict:
@@ -396,7 +400,7 @@ def robot_limits(robot: Robot) -> dict:
     """The robot's limits that the summary's ratios refer to, by their scenario keys
     (max_drive_speed [m/s], max_steer_rate [rad/s], and when given max_drive_accel [m/s^2],
     max_steer_accel [rad/s^2], max_base_speed [m/s], max_yaw_rate [rad/s], max_base_accel
-    [m/s^2], steer_angle_limits [rad] per wheel)."""
+    [m/s^2], max_yaw_accel [rad/s^2], steer_angle_limits [rad] per wheel)."""
     out = {"max_drive_speed": robot.max_drive_speed, "max_steer_rate": robot.max_steer_rate}
     for key in OPTIONAL_LIMITS:
         if getattr(robot, key) is not None:
