@@ -5,7 +5,7 @@
 1. T*_acc (steerpath.lower_bound.lower_bound_accel) against toppra's optimum of the same
    problem (tests/test_planner.py::toppra_time: each wheel's contact-point arc length and
    steering angle as a joint-space path, toppra's spline and LP solver) on the same grid, at the
-   iMoro-like limits (0.05 m/s^2, 0.5 rad/s^2) and at 0.1x.
+   iMoro-like limits (0.05 m/s^2, 0.5 rad/s^2) and at 0.1x, and with a yaw-acceleration bound.
 2. The closed loop with those limits, started on the path (and the iMoro demo with its offset;
    singular_pass also without wheel reversal, two exact cusps: planned stops):
    T against T*_acc, the commanded acceleration ratios (from the log, start and stop included)
@@ -44,6 +44,9 @@ from steerpath.scenario import load_scenario  # noqa: E402
 SCENARIOS = ("bezier_spin", "corner", "six_wheel", "straight_spin", "tangent_corner", "singular_pass",
              "straight_crab")
 TOPPRA_DS = 1e-3
+#: (example, max_yaw_accel [rad/s^2]) for the yaw-acceleration rows, each binding
+YAW_CASES = (("bezier_spin", 0.004), ("straight_spin", 0.002), ("bezier_spin", 0.01), ("straight_spin", 0.005),
+             ("pathplanner_route", 3.0), ("pathplanner_route", 6.0), ("frc_accel", 3.0))
 
 
 def limited(robot, scale: float):
@@ -70,6 +73,35 @@ def toppra_table() -> list[str]:
             ref = toppra_reference(robot, sc.path, sc.heading, TOPPRA_DS)
             lines.append(f"| {name} | {scale:g}x | {ours:.4f} | {ref:.4f} | {ours / ref - 1:+.2e} | {TOPPRA_DS:g} | "
                          f"{secs:.2f} |")
+    for name, yaw_accel in YAW_CASES[:2]:  # (toppra: the heading as one more joint)
+        sc = load_scenario(ROOT / "examples" / f"{name}.toml")
+        robot = dataclasses.replace(limited(sc.robot, 1.0), max_yaw_accel=yaw_accel)
+        t0 = time.perf_counter()
+        ours = lower_bound_accel(robot, sc.path, sc.heading, TOPPRA_DS).time
+        secs = time.perf_counter() - t0
+        ref = toppra_reference(robot, sc.path, sc.heading, TOPPRA_DS)
+        lines.append(f"| {name} | 1x, yaw {yaw_accel:g} rad/s² | {ours:.4f} | {ref:.4f} | {ours / ref - 1:+.2e} | "
+                     f"{TOPPRA_DS:g} | {secs:.2f} |")
+    return lines
+
+
+def yaw_table() -> list[str]:
+    """The closed loop under a yaw-acceleration bound (robot.max_yaw_accel), started as the
+    scenario says: T against T*_acc with and without the bound, the commands' yaw steps."""
+    lines = ["| scenario | wheel limits | yaw accel. [rad/s²] | T*_acc without [s] | T*_acc [s] | T [s] | "
+             "T/T*_acc | yaw accel. ratio |", "|---|---|---|---|---|---|---|---|"]
+    for name, yaw_accel in YAW_CASES:
+        sc = load_scenario(ROOT / "examples" / f"{name}.toml")
+        base = limited(sc.robot, 1.0) if sc.robot.max_drive_accel is None and sc.robot.max_base_accel is None \
+            else sc.robot
+        robot = dataclasses.replace(base, max_yaw_accel=yaw_accel)
+        res = simulate(robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, 3 * sc.t_max)
+        s = res.summary()
+        plain = lower_bound_accel(base, sc.path, sc.heading, 1e-3).time
+        label = "the example's" if base is sc.robot else "nominal"
+        lines.append(f"| {name} | {label} | {yaw_accel:g} | {plain:.3f} | {s['lower_bound_time_accel']:.3f} | "
+                     f"{res.traversal_time:.2f} | {res.traversal_time / s['lower_bound_time_accel']:.4f} | "
+                     f"{s['max_yaw_accel_ratio']:.4f} |")
     return lines
 
 
@@ -183,6 +215,12 @@ def section() -> str:
              "rest). Measured: velocity ratios from the poses. The trapezoid baseline ignores steering "
              "rates (the module servos chase their set-points), so its steering shows only in the poses.",
              "", *closed_loop_table(), "",
+             "### Yaw-acceleration bound", "",
+             "robot.max_yaw_accel (a YawAccel) on top of the wheel limits (nominal, or the FRC examples' "
+             "own). The yaw accel. ratio is the largest change of the commanded yaw rate per second over "
+             "the bound (first row from rest). Where a velocity bound falls faster than the yaw may slow "
+             "(a steering-rate bound near a wheel's ICR at the tightest bounds), the velocity bound wins.",
+             "", *yaw_table(), "",
              "### Robustness (bezier_spin)", "", *robustness(), "",
              "### Cost", "", *costs(), ""]
     return "\n".join(parts)
