@@ -61,27 +61,20 @@ def accel_ratios(res) -> tuple[float, float]:
 def toppra_table() -> list[str]:
     from test_planner import toppra_reference
 
+    cases = [(name, f"{scale:g}x", scale, None) for name in SCENARIOS[:-2] for scale in (1.0, 0.1)]
+    # with a yaw-acceleration bound (toppra: the heading as one more joint)
+    cases += [(name, f"1x, yaw {yaw:g} rad/s²", 1.0, yaw) for name, yaw in YAW_CASES[:2]]
     lines = ["| scenario | limits | T*_acc [s] | toppra [s] | relative | grid [m] | T*_acc s to compute |",
              "|---|---|---|---|---|---|---|"]
-    for name in SCENARIOS[:-2]:
+    for name, label, scale, yaw in cases:
         sc = load_scenario(ROOT / "examples" / f"{name}.toml")
-        for scale in (1.0, 0.1):
-            robot = limited(sc.robot, scale)
-            t0 = time.perf_counter()
-            ours = lower_bound_accel(robot, sc.path, sc.heading, TOPPRA_DS).time
-            secs = time.perf_counter() - t0
-            ref = toppra_reference(robot, sc.path, sc.heading, TOPPRA_DS)
-            lines.append(f"| {name} | {scale:g}x | {ours:.4f} | {ref:.4f} | {ours / ref - 1:+.2e} | {TOPPRA_DS:g} | "
-                         f"{secs:.2f} |")
-    for name, yaw_accel in YAW_CASES[:2]:  # (toppra: the heading as one more joint)
-        sc = load_scenario(ROOT / "examples" / f"{name}.toml")
-        robot = dataclasses.replace(limited(sc.robot, 1.0), max_yaw_accel=yaw_accel)
+        robot = dataclasses.replace(limited(sc.robot, scale), max_yaw_accel=yaw)
         t0 = time.perf_counter()
         ours = lower_bound_accel(robot, sc.path, sc.heading, TOPPRA_DS).time
         secs = time.perf_counter() - t0
         ref = toppra_reference(robot, sc.path, sc.heading, TOPPRA_DS)
-        lines.append(f"| {name} | 1x, yaw {yaw_accel:g} rad/s² | {ours:.4f} | {ref:.4f} | {ours / ref - 1:+.2e} | "
-                     f"{TOPPRA_DS:g} | {secs:.2f} |")
+        lines.append(f"| {name} | {label} | {ours:.4f} | {ref:.4f} | {ours / ref - 1:+.2e} | {TOPPRA_DS:g} | "
+                     f"{secs:.2f} |")
     return lines
 
 

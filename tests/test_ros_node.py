@@ -138,6 +138,17 @@ rclpy.shutdown()
 """
 
 
+def _run_with_controller(tmp_path, script: str, keys: str):
+    """``script`` run against the node's scenario with ``keys`` in its [controller] table:
+    the scenario file and the JSON the script printed last."""
+    f = tmp_path / "controlled.toml"
+    f.write_text(SCENARIO.read_text().replace("[sim]", f"[controller]\n{keys}\n[sim]"))
+    done = subprocess.run([sys.executable, "-c", script, str(f)], capture_output=True, text=True,
+                          timeout=180, env=_env(), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return f, json.loads(done.stdout.strip().splitlines()[-1])
+
+
 def test_the_node_takes_the_odometry_forward_by_the_latency(tmp_path):
     """[controller] latency in the node's scenario: the first odometry pose reaches the
     follower as it is; the next, taken forward by the latency along the last command (the
@@ -146,12 +157,7 @@ def test_the_node_takes_the_odometry_forward_by_the_latency(tmp_path):
     from steerpath.geometry import Pose2d
     from steerpath.scenario import load_scenario
 
-    f = tmp_path / "late.toml"
-    f.write_text(SCENARIO.read_text().replace("[sim]", "[controller]\nlatency = 0.05\n[sim]"))
-    done = subprocess.run([sys.executable, "-c", LATENCY, str(f)], capture_output=True, text=True,
-                          timeout=180, env=_env(), cwd=tmp_path)
-    assert done.returncode == 0, done.stderr[-2000:]
-    r = json.loads(done.stdout.strip().splitlines()[-1])
+    f, r = _run_with_controller(tmp_path, LATENCY, "latency = 0.05")
     assert r["latency"] == 0.05
     first, second = (Pose2d(*p) for p in r["seen"])
     assert first == Pose2d(0.1, 0.02, 0.05) and second != first
@@ -194,12 +200,7 @@ def test_the_node_delays_its_steering_and_continues_from_the_plan(tmp_path):
     are the follower's a delay later (the first as planned, then behind by the plan's rate
     times the delay); the measured wheels that followed them reach the follower taken forward
     to where the plan is."""
-    f = tmp_path / "delayed.toml"
-    f.write_text(SCENARIO.read_text().replace("[sim]", "[controller]\nsteering_delay = 0.004\n[sim]"))
-    done = subprocess.run([sys.executable, "-c", DELAY, str(f)], capture_output=True, text=True,
-                          timeout=180, env=_env(), cwd=tmp_path)
-    assert done.returncode == 0, done.stderr[-2000:]
-    r = json.loads(done.stdout.strip().splitlines()[-1])
+    _, r = _run_with_controller(tmp_path, DELAY, "steering_delay = 0.004")
     assert r["delay"] == 0.004
     (a0, r0), (a1, r1), _ = r["planned"]
     assert max(map(abs, r0)) > 0.0  # (the wheels steer at the start)
