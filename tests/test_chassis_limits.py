@@ -201,7 +201,7 @@ def test_pathplanner_limits_beside_steering_angle_limits_and_odd_files(tmp_path)
     stops are planned, tests/test_angle_limits.py), the run keeps the wheels inside and the
     base acceleration bound; apply_constraints = false leaves the file's limits out. A string
     'unlimited' is refused; a maxAngularAcceleration of 0 is not, and applies no bound (a
-    warning says so)."""
+    warning says so); a negative one is refused."""
     _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "maxAcceleration": 1.5, "unlimited": False})
     s = _scenario(tmp_path, robot_extra="steer_angle_limits = [-3.2, 3.2]")
     assert s.robot.max_base_accel == 1.5 and s.robot.steer_angle_limits == ((-3.2, 3.2),) * s.robot.n_wheels
@@ -217,7 +217,10 @@ def test_pathplanner_limits_beside_steering_angle_limits_and_odd_files(tmp_path)
     _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "maxAngularAcceleration": 0.0, "unlimited": False})
     s = _scenario(tmp_path)
     assert s.robot.max_base_speed == 2.5 and s.robot.max_yaw_accel is None
-    assert any("maxAngularAcceleration (0 deg/s^2) is not applied (not > 0)" in w for w in s.warnings)
+    assert any("maxAngularAcceleration (0 deg/s^2) is not applied (0: no bound)" in w for w in s.warnings)
+    _pathplanner_file(tmp_path, {"maxVelocity": 2.5, "maxAngularAcceleration": -5.0, "unlimited": False})
+    with pytest.raises(ScenarioError, match=r"globalConstraints\.maxAngularAcceleration: expected a number >= 0"):
+        _scenario(tmp_path)
 
 
 @pytest.mark.parametrize("limit", ["max_base_accel", "max_drive_accel"])

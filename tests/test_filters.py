@@ -238,6 +238,42 @@ def test_the_delayed_set_points_are_the_plan_shifted_in_time(delay):
         assert c.speeds == (1.0,) * 3 and c.base_speed == 1.0
 
 
+def test_a_long_delay_of_short_periods_is_exact_and_keeps_little():
+    """A delay of 0.5 s over 3000 periods of 1-2 ms (the plan's older periods dropped on the
+    way): every command still the plan shifted by the delay (np.interp), and the filter
+    keeps no more periods than the delay spans plus its PRUNE batch."""
+    rng = np.random.default_rng(11)
+    n = 3000
+    dts = rng.uniform(0.001, 0.002, n)
+    rates = np.cumsum(rng.normal(0.0, 0.05, (n, 2)), axis=0)
+    starts = np.r_[0.0, np.cumsum(dts)[:-1]]
+    angles = np.vstack([np.zeros(2), np.cumsum(rates * dts[:, None], axis=0)[:-1]])
+    knots_t, knots = np.r_[starts, starts[-1] + dts[-1]], np.vstack([angles, angles[-1] + rates[-1] * dts[-1]])
+    f = SteeringDelay(0.5)
+    for k in range(n):
+        c = f.update(_command(angles[k], rates[k]), dts[k])
+        assert len(f._starts) <= 0.5 / 0.001 + SteeringDelay.PRUNE + 2
+        for i in range(2):
+            assert c.angles[i] == pytest.approx(np.interp(starts[k] - 0.5, knots_t, knots[:, i]), abs=1e-11)
+
+
+def test_an_e_stop_is_not_delayed_and_a_nan_rate_counts_as_zero():
+    """A STOPPED or FAULT command (an e-stop, an unusable pose) passes as it is, its steering
+    rates 0 at once, and the next command starts from rest on its own angles; a non-finite
+    planned rate is 0 in the plan (later commands stay finite)."""
+    f = SteeringDelay(0.02)
+    f.update(_command([0.0], [2.0]), 0.01)
+    stop = _command([0.02], [0.0])._replace(mode=Mode.STOPPED)
+    assert f.update(stop, 0.01) is stop
+    again = f.update(_command([0.02], [1.0]), 0.01)
+    assert again.angles == (0.02,) and again.steer_rates == (0.0,)  # (the plan from rest: 0.02 s behind)
+    f = SteeringDelay(0.02)
+    f.update(_command([0.0], [math.nan]), 0.01)
+    later = [f.update(_command([0.0], [1.0]), 0.01) for _ in range(3)]
+    assert all(math.isfinite(c.angles[0]) and math.isfinite(c.steer_rates[0]) for c in later)
+    assert later[-1].steer_rates[0] == pytest.approx(1.0)
+
+
 def test_a_jump_of_the_plan_is_passed_on_at_once_and_zero_delay_changes_nothing():
     """A planned set-point that jumps between two commands (a wheel flipped by pi) jumps by
     as much in the delayed commands at the same period's start; with a delay of 0 the
@@ -278,12 +314,14 @@ def test_steering_delay_refuses_what_is_not_a_command_a_period_or_the_same_wheel
     f = SteeringDelay(0.01)
     with pytest.raises(InvalidParameter, match="command"):
         f.update((0.0, 1.0), 0.01)
-    for dt in (0.0, -0.01, math.inf):
+    for dt in (0.0, -0.01, math.inf, True, "0.01", None):
         with pytest.raises(InvalidParameter, match="dt"):
             f.update(_command([0.0], [1.0]), dt)
     f.update(_command([0.0, 0.0], [1.0, 1.0]), 0.01)
     with pytest.raises(InvalidParameter, match="command"):
         f.update(_command([0.0], [1.0]), 0.01)
+    with pytest.raises(InvalidParameter, match="wheels"):
+        f.undelayed([0.0])
     sc = load_scenario(ROOT / "examples" / "straight_crab.toml")
     with pytest.raises(InvalidParameter, match="command_filter"):
         simulate(sc.robot, sc.path, sc.heading, command_filter=SteeringDelay)

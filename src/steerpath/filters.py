@@ -26,10 +26,12 @@ the follower's model delayed as a whole).
 
 from __future__ import annotations
 
+import bisect
 import math
+import numbers
 from collections.abc import Sequence
 
-from .commands import WheelCommands
+from .commands import Mode, WheelCommands
 from .errors import InvalidParameter, check_number
 from .geometry import Pose2d, Twist2d, wrap_angle
 from .kinematics import ForwardKinematics
@@ -163,12 +165,19 @@ class SteeringDelay:
     flipped, a manoeuvre's start) is passed on at once, not delayed. Speeds, base speed and
     the rest are the command's own. The commands so stay continuous, and their rates are
     means of the plan's over a period (with equal periods no delay changes a rate faster
-    than the plan does).
+    than the plan does). A command that stops the robot at once (mode STOPPED or FAULT: an
+    e-stop, an unusable pose) is passed on as it is, every steering rate 0, and the plan so
+    far is forgotten (the next command starts at rest on its own angles). A non-finite
+    steering rate counts as 0 in the plan.
 
     :meth:`update` once per period, on the follower's command, with the period ``dt`` [s] it
     is in force for; :func:`steerpath.sim.simulate`'s ``command_filter``;
-    :meth:`steerpath.physics.MujocoPlant.steering_delay` gives the physics plant's.
+    :meth:`steerpath.physics.MujocoPlant.steering_delay` gives the physics plant's. Each
+    update costs O(log n) in the n periods of the last ``delay``.
     """
+
+    #: periods past the delay kept before they are dropped in one go
+    PRUNE = 64
 
     def __init__(self, delay: float):
         STEERING_DELAY.check(delay, "delay")
@@ -177,67 +186,76 @@ class SteeringDelay:
 
     def reset(self) -> None:
         """Forget the plan so far: the next command starts at rest on its own angles."""
-        #: the planned steering rates of the past periods, newest first: (duration [s], rates)
-        self._past: list[tuple[float, tuple[float, ...]]] = []
+        self._starts: list[float] = []  # each planned period's start [s] (0: the first's)
+        self._turned: list[list[float]] = []  # how far each set-point had turned by then [rad]
+        self._rates: list[tuple[float, ...]] = []  # the planned rates over it [rad/s]
+        self._now = 0.0  # the end of the last period [s]
 
     def update(self, command: WheelCommands, dt: float) -> WheelCommands:
         """``command`` (in force for the next ``dt`` [s]) with its steering set-points
         delayed (see the class)."""
         if not isinstance(command, WheelCommands):
             raise InvalidParameter("command", "a WheelCommands", type(command).__name__)
-        if not (math.isfinite(dt) and dt > 0.0):
-            raise InvalidParameter("dt", "a finite number > 0", dt)
-        delay, rates = self.delay, command.steer_rates
-        if delay == 0.0:
+        dt = check_number(dt, "dt", "> 0")
+        if self.delay == 0.0:
             return command
-        behind = self._travel(delay, rates)  # the plan's steering over [t - delay, t]
-        if dt >= delay:  # over [t - delay, t + dt - delay]: that, then the command's own
-            moved = [b + r * (dt - delay) for b, r in zip(behind, rates)]
-        else:  # all of it in the past
-            ahead = self._travel(delay - dt, rates)
-            moved = [b - a for b, a in zip(behind, ahead)]
-        self._past.insert(0, (dt, rates))
-        self._forget(delay)
+        if command.mode in (Mode.STOPPED, Mode.FAULT):
+            self.reset()
+            return command
+        rates = command.steer_rates
+        if self._rates and len(rates) != len(self._rates[-1]):
+            raise InvalidParameter("command", f"{len(self._rates[-1])} wheels (as the last command)", len(rates))
+        now = self._now
+        self._turned.append(self._turned_at(now, len(rates)))
+        self._starts.append(now)
+        self._rates.append(tuple(r if math.isfinite(r) else 0.0 for r in rates))
+        start = self._turned_at(now - self.delay, len(rates))
+        behind = [a - b for a, b in zip(self._turned[-1], start)]  # the plan's steering over [t - delay, t]
+        end = self._turned_at(now + dt - self.delay, len(rates))
+        self._now = now + dt
+        self._forget()
         return command._replace(angles=tuple(a - b for a, b in zip(command.angles, behind)),
-                                steer_rates=tuple(m / dt for m in moved))
+                                steer_rates=tuple((e - b) / dt for e, b in zip(end, start)))
 
     def undelayed(self, wheels: Sequence) -> tuple:
         """The measured ``wheels`` (per wheel a steering angle [rad], or (angle, speed)) of a
         robot that follows the delayed commands, taken forward to the plan: each angle plus
         how far its planned set-point turned over the last ``delay`` (what a follower given
         measured wheels continues from)."""
-        ahead = self._travel(self.delay, (0.0,) * len(wheels))
+        n = len(wheels)
+        if self._rates and n != len(self._rates[-1]):
+            raise InvalidParameter("wheels", f"{len(self._rates[-1])} wheels (as the commands)", n)
+        now = self._turned_at(self._now, n)
+        ahead = [a - b for a, b in zip(now, self._turned_at(self._now - self.delay, n))]
         out = []
         for w, a in zip(wheels, ahead):
-            if isinstance(w, Sequence):
-                out.append(type(w)(w[0] + a, *w[1:]) if hasattr(w, "_fields") else (w[0] + a, *w[1:]))
-            else:
+            if isinstance(w, numbers.Real):
                 out.append(w + a)
+            elif hasattr(w, "_fields"):  # (a WheelState stays one)
+                out.append(type(w)(w[0] + a, *w[1:]))
+            else:
+                out.append((w[0] + a, *tuple(w)[1:]))
         return tuple(out)
 
-    def _travel(self, span: float, rates: tuple[float, ...]) -> list[float]:
-        """How far [rad] each planned set-point turned over the last ``span`` [s] before now
-        (0 before the first command)."""
-        out = [0.0] * len(rates)
-        for duration, past in self._past:
-            if span <= 0.0:
-                break
-            part = duration if duration < span else span
-            if len(past) != len(out):
-                raise InvalidParameter("command", f"{len(past)} wheels (as the last command)", len(out))
-            out = [o + r * part for o, r in zip(out, past)]
-            span -= part
-        return out
+    def _turned_at(self, t: float, n: int) -> list[float]:
+        """How far [rad] each of the ``n`` planned set-points had turned by time ``t`` [s]
+        (at its rates only; 0 before the first command)."""
+        k = bisect.bisect_right(self._starts, t) - 1
+        if k < 0:
+            return [0.0] * n
+        tau = t - self._starts[k]
+        return [b + r * tau for b, r in zip(self._turned[k], self._rates[k])]
 
-    def _forget(self, delay: float) -> None:
-        """Drop the periods that end more than ``delay`` before now."""
-        kept, total = 0, 0.0
-        for duration, _ in self._past:
-            kept += 1
-            total += duration
-            if total >= delay:
-                break
-        del self._past[kept:]
+    def _forget(self) -> None:
+        """Drop the periods that end before the next update can look back to, PRUNE at a
+        time, their turns taken off the rest (so the sums stay small)."""
+        k = bisect.bisect_right(self._starts, self._now - self.delay) - 1
+        if k > self.PRUNE:
+            base, t0 = self._turned[k], self._starts[k]
+            del self._starts[:k], self._turned[:k], self._rates[:k]
+            self._turned = [[a - b for a, b in zip(row, base)] for row in self._turned]
+            self._starts = [t - t0 for t in self._starts]
+            self._now -= t0
 
     def summary(self) -> dict:
         """summary.json: ``steering_delay`` [s]."""

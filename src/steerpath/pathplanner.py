@@ -336,11 +336,11 @@ def _constraints(top: dict, arc_length, warnings: list[str]) -> tuple[tuple, tup
     if not isinstance(unlimited, bool):
         raise PathPlannerError("globalConstraints.unlimited", "true or false", describe(unlimited))
     if not unlimited:
-        limits = tuple((_positive if name != "maxAngularAcceleration" else _number)(glob, name, "globalConstraints")
+        limits = tuple((_positive if name != "maxAngularAcceleration" else _non_negative)(glob, name, "globalConstraints")
                        * factor if name in glob else None for name, factor in GLOBAL_CONSTRAINTS)
-        if limits[3] is not None and not limits[3] > 0.0:
-            warnings.append(f"globalConstraints.maxAngularAcceleration ({math.degrees(limits[3]):g} deg/s^2) is "
-                            "not applied (not > 0); the rest bound the chassis")
+        if limits[3] == 0.0:
+            warnings.append("globalConstraints.maxAngularAcceleration (0 deg/s^2) is not applied (0: no bound); "
+                            "the rest bound the chassis")
     zones = []
     for i, z in enumerate(_objects(top, "constraintZones")):
         key = f"constraintZones[{i}]"
@@ -357,6 +357,13 @@ def _constraints(top: dict, arc_length, warnings: list[str]) -> tuple[tuple, tup
             f"{z.max_velocity:g} m/s over s = {z.start:.3f}..{z.end:.3f} m" for z in zones)
             + "): their acceleration and angular limits are not applied")
     return limits, tuple(zones)
+
+
+def _non_negative(table: dict, name: str, prefix: str) -> float:
+    value = _number(table, name, prefix)
+    if not value >= 0.0:
+        raise PathPlannerError(f"{prefix}.{name}", "a number >= 0 (0: no bound)", describe(table[name]))
+    return value
 
 
 def _positive(table: dict, name: str, prefix: str) -> float:
