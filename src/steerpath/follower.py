@@ -141,6 +141,13 @@ def nearest_point(path: Path, x: float, y: float, samples: int = 2000) -> float:
     return 0.5 * (lo + hi)
 
 
+def _signed(signs: list[float], values: list[float]) -> list[float]:
+    """Per wheel ``values`` times the drive ``signs`` (+-1): the list ``values`` itself when no
+    sign is -1 (1.0 x is x, to the bit; no wheel reversed, the usual case), else a new list."""
+    return values if -1.0 not in signs else list(map(operator.mul, signs, values))  # (map: 0.1 us
+    # less than a comprehension)
+
+
 def _stoppable(rate: float, angle: float, limits: tuple[float, float], accel: float, dt: float) -> float:
     """``rate`` [rad/s] of a wheel at ``angle`` [rad], capped at the most from which it stops
     inside ``limits`` (min, max) [rad] at ``accel`` [rad/s^2] in periods of ``dt`` [s]: the
@@ -589,7 +596,7 @@ class PathFollower:
             # jump between two periods (at the speed the plan caps for that), and no period is
             # cut short to land on it, which would step v
             cross = ks > 0.0 and not halts
-            signed = list(map(operator.mul, wheels.signs, drive))  # (map: a comprehension costs 0.1 us more)
+            signed = _signed(wheels.signs, drive)
             self._track_jitter(signed, dt)
             if v > 0.0:  # the plan and the step from the last command
                 v = min(v, horizon.cap((pose, s, st.floor, st.segment, st.stop_index, prev), errors, v,
@@ -610,11 +617,14 @@ class PathFollower:
                     v_yaw = self._yaw_limit / mean
             v = min(v, v_yaw)
         if horizon is not None:
-            lo, hi = self._step_range(list(map(operator.mul, wheels.signs, unit.drive)), unit.steer, kb)
+            lo, hi = self._step_range(_signed(wheels.signs, unit.drive), unit.steer, kb)
             # the velocity bounds (at the start and over the period) before the slowest step
             # the last command allows, that before the plan
-            v_means = self.constraints.speed_from_peaks(unit.drive, unit.steer, max(map(abs, unit.drive)),
-                                                        max(map(abs, unit.steer)), kb)
+            if unit.drive is wheels.mean_drive and unit.steer is wheels.mean_steer:  # the pass's means:
+                peaks = wheels.peak_mean_drive, wheels.peak_mean_steer  # its peaks of them, max |x| as here
+            else:
+                peaks = max(map(abs, unit.drive)), max(map(abs, unit.steer))
+            v_means = self.constraints.speed_from_peaks(unit.drive, unit.steer, *peaks, kb)
             v = min(max(min(v, hi), lo), v_bound, v_yaw, math.inf if cross else v_land,
                     v_means if v_means > 0.0 else v_bound)
             if not cross and v >= v_land:  # landing where the robot halts: the step to rest keeps the bounds,
