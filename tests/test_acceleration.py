@@ -409,3 +409,44 @@ def test_step_interval_against_a_grid_of_speeds():
         assert min(hi, v[-1]) == pytest.approx(v[ok][-1], abs=spacing)
         assert ok.sum() == pytest.approx((min(hi, v[-1]) - lo) / spacing + 1, abs=2)  # one interval
     assert 0 < empty < 150
+
+
+@pytest.mark.parametrize("limits", [dict(max_drive_accel=0.05, max_steer_accel=0.5),
+                                    dict(max_drive_accel=2.0, max_steer_accel=None, max_base_accel=0.7),
+                                    dict(max_drive_accel=None, max_steer_accel=3.0),
+                                    dict(max_drive_accel=0.5, max_steer_accel=2.0, max_yaw_accel=0.8)])
+def test_the_braking_speed_is_skipped_only_where_it_cannot_bind(limits):
+    """PathFollower._brakes_above (the follower's skip of _braking_speed's pass over the
+    wheels) against _braking_speed itself: wherever it says the braking speed is above v, it
+    is (the min with it keeps v, to the bit), with per-wheel accelerations (some unbounded),
+    jitter, and v on both sides of the braking speed, close to it; and it does skip far from
+    the stop."""
+    rng = np.random.default_rng(11)
+    robot = Robot(IMORO, 0.105, 0.05, 0.4, **limits)
+    f = PathFollower(robot, SPath([Line((0.0, 0.0), (3.0, 0.0))]), ConstantHeading(0.0))
+    skipped = 0
+    for trial in range(3000):
+        dt = float(rng.choice([0.001, 0.01, 0.02]))
+        if trial % 3 == 0:  # per-wheel limits, some unbounded
+            f._drive_accels = tuple(float(a) for a in rng.choice([0.05, 0.3, 4.0, math.inf], 4))
+            f._steer_accels = tuple(float(a) for a in rng.choice([0.5, 2.0, 30.0, math.inf], 4))
+        else:
+            f._drive_accels, f._steer_accels = (f.constraints.limits("drive", 2), f.constraints.limits("steer", 2))
+        f._set_period(dt)
+        f.horizon.jitter = float(rng.choice([0.0, 0.1, 0.6]))
+        drive = [float(x) for x in np.abs(rng.normal(1.0, 0.5, 4))]
+        steer = [float(x) for x in rng.normal(0.0, 2.0, 4)]
+        drive[int(rng.integers(4))] *= float(rng.choice([1.0, 0.0]))
+        if trial % 7 == 0:
+            steer = [0.0] * 4
+        remaining = float(rng.choice([0.0, 1e-4, 0.01, 0.5, 3.0])) * float(rng.uniform(0.5, 1.5))
+        yaw = float(rng.choice([0.0, rng.normal(0.0, 3.0)]))
+        braking = f._braking_speed(remaining, drive, steer, yaw, dt)
+        for v in (braking * (1.0 + float(rng.normal(0.0, 1e-6))), braking * (1.0 - 1e-12), braking * 0.3,
+                  braking * 1.5, float(rng.uniform(0.0, 2.0))):
+            if not 0.0 < v < math.inf:
+                continue
+            if f._brakes_above(remaining, max(drive), max(map(abs, steer)), yaw, v, dt):
+                skipped += 1
+                assert braking > v and min(v, braking) == v
+    assert skipped > 1500

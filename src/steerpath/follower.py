@@ -106,6 +106,10 @@ _DT_LO, _DT_HI = _PERIODS.lo, _PERIODS.hi
 
 #: the jitter of the drive rates is smoothed over about this many periods (see _track_jitter)
 JITTER_PERIODS = 50
+#: the braking speed to a stop is taken as above v without the pass over the wheels only where
+#: a lower bound of it exceeds v by this fraction (the bound's and the speed's rounding are
+#: some 1e-15 of it; see PathFollower._brakes_above)
+BRAKING_MARGIN = 1e-9
 #: with acceleration bounds, the path end is done only with every wheel's last commanded speed
 #: within one period's change of rest, times 1 + this (the planned landing's, up to rounding)
 _ROLLING_SLACK = 1e-6
@@ -274,7 +278,7 @@ class PathFollower:
         self._spot_accel = spot_turn_accel(self._wheels, self.constraints)
         self._dt = self._steps = self._track_limit = self._rooms = self._jitter_rooms = None  # see _set_period (all set
         # here: attributes first set later would leave the instance's dict unshared, slower to read)
-        self._base_room = self._yaw_room = None
+        self._base_room = self._yaw_room = self._room_span = None
         self._last_v = self._last_yaw = 0.0  # the last command's v [m/s] and yaw rate [rad/s]
         self._coefficients = (None, None)  # the drive rates per unit v of the last two periods
         self._horizon_config = horizon_config
@@ -602,8 +606,10 @@ class PathFollower:
                 v = min(v, horizon.cap((pose, s, st.floor, st.segment, st.stop_index, prev), errors, v,
                                        drive, steer, dt, kb),
                         self._step_range(signed, steer, kb)[1])
-                if ks > 0.0 and halts:  # and braking to the stop itself
-                    v = min(v, self._braking_speed((stop - s) / ks, drive, steer, kb, dt))
+                if ks > 0.0 and halts:  # and braking to the stop itself (where it can bind)
+                    remaining = (stop - s) / ks
+                    if not self._brakes_above(remaining, wheels.peak_drive, wheels.peak_steer, kb, v, dt):
+                        v = min(v, self._braking_speed(remaining, drive, steer, kb, dt))
         if v > 0.0 and (look_ahead or catch_up):
             unit, v = self.speed.period(pose, terms, geometry, wheels, guess is not None, steps, v, dt,
                                         math.inf if cross else v_land, look_ahead)
@@ -689,6 +695,8 @@ class PathFollower:
         self._base_room = self._base_accel * dt
         self._yaw_room = self._yaw_accel * dt
         self._jitter_rooms = tuple(2.0 * lim * dt for lim in self._drive_accels)  # (see _track_jitter)
+        drive_rooms, steer_rooms = self._rooms  # (their least and largest: see _brakes_above)
+        self._room_span = (min(drive_rooms), max(drive_rooms), min(steer_rooms), max(steer_rooms))
 
     def _step_range(self, signed, steer, yaw: float) -> tuple[float, float]:
         """The v [m/s] at which every wheel's commanded speed (v x ``signed``, the drive rates
@@ -764,6 +772,31 @@ class PathFollower:
         per = max(remaining, 0.0) / (dt * delta)  # in units of delta dt
         k = max(math.ceil(0.5 * (math.sqrt(1.0 + 8.0 * per) - 3.0)), 0)  # (k+1)(k+2)/2 >= per
         return delta * (per / (k + 1) + 0.5 * k)
+
+    def _brakes_above(self, remaining: float, peak_drive: float, peak_steer: float, yaw: float, v: float,
+                      dt: float) -> bool:
+        """Whether :meth:`_braking_speed` for a stop ``remaining`` [m] ahead is above ``v``
+        [m/s] for certain, at rates per unit v whose largest magnitudes are ``peak_drive``,
+        ``peak_steer`` and yaw rate per unit v ``yaw`` (so that the min with it keeps v, and the
+        pass over the wheels is not needed: far from the stop). Its delta = room x rest lies in
+        [delta_lo, delta_hi]: rest (:meth:`_rest_speed`) is at least min(base room, yaw room /
+        |yaw|, the least drive room / peak_drive, the least steering room / peak_steer) and at
+        most the same with the largest rooms (up to rounding). For every K >= 0, per / (K + 1)
+        + K / 2 >= sqrt(2 per) - 1 / 2 (AM-GM), so the braking speed is at least
+        sqrt(2 remaining delta_lo / dt) - delta_hi / 2; above v by BRAKING_MARGIN, more than its
+        rounding."""
+        if remaining <= 0.0:
+            return False
+        lo = hi = self._base_room
+        if yaw != 0.0 and self._yaw_room < lo * abs(yaw):
+            lo = hi = self._yaw_room / abs(yaw)
+        drive_least, drive_most, steer_least, steer_most = self._room_span
+        if peak_drive > 0.0:
+            lo, hi = min(lo, drive_least / peak_drive), min(hi, drive_most / peak_drive)
+        if peak_steer > 0.0:
+            lo, hi = min(lo, steer_least / peak_steer), min(hi, steer_most / peak_steer)
+        room = self.horizon.room
+        return math.sqrt(2.0 * remaining * (room * lo) / dt) >= (v + 0.5 * room * hi) * (1.0 + BRAKING_MARGIN)
 
     def _rest_speed(self, drive: Sequence[float], steer: Sequence[float], yaw: float = 0.0) -> float:
         """The largest v [m/s] from which every wheel's speed and steering rate at the rates
