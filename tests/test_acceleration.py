@@ -340,6 +340,29 @@ def test_an_unplanned_stop_to_steer_brakes_within_the_bounds():
     assert first - jump >= speeds[jump - 1] / (robot.max_drive_accel * sc.dt) - 2
 
 
+def test_a_braking_hold_reports_the_motion_of_its_wheels():
+    """The same unplanned stop: while the wheels brake (the rows between the jump and the
+    re-orientation), the logged base speed and yaw rate are the twist those wheels make
+    (ForwardKinematics of the logged speeds at the angles each period ends at), falling to 0
+    with them, not 0 at once while they still roll."""
+    from steerpath.kinematics import ForwardKinematics
+
+    sc = load_scenario(EXAMPLES / "straight_crab.toml")
+    robot = with_accel(sc.robot)
+    res = simulate(robot, sc.path, sc.heading, sc.gains, t_max=200, faults=Faults(pose_jumps=((10.0, 0.0, 0.0, 0.5),)))
+    jump, first = int(round(10.0 / sc.dt)), res.modes.index(Mode.REORIENT)
+    fk = ForwardKinematics(robot.wheels)
+    angles, speeds, rates = (res.wheel_columns(c) for c in ("phi", "speed", "steer_rate"))
+    v, omega = res.column("v"), res.column("omega")
+    braking = [k for k in range(jump, first) if np.abs(speeds[k]).max() > 0.0]
+    assert len(braking) > 5
+    for k in braking:
+        ends = angles[k] + rates[k] * sc.dt
+        vx, vy, w = fk.twist_from_velocities(list(zip(speeds[k] * np.cos(ends), speeds[k] * np.sin(ends))))
+        assert v[k] == pytest.approx(math.hypot(vx, vy), rel=1e-12) and omega[k] == pytest.approx(w, abs=1e-12)
+    assert v[braking[0]] > 0.5 * v[jump - 1] and np.all(np.diff(v[braking]) <= 1e-12)
+
+
 def test_absent_acceleration_keys_leave_the_run_as_before():
     """Without max_drive_accel / max_steer_accel the follower has no plan, the summary no
     acceleration keys, and the scenario as run no new keys; with them, all are there."""

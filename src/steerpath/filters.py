@@ -99,8 +99,9 @@ class LatencyCompensation:
     the measurement as it is. The twist is the command's base speed, direction and yaw rate
     (:meth:`~steerpath.commands.WheelCommands.body_twist`); given the ``robot`` (its wheel
     layout), a command whose base speed and yaw rate read 0 while its wheels still roll (a
-    stop braking under acceleration bounds) is taken at the twist its wheels make (the
-    least-squares fit to their velocities at the angles the period ends at,
+    controller that reports no twist for a braking stop; the follower's holds report the
+    twist of their wheels) is taken at the twist its wheels make (the least-squares fit to
+    their velocities at the angles the period ends at,
     :class:`~steerpath.kinematics.ForwardKinematics`). Same use as :class:`PoseFilter`:
     :meth:`update` once per period, before the follower's update;
     :func:`steerpath.sim.simulate`'s ``pose_filter``.

@@ -38,7 +38,7 @@ from .errors import InvalidParameter, check_number
 from .feedback import ControlTerms, control_terms
 from .geometry import Pose2d, Twist2d, _new, wrap_angle
 from .heading import HeadingProfile, HeadingSample, SmoothstepHeading
-from .kinematics import nearest_wheel_direction, spot_turn_setup
+from .kinematics import ForwardKinematics, nearest_wheel_direction, spot_turn_setup
 from .horizon import HorizonConfig, HorizonPlan, step_interval
 from .lower_bound import configuration_jumps, rate_jump, rates_continuous
 from .manoeuvres import Reorient, SpotTurn, plan_stops
@@ -261,6 +261,7 @@ class PathFollower:
         self.heading_tolerance = check_number(heading_tolerance, "heading_tolerance", "> 0")
         self.arrival = bool(arrival)
         self._wheels = tuple((float(lx), float(ly)) for lx, ly in robot.wheels)
+        self._fk = ForwardKinematics(self._wheels)  # (the twist of a hold's braking wheels)
         self._reversal = robot.wheel_reversal
         self._zeros = (0.0,) * robot.n_wheels
         self._steer_caps = self.constraints.limits("steer")
@@ -1041,12 +1042,13 @@ class PathFollower:
     def _hold(self, pose: Pose2d, mode: Mode, dt: float = 0.0) -> WheelCommands:
         """Stopped (``mode`` DONE, STOPPED or FAULT): every wheel held where it is; with acceleration
         bounds, a wheel still moving or steering comes to rest by one period's change ``dt``
-        [s] at a time (its set-point following its rate)."""
+        [s] at a time (its set-point following its rate), and the command's base speed,
+        direction and yaw rate are the twist those wheels make (0 at rest)."""
         st = self.state
         n = self.robot.n_wheels
-        self._last_v = self._last_yaw = 0.0
         angles = st.angles or [0.0] * n
-        if pose.is_finite() and max(abs(pose[0]), abs(pose[1])) <= _POSITION_LIMIT and abs(pose[2]) <= _ANGLE_LIMIT:
+        usable = pose.is_finite() and max(abs(pose[0]), abs(pose[1])) <= _POSITION_LIMIT and abs(pose[2]) <= _ANGLE_LIMIT
+        if usable:
             _, _, terms = self.target(pose)
             errors, direction = terms.errors, terms.velocity_direction
         else:
@@ -1068,7 +1070,15 @@ class PathFollower:
         else:
             st.last_speeds = st.last_rates = st.last_feedforward = None
         self._interrupted(speeds, rates, dt)
-        return WheelCommands(tuple(angles), speeds, rates, 0.0, direction, 0.0, st.s, errors, mode)
+        v = omega = 0.0
+        if any(speeds):  # braking wheels: the twist they make (least squares, at the period's end angles)
+            vx, vy, omega = self._fk.twist_from_velocities([
+                (s * math.cos(a + r * dt), s * math.sin(a + r * dt)) for a, s, r in zip(angles, speeds, rates)])
+            v = math.hypot(vx, vy)
+            if usable and v > 0.0:
+                direction = pose[2] + math.atan2(vy, vx)
+        self._last_v, self._last_yaw = v, omega
+        return WheelCommands(tuple(angles), speeds, rates, v, direction, omega, st.s, errors, mode)
 
     def _interrupted(self, speeds: Sequence[float], rates: Sequence[float], dt: float) -> None:
         """A hold commanded ``speeds``, ``rates`` for ``dt`` [s]: a manoeuvre under way (here
