@@ -214,5 +214,12 @@ def check_points(value: object, key: str) -> list[tuple[float, float]]:
     return [check_point(p, f"{key}[{i}]") for i, p in enumerate(items)]
 
 
-__all__ = ["InvalidParameter", "POINT", "RULES", "check_array", "check_bool", "check_integer",
+def check_filter(value: object, key: str, expected: str) -> None:
+    """Refuse ``value`` unless it is an object (not a class) with a callable ``update``: a
+    pose or command filter; ``key`` names it and ``expected`` describes it in the error."""
+    if isinstance(value, type) or not callable(getattr(value, "update", None)):
+        raise InvalidParameter(key, expected, getattr(value, "__name__", type(value).__name__))
+
+
+__all__ = ["InvalidParameter", "POINT", "RULES", "check_array", "check_bool", "check_filter", "check_integer",
            "check_number", "check_numbers", "check_point", "check_points", "describe", "is_number"]

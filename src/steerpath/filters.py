@@ -32,7 +32,7 @@ import numbers
 from collections.abc import Sequence
 
 from .commands import Mode, WheelCommands
-from .errors import InvalidParameter, check_number
+from .errors import InvalidParameter, check_filter, check_number
 from .geometry import Pose2d, Twist2d, wrap_angle
 from .kinematics import ForwardKinematics
 from .ranges import LATENCY, STEERING_DELAY
@@ -110,9 +110,8 @@ class LatencyCompensation:
     def __init__(self, latency: float, inner=None, robot=None):
         LATENCY.check(latency, "latency")  # (a longer one is not a lag a period can make up)
         self.latency = check_number(latency, "latency", ">= 0")
-        if inner is not None and (isinstance(inner, type) or not callable(getattr(inner, "update", None))):
-            raise InvalidParameter("inner", "a pose filter object: update(measured, command, dt) -> Pose2d",
-                                   getattr(inner, "__name__", type(inner).__name__))
+        if inner is not None:
+            check_filter(inner, "inner", "a pose filter object: update(measured, command, dt) -> Pose2d")
         self.inner = inner
         self._fk = None if robot is None else ForwardKinematics(robot.wheels)
 
@@ -137,10 +136,7 @@ class LatencyCompensation:
         n = len(self._fk.rows[0]) // 2
         if len(command.speeds) != n:
             raise InvalidParameter("command", f"{n} wheel speeds (the robot's wheels)", len(command.speeds))
-        tau = dt if math.isfinite(dt) and dt > 0.0 else 0.0
-        return self._fk.twist_from_velocities([
-            (s * math.cos(a + r * tau), s * math.sin(a + r * tau))
-            for a, s, r in zip(command.angles, command.speeds, command.steer_rates)])
+        return self._fk.twist(command.wheels_at(dt if math.isfinite(dt) and dt > 0.0 else 0.0))
 
     def reset(self) -> None:
         """Reset ``inner`` (the compensation itself keeps nothing)."""

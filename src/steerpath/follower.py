@@ -788,9 +788,7 @@ class PathFollower:
         rounding."""
         if remaining <= 0.0:
             return False
-        lo = hi = self._base_room
-        if yaw != 0.0 and self._yaw_room < lo * abs(yaw):
-            lo = hi = self._yaw_room / abs(yaw)
+        lo = hi = self._chassis_rest(yaw)
         drive_least, drive_most, steer_least, steer_most = self._room_span
         if peak_drive > 0.0:
             lo, hi = min(lo, drive_least / peak_drive), min(hi, drive_most / peak_drive)
@@ -799,14 +797,20 @@ class PathFollower:
         room = self.horizon.room
         return math.sqrt(2.0 * remaining * (room * lo) / dt) >= (v + 0.5 * room * hi) * (1.0 + BRAKING_MARGIN)
 
+    def _chassis_rest(self, yaw: float) -> float:
+        """The largest v [m/s] that v itself and the yaw rate v ``yaw`` can come to rest from
+        within one period of the base and yaw accelerations (inf without such bounds)."""
+        rest = self._base_room
+        if yaw != 0.0 and self._yaw_room < rest * abs(yaw):
+            rest = self._yaw_room / abs(yaw)
+        return rest
+
     def _rest_speed(self, drive: Sequence[float], steer: Sequence[float], yaw: float = 0.0) -> float:
         """The largest v [m/s] from which every wheel's speed and steering rate at the rates
         per unit v ``drive``, ``steer`` can stop within one period of its accelerations, v
         within one of the base acceleration's and the yaw rate v ``yaw`` within one of the yaw
         acceleration's (the period's rooms, :meth:`_set_period`)."""
-        rest = self._base_room
-        if yaw != 0.0 and self._yaw_room < rest * abs(yaw):
-            rest = self._yaw_room / abs(yaw)
+        rest = self._chassis_rest(yaw)
         drive_rooms, steer_rooms = self._rooms  # (_track set them for its dt)
         for values, rooms in ((drive, drive_rooms), (steer, steer_rooms)):
             for c, room in zip(values, rooms):
@@ -1070,15 +1074,14 @@ class PathFollower:
         else:
             st.last_speeds = st.last_rates = st.last_feedforward = None
         self._interrupted(speeds, rates, dt)
-        v = omega = 0.0
+        command = WheelCommands(tuple(angles), speeds, rates, 0.0, direction, 0.0, st.s, errors, mode)
         if any(speeds):  # braking wheels: the twist they make (least squares, at the period's end angles)
-            vx, vy, omega = self._fk.twist_from_velocities([
-                (s * math.cos(a + r * dt), s * math.sin(a + r * dt)) for a, s, r in zip(angles, speeds, rates)])
+            vx, vy, omega = self._fk.twist(command.wheels_at(dt))
             v = math.hypot(vx, vy)
-            if usable and v > 0.0:
-                direction = pose[2] + math.atan2(vy, vx)
-        self._last_v, self._last_yaw = v, omega
-        return WheelCommands(tuple(angles), speeds, rates, v, direction, omega, st.s, errors, mode)
+            command = command._replace(base_speed=v, yaw_rate=omega, velocity_direction=(
+                pose[2] + math.atan2(vy, vx) if usable and v > 0.0 else direction))
+        self._last_v, self._last_yaw = command.base_speed, command.yaw_rate
+        return command
 
     def _interrupted(self, speeds: Sequence[float], rates: Sequence[float], dt: float) -> None:
         """A hold commanded ``speeds``, ``rates`` for ``dt`` [s]: a manoeuvre under way (here

@@ -892,10 +892,7 @@ class Scenario:
         latency`` when given, else the physics plant's own lag (:meth:`MujocoPlant.lag
         <steerpath.physics.MujocoPlant.lag>`), 0 on the kinematic plant (which does each
         command at once) and on any plant without ``lag(dt)``."""
-        if self.latency is not None:
-            return self.latency
-        lag = getattr(plant, "lag", None)
-        return lag(self.dt) if callable(lag) else 0.0
+        return self._timing(self.latency, plant, "lag")
 
     def run_steering_delay(self, plant=None) -> float:
         """The delay [s] of the steering set-points in a run on ``plant``: ``[controller]
@@ -903,9 +900,13 @@ class Scenario:
         <steerpath.physics.MujocoPlant.steering_delay>`: how much later its drives do their
         commands than its steering), 0 on the kinematic plant and on any plant without
         ``steering_delay(dt)``."""
-        if self.steering_delay is not None:
-            return self.steering_delay
-        own = getattr(plant, "steering_delay", None)
+        return self._timing(self.steering_delay, plant, "steering_delay")
+
+    def _timing(self, given: float | None, plant, method: str) -> float:
+        """``given`` [s] when not None, else ``plant``'s ``method(dt)``, else 0."""
+        if given is not None:
+            return given
+        own = getattr(plant, method, None)
         return own(self.dt) if callable(own) else 0.0
 
     def run(self, progress: Callable[[float, float], None] | None = None, recorder=None,

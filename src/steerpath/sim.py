@@ -14,7 +14,7 @@ import numpy as np
 from .faults import FaultInjector, Faults
 from .commands import HEADING_TOLERANCE, POSITION_TOLERANCE, Gains, Mode
 from . import ranges
-from .errors import InvalidParameter, check_number
+from .errors import InvalidParameter, check_filter, check_number
 from .follower import PathFollower
 from .geometry import Pose2d, wrap_angle
 from .heading import HeadingProfile
@@ -470,10 +470,8 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         plant = KinematicPlant(robot, lag=faults.actuator_lag)
     elif not callable(getattr(plant, "step", None)):
         raise InvalidParameter("plant", "an object with step(state, command, dt) -> PlantState", type(plant).__name__)
-    if command_filter is not None and (isinstance(command_filter, type)
-                                       or not callable(getattr(command_filter, "update", None))):
-        raise InvalidParameter("command_filter", "an object with update(command, dt) -> WheelCommands",
-                               getattr(command_filter, "__name__", type(command_filter).__name__))
+    if command_filter is not None:
+        check_filter(command_filter, "command_filter", "an object with update(command, dt) -> WheelCommands")
     injector = FaultInjector(faults, dt)
     # without pose faults or jitter the injector is the identity: skip its calls
     clean = (not faults.pose_jumps and not faults.invalid_poses and faults.position_noise == 0.0
