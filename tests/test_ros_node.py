@@ -132,7 +132,7 @@ node.follower.update = lambda pose, dt, wheels=None: seen.append(pose) or update
 node.pose = Pose2d(0.1, 0.02, 0.05)
 node._tick()  # no command yet: the pose as it is
 node._tick()  # then taken forward along the last command
-print(json.dumps({"latency": node.compensation.latency, "seen": [list(p) for p in seen]}))
+print(json.dumps({"latency": node.loop.pose_filter.latency, "seen": [list(p) for p in seen]}))
 node.destroy_node()
 rclpy.shutdown()
 """
@@ -187,7 +187,7 @@ for k in range(3):
     node._tick()
     sent.append(node.last)
     node.wheels = tuple(a + r * node.dt for a, r in zip(node.last.angles, node.last.steer_rates))  # followed
-print(json.dumps({"delay": node.steering_delay.delay, "dt": node.dt, "given": [None if w is None else list(w) for w in given],
+print(json.dumps({"delay": node.loop.command_filter.delay, "dt": node.dt, "given": [None if w is None else list(w) for w in given],
                   "planned": [[list(c.angles), list(c.steer_rates)] for c in planned],
                   "sent": [[list(c.angles), list(c.steer_rates)] for c in sent]}))
 node.destroy_node()

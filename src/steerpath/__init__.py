@@ -27,7 +27,7 @@ _EXPORTS = {
     "Pose2d": "geometry", "Twist2d": "geometry", "WheelState": "geometry",
     "ConstantHeading": "heading", "KeyframesHeading": "heading", "LinearHeading": "heading",
     "SmoothstepHeading": "heading", "TangentHeading": "heading",
-    "ForwardKinematics": "kinematics", "inverse_kinematics": "kinematics",
+    "ForwardKinematics": "kinematics", "inverse_kinematics": "kinematics", "ControlLoop": "loop",
     "Arc": "paths", "Bezier": "paths", "Line": "paths", "Path": "paths", "Spline": "paths",
     "KinematicPlant": "plant", "Plant": "plant", "PlantState": "plant", "Robot": "robot",
     "SimulationResult": "sim", "simulate": "sim",

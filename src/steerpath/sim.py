@@ -14,10 +14,11 @@ import numpy as np
 from .faults import FaultInjector, Faults
 from .commands import HEADING_TOLERANCE, POSITION_TOLERANCE, Gains, Mode
 from . import ranges
-from .errors import InvalidParameter, check_filter, check_number
+from .errors import InvalidParameter, check_number
 from .follower import PathFollower
 from .geometry import Pose2d, wrap_angle
 from .heading import HeadingProfile
+from .loop import ControlLoop
 from .paths import EndTurn, Path, path_end_turn
 from .plant import KinematicPlant, Plant, PlantState
 from .robot import OPTIONAL_LIMITS, Robot
@@ -470,17 +471,17 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         plant = KinematicPlant(robot, lag=faults.actuator_lag)
     elif not callable(getattr(plant, "step", None)):
         raise InvalidParameter("plant", "an object with step(state, command, dt) -> PlantState", type(plant).__name__)
-    if command_filter is not None:
-        check_filter(command_filter, "command_filter", "an object with update(command, dt) -> WheelCommands")
+    loop = ControlLoop(follower, pose_filter, command_filter)
     injector = FaultInjector(faults, dt)
     # without pose faults or jitter the injector is the identity: skip its calls
     clean = (not faults.pose_jumps and not faults.invalid_poses and faults.position_noise == 0.0
-             and faults.heading_noise == 0.0 and faults.dt_min is None and pose_filter is None)
+             and faults.heading_noise == 0.0 and faults.dt_min is None)
     if start is None:
         f0 = path.frame(0.0)
         start = Pose2d(f0.x, f0.y, heading.evaluate(0.0, f0).theta)
     rec = recorder if recorder is not None else Recorder(robot, dt=dt)
-    add, update, step = rec.add, follower.update, plant.step
+    add, step = rec.add, plant.step
+    update = follower.update if pose_filter is None and command_filter is None else loop.update
     done = Mode.DONE
     complete = True
     state = None
@@ -488,7 +489,6 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
     k = 0
     jitter = faults.dt_min is not None
     max_steps = int(math.floor(t_max / dt + 1e-9))
-    last_period = dt
     pose = Pose2d(*start)
     while True:
         if clean:
@@ -499,12 +499,7 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
             if state is not None and pose is not state.pose:
                 state = state._replace(pose=pose)
             period = injector.period()
-            measured = injector.measure(pose, t)
-            if pose_filter is not None:  # (the last period's command over its length)
-                measured = pose_filter.update(measured, None if state is None else cmd, last_period)
-            cmd = update(measured, period)
-        if command_filter is not None:
-            cmd = command_filter.update(cmd, period)
+            cmd = update(injector.measure(pose, t), period)
         if state is None:
             # the wheels start aligned with the first command, drives at rest
             state = PlantState(pose, cmd.angles, (0.0,) * robot.n_wheels)
@@ -519,7 +514,6 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
             break
         state = step(state, cmd, period)
         pose = state.pose
-        last_period = period
         k += 1
         t = t + period if jitter else k * dt
         if progress is not None and k % 1000 == 0:

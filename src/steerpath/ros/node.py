@@ -65,6 +65,7 @@ def make_node(name: str = "steerpath", **overrides):
 
     from ..filters import LatencyCompensation, SteeringDelay
     from ..follower import PathFollower
+    from ..loop import ControlLoop
     from ..scenario import load_scenario
 
     class FollowerNode(Node):
@@ -91,9 +92,10 @@ def make_node(name: str = "steerpath", **overrides):
                                          position_tolerance=sc.position_tolerance,
                                          heading_tolerance=sc.heading_tolerance)
             latency = sc.run_latency()  # ([controller] latency: the robot's lag, 0 if not given)
-            self.compensation = LatencyCompensation(latency, robot=sc.robot) if latency > 0.0 else None
             delay = sc.run_steering_delay()  # ([controller] steering_delay, 0 if not given)
-            self.steering_delay = SteeringDelay(delay) if delay > 0.0 else None
+            self.loop = ControlLoop(self.follower,
+                                    LatencyCompensation(latency, robot=sc.robot) if latency > 0.0 else None,
+                                    SteeringDelay(delay) if delay > 0.0 else None)
             self.types = MessageTypes.from_rclpy()
             self.pose = None
             self.wheels = None
@@ -148,13 +150,7 @@ def make_node(name: str = "steerpath", **overrides):
             if self.pose is None:
                 self.get_logger().warning("waiting for odometry", throttle_duration_sec=5.0)
                 return
-            pose = self.pose if self.compensation is None else self.compensation.update(self.pose, self.last, self.dt)
-            wheels = self.wheels if self.use_joints else None
-            if wheels is not None and self.steering_delay is not None:
-                wheels = self.steering_delay.undelayed(wheels)
-            cmd = self.follower.update(pose, self.dt, wheels=wheels)
-            if self.steering_delay is not None:
-                cmd = self.steering_delay.update(cmd, self.dt)
+            cmd = self.loop.update(self.pose, self.dt, wheels=self.wheels if self.use_joints else None)
             self.last = cmd
             self.ticks += 1
             steer, drive = forward_commands(cmd, self.dt, self.robot.wheel_radius)
