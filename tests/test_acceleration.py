@@ -235,13 +235,20 @@ def test_a_horizon_far_longer_than_the_path_brakes_to_rest_at_the_end():
 
 
 def test_landing_on_the_end_still_rolling_is_not_done(monkeypatch):
-    """Without the prediction's resolution before a halt (HALT_NODES made useless) the plan
-    misses the braking at the end as it used to. The follower then does not report DONE while
-    rolling: it brakes at the bounds, passes the end, and comes back to it (the arrival), so
-    the run ends at rest on the end, later than T*_acc."""
+    """Without the prediction's resolution before a halt (HALT_NODES made useless, and the
+    nodes spread over the whole horizon, hundreds of metres past the end, as they once were)
+    the plan misses the braking at the end as it used to. The follower then does not report
+    DONE while rolling: it brakes at the bounds, passes the end, and comes back to it (the
+    arrival), so the run ends at rest on the end, later than T*_acc."""
     import steerpath.prediction as prediction
 
     monkeypatch.setattr(prediction, "HALT_NODES", 1e-300)
+    run = prediction.Predictor.run
+
+    def coarse(self, pose, s, floor, segment, stop_index, angles, length, step, speed=None):
+        return run(self, pose, s, floor, segment, stop_index, angles, length, max(step, length / 240), speed)
+
+    monkeypatch.setattr(prediction.Predictor, "run", coarse)
     sc, robot = _frc_slow()
     res = simulate(robot, sc.path, sc.heading, sc.gains, None, sc.dt, 100.0)
     _ends_at_rest(res)
@@ -272,7 +279,8 @@ def test_braking_scales_every_wheel_alike():
         assert k == 0.0 or not keeps(k - 1e-9)
 
 
-@pytest.mark.parametrize("name,yaw_accel,accel", [("pathplanner_route", 3.0, False), ("pathplanner_route", 6.0, False),
+@pytest.mark.parametrize("name,yaw_accel,accel", [("pathplanner_route", 0.05, False), ("pathplanner_route", 0.3, False),
+                                                   ("pathplanner_route", 3.0, False), ("pathplanner_route", 6.0, False),
                                                    ("frc_accel", 3.0, False), ("bezier_spin", 0.01, True),
                                                    ("straight_spin", 0.005, True)])
 def test_a_yaw_acceleration_bound_holds_in_the_closed_loop(name, yaw_accel, accel):
@@ -280,7 +288,9 @@ def test_a_yaw_acceleration_bound_holds_in_the_closed_loop(name, yaw_accel, acce
     command's yaw rate v kb changes by at most the bound times the period (computed here
     from the logged omega, the first from rest), within 1 % (where a velocity bound falls
     faster than the yaw may slow, the velocity bound wins: up to 1.5x measured on bezier_spin
-    at 0.004 rad/s^2, a change of 2e-5 rad/s in a period), and T is within 1 % of T*_acc."""
+    at 0.004 rad/s^2, a change of 2e-5 rad/s in a period), and T is within 1 % of T*_acc. At
+    0.05 and 0.3 rad/s^2 the route's horizon reaches hundreds of metres past its end (its
+    nodes once spaced as if all of it were there, 1.3 m apart: 19x and 1.4x, T below T*_acc)."""
     sc = load_scenario(EXAMPLES / f"{name}.toml")
     base = with_accel(sc.robot) if accel else sc.robot
     robot = dataclasses.replace(base, max_yaw_accel=yaw_accel)

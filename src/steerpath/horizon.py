@@ -41,8 +41,8 @@ class HorizonConfig:
         plus this many braking distances from it.
     error_jump: [m, rad] replan when xe, ye or theta_e differ from the prediction by more
         (a 1 cm pose jump does; 2 mm of pose noise mostly does not).
-    nodes: the most planning nodes over a horizon (their spacing is at least one period at
-        the speed bound).
+    nodes: the most planning nodes over a horizon, or over the rest of the path where that is
+        shorter (their spacing is at least one period at the speed bound).
     align_periods: a stop the robot passes (where the rates jump) is approached at its
         capped speed from this many periods out (the follower passes it within a period).
     speed_lag: [s] fed the wheels' measured speeds (``update(..., wheels=...)``), a wheel
@@ -182,7 +182,11 @@ class HorizonPlan:
         braking = v_ref * v_ref / (2.0 * accel) if accel > 0.0 else 0.0
         length = v_ref * cfg.replan_period + cfg.braking_distances * braking + 2.0 * v_ref * dt
         length = max(length, 1e-3 * self.size)
-        step = max(length / cfg.nodes, v_ref * dt, 1e-9)
+        # the nodes spread over what is predicted: the prediction ends on the path's end, so a
+        # horizon reaching far past it (slow second-order limits: a yaw-acceleration bound
+        # at 0.05 rad/s^2 makes it hundreds of metres) is not spaced as if it were all there
+        ahead = min(length, self.predictor.stops[-1][0] - s + self.size)
+        step = max(ahead / cfg.nodes, v_ref * dt, 1e-9)
         pred = self.predictor.run(pose, s, floor, segment, stop_index, angles, length, step,
                                   self.constraints.speed_from_peaks)
         canonical = self._planned(self.constraints.canonical(pred.profile, pred.s, widen=True))
