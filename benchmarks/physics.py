@@ -19,11 +19,16 @@ from pathlib import Path
 import numpy as np
 
 from report import intro
-from steerpath.physics import MujocoPlant
+from steerpath.physics import MujocoPlant, PhysicsParameters
 from steerpath.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SKIP = {"spline_route.toml"}  # 166 s of path: long, and like the others
+#: the FRC examples' robots on their ground: treaded wheels on carpet, friction 1.2 (the wheelCOF
+#: FRC teams' PathPlanner robot configs usually give); the others on the default (1.0). The FRC
+#: S-curve asks up to 10.6 m/s^2 (1.08 g) of the chassis: at friction 1.0 it slides (a row of its own)
+FRC = {"frc_accel", "pathplanner_route"}
+FRC_FRICTION = 1.2
 #: steady: this long [s] after a junction or a mode change
 SETTLE = 0.5
 
@@ -52,8 +57,12 @@ def steady_mask(res) -> np.ndarray:
     return np.array([m == "track" for m in modes]) & ~near
 
 
-def row(path: Path) -> str:
+def row(path: Path, friction: float | None = None) -> str:
+    """The table's row of the example at ``path``, on the ground ``friction`` (None: the
+    scenario's physics or the default)."""
     sc = load_scenario(path)
+    if friction is not None:
+        sc = dataclasses.replace(sc, physics=dataclasses.replace(sc.physics or PhysicsParameters(), friction=friction))
     kin = sc.run()
     raw = dataclasses.replace(sc, latency=0.0, steering_delay=0.0).run(  # not told its lag
         plant=MujocoPlant(sc.robot, sc.physics))
@@ -70,7 +79,7 @@ def row(path: Path) -> str:
     if sc.robot.has_acceleration_bounds:
         accel = " / ".join(f"{s[k]:.3f}" for k in ("joint_max_drive_accel_ratio", "joint_max_steer_accel_ratio")
                            if k in s) or "–"  # (a chassis bound only: no joint ratio)
-    return (f"| {path.stem} | {kin.traversal_time:.2f} | {1000 * latency:.2f} / {1000 * delay:.2f} | "
+    return (f"| {path.stem} | {(sc.physics or PhysicsParameters()).friction:.1f} | {kin.traversal_time:.2f} | {1000 * latency:.2f} / {1000 * delay:.2f} | "
             f"{res.traversal_time:.2f} | {res.traversal_time / kin.traversal_time:.4f} | "
             f"{'yes' if res.reached_end else 'NO'} | {raw.traversal_time / kin.traversal_time:.4f} / "
             f"{1000 * late_cross_track(raw):.3f} | "
@@ -81,17 +90,21 @@ def row(path: Path) -> str:
 
 def table() -> list[str]:
     files = [p for p in sorted((ROOT / "examples").glob("*.toml")) if p.name not in SKIP]
-    lines = ["| scenario | T kinematic [s] | latency / steering delay [ms] | T MuJoCo [s] | ratio | reached | "
+    lines = ["| scenario | friction | T kinematic [s] | latency / steering delay [ms] | T MuJoCo [s] | ratio | reached | "
              "without them: ratio / max \\|ye\\| [mm] | max \\|ye\\| after 1 m, kinematic [mm] | "
              "MuJoCo [mm] | joints, steady: drive / steer ratio | transients: drive / steer | "
              "joint accel. ratios drive / steer | slip rms / max [mm/s] | MuJoCo wall time [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    return lines + [row(p) for p in files]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    rows = [row(p, FRC_FRICTION if p.stem in FRC else None) for p in files]
+    return lines + rows + [row(ROOT / "examples" / "frc_accel.toml", PhysicsParameters().friction)]
 
 
 def section() -> str:
     note = ("Default physics (steerpath.physics.PhysicsParameters): 20 kg chassis, 0.5 kg wheels, friction 1.0, "
-            "1 ms steps; ground-truth feedback. The controller is told the plant's lag as a scenario run "
+            "1 ms steps; ground-truth feedback. The FRC examples (frc_accel, pathplanner_route) run on an FRC "
+            "ground, treaded wheels on carpet at friction 1.2 (the wheelCOF FRC teams' PathPlanner configs usually "
+            "give); the last row is frc_accel at 1.0, where its S-curve, which asks up to 10.6 m/s² (1.08 g) of the "
+            "chassis, slides. The controller is told the plant's lag as a scenario run "
             "does (steerpath.filters.LatencyCompensation, MujocoPlant.lag: half a period where the drives "
             "ramp under acceleration bounds, else none) and delays its steering set-points by as much "
             "(steerpath.filters.SteeringDelay, MujocoPlant.steering_delay), so that each wheel points where "

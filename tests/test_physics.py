@@ -194,26 +194,31 @@ def test_the_plants_lag_is_the_measured_one(dt):
 
 
 def test_told_its_lag_the_robot_is_on_time_and_on_the_path():
-    """The FRC example (20 ms periods, 9 m/s^2 drives, 4 m/s) on MuJoCo: told the plant's
-    lag (the defaults: latency and steering delay half a period), T is the kinematic plant's
-    within 1 % and the robot lands on the end, 1.9 mm off the path at most after the first
-    metre (measured; 0.19 mm on the kinematic plant). Not told (``latency = 0``), it runs
-    past the end by the half period's 4 cm and comes back (T 20 % longer measured); with its
-    steering not delayed (``steering_delay = 0``) each wheel points where its ramping speed
-    is to be half a period later and slips sideways: 10 mm off the path (and T 17 % longer)."""
+    """The FRC example (20 ms periods, 9 m/s^2 drives, 4 m/s) on MuJoCo, on carpet (friction
+    1.2, FRC treads): told the plant's lag (the defaults: latency and steering delay half a
+    period), T is the kinematic plant's within 1 % and the robot lands on the end, 0.68 mm off
+    the path at most after the first metre (measured; 0.19 mm on the kinematic plant). Not
+    told (``latency = 0``), it runs past the end by the half period's 4 cm and comes back (T
+    14 % longer measured); with its steering not delayed (``steering_delay = 0``) each wheel
+    points where its ramping speed is to be half a period later and slips sideways: 10 mm off
+    the path (and T 18 % longer). At friction 1.0 the ground cannot push the chassis at the
+    10.6 m/s^2 (1.08 g) its S-curve asks for two periods: the wheels slide, 1.85 mm off."""
     text = (ROOT / "examples" / "frc_accel.toml").read_text()
-    with_keys = lambda keys: text.replace("[robot]", f"[controller]\n{keys}\n\n[robot]") + PLANT  # noqa: E731
+    carpet = PLANT + "friction = 1.2\n"
+    with_keys = lambda keys: text.replace("[robot]", f"[controller]\n{keys}\n\n[robot]") + carpet  # noqa: E731
     kin = parse_scenario(text, "frc.toml").run()
-    told = parse_scenario(text + PLANT, "frc.toml").run()
+    told = parse_scenario(text + carpet, "frc.toml").run()
     untold = parse_scenario(with_keys("latency = 0.0"), "frc.toml").run()
     undelayed = parse_scenario(with_keys("steering_delay = 0.0"), "frc.toml").run()
+    slippery = parse_scenario(text + PLANT + "friction = 1.0\n", "frc.toml").run()
     s = told.summary()
     assert s["latency"] == s["steering_delay"] == 0.01
     assert "latency" not in untold.summary() and "steering_delay" not in undelayed.summary()
     assert told.reached_end and abs(told.traversal_time / kin.traversal_time - 1.0) <= 0.01
-    assert _late_cross_track(told) < 3e-3
+    assert _late_cross_track(told) < 1.2 * _late_cross_track(kin) + 0.5e-3  # (issue 13's allowance)
     assert untold.traversal_time >= 1.05 * kin.traversal_time
     assert _late_cross_track(undelayed) > 2.0 * _late_cross_track(told) + 2e-3
+    assert slippery.reached_end and _late_cross_track(slippery) > 2.0 * _late_cross_track(told)
 
 
 def test_a_pose_jump_moves_the_physical_robot():

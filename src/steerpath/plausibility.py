@@ -146,7 +146,12 @@ def _traction(scenario) -> list[str]:
     robot = scenario.robot
     if getattr(scenario, "plant", "kinematic") != "mujoco" or robot.max_drive_accel is not None:
         return []
-    friction = scenario.physics.friction if scenario.physics is not None else 1.0
+    if scenario.physics is not None:
+        friction = scenario.physics.friction
+    else:
+        from .physics import PhysicsParameters
+
+        friction = PhysicsParameters.friction  # the default
     grip = friction * GRAVITY
     spin = robot.max_drive_speed / grip  # [s] friction needs to bring the robot to full speed
     if spin <= MAX_SPIN_PERIODS * scenario.dt:
