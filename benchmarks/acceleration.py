@@ -46,7 +46,8 @@ SCENARIOS = ("bezier_spin", "corner", "six_wheel", "straight_spin", "tangent_cor
 TOPPRA_DS = 1e-3
 #: (example, max_yaw_accel [rad/s^2]) for the yaw-acceleration rows, each binding
 YAW_CASES = (("bezier_spin", 0.004), ("straight_spin", 0.002), ("bezier_spin", 0.01), ("straight_spin", 0.005),
-             ("pathplanner_route", 3.0), ("pathplanner_route", 6.0), ("frc_accel", 3.0))
+             ("pathplanner_route", 0.05), ("pathplanner_route", 0.3), ("pathplanner_route", 3.0),
+             ("pathplanner_route", 6.0), ("frc_accel", 3.0))
 
 
 def limited(robot, scale: float):

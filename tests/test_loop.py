@@ -105,6 +105,12 @@ def test_simulate_runs_its_filters_as_the_loop_does():
     np.testing.assert_array_equal(logged, np.array(rows))
 
 
+def test_simulate_refuses_a_controller_without_update_by_its_name():
+    sc = _scenario()
+    with pytest.raises(InvalidParameter, match="controller"):
+        simulate(sc.robot, sc.path, sc.heading, controller=object())
+
+
 def test_reset_forgets_the_last_command_and_resets_the_filters():
     sc = _scenario()
     loop = ControlLoop(_follower(sc), PoseFilter(0.1, 0.1))

@@ -216,7 +216,8 @@ def check_points(value: object, key: str) -> list[tuple[float, float]]:
 
 def check_filter(value: object, key: str, expected: str) -> None:
     """Refuse ``value`` unless it is an object (not a class) with a callable ``update``: a
-    pose or command filter; ``key`` names it and ``expected`` describes it in the error."""
+    pose or command filter, or a controller; ``key`` names it and ``expected`` describes it
+    in the error."""
     if isinstance(value, type) or not callable(getattr(value, "update", None)):
         raise InvalidParameter(key, expected, getattr(value, "__name__", type(value).__name__))
 

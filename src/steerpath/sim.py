@@ -14,7 +14,7 @@ import numpy as np
 from .faults import FaultInjector, Faults
 from .commands import HEADING_TOLERANCE, POSITION_TOLERANCE, Gains, Mode
 from . import ranges
-from .errors import InvalidParameter, check_number
+from .errors import InvalidParameter, check_filter, check_number
 from .follower import PathFollower
 from .geometry import Pose2d, wrap_angle
 from .heading import HeadingProfile
@@ -464,6 +464,8 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         raise InvalidParameter("t_max", f"at most {ranges.MAX_STEPS:.0e} periods of dt = {dt!r} s", t_max)
     position_tolerance = check_number(position_tolerance, "position_tolerance", "> 0")
     heading_tolerance = check_number(heading_tolerance, "heading_tolerance", "> 0")
+    if controller is not None:
+        check_filter(controller, "controller", "an object with update(pose, dt) -> WheelCommands")
     follower = controller if controller is not None else PathFollower(
         robot, path, heading, gains, position_tolerance=position_tolerance, heading_tolerance=heading_tolerance)
     faults = faults or Faults()
