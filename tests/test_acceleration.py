@@ -304,6 +304,44 @@ def test_a_yaw_acceleration_bound_holds_in_the_closed_loop(name, yaw_accel, acce
     assert t_acc - 2 * sc.dt <= res.traversal_time <= 1.01 * t_acc
 
 
+def test_a_yaw_bound_holds_before_a_corner_far_from_the_end():
+    """The PathPlanner route, then a 90 degree corner (the robot halts there) and 300 m of line:
+    at 0.05 rad/s^2 the horizon reaches far past the corner, where the prediction ends; its
+    nodes spread over the way to the corner keep the yaw bound on the route (1.0000x
+    measured; spread over the rest of the path, 19x as before the fix)."""
+    from steerpath import KeyframesHeading
+
+    sc = load_scenario(EXAMPLES / "pathplanner_route.toml")
+    end = sc.path.frame(sc.path.length)
+    a = end[2] + 0.5 * math.pi
+    path = SPath(list(sc.path.segments) + [Line((end.x, end.y), (end.x + 300 * math.cos(a), end.y + 300 * math.sin(a)))])
+    heading = KeyframesHeading(list(sc.heading.keyframes) + [(path.length, sc.heading.keyframes[-1][1])],
+                               blend="cosine", shortest=True)
+    robot = dataclasses.replace(sc.robot, max_yaw_accel=0.05)
+    res = simulate(robot, path, heading, sc.gains, None, sc.dt, 25.0)
+    s, omega = res.column("s"), res.column("omega")
+    route = s[1:] < sc.path.length - 1e-9
+    assert route.sum() > 1000 and not route[-1]  # (it passed the corner)
+    assert (np.abs(np.diff(omega)) / sc.dt / 0.05)[route].max() <= 1.01
+
+
+def test_a_plan_from_far_behind_has_about_its_nodes():
+    """A 5 mm robot 10 m behind its target near the end of a 1 m line, a yaw bound of 1e-6
+    rad/s^2 (a horizon of tens of km): the plan's nodes spread over Q's 10 m, about
+    HorizonConfig.nodes of them (14,000 when the step before the end followed the target's
+    last centimetre)."""
+    size = 0.005
+    robot = Robot(wheels=[(size, size), (-size, size), (-size, -size), (size, -size)], wheel_radius=0.05,
+                  max_drive_speed=0.05, max_steer_rate=10.0, max_yaw_accel=1e-6)
+    path = SPath([Line((0.0, 0.0), (1.0, 0.0))])
+    for s in (0.0, 0.9, 0.99):
+        follower = PathFollower(robot, path, ConstantHeading(0.0))
+        follower.reset(s)
+        follower.update(Pose2d(s - 10.0, 0.0, 0.0), 0.001)
+        assert follower.horizon.plans == 1
+        assert 100 <= len(follower.horizon.grid) <= 2 * follower.horizon.config.nodes
+
+
 def test_closed_loop_from_an_offset_start_keeps_every_bound():
     """The iMoro demo (18 cm and 0.2 rad off at the start) with acceleration bounds: commands
     within every bound, the end reached, and the time within 1 % of the same run without

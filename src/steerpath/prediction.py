@@ -73,6 +73,15 @@ class Predictor:
         self.wheels, self.reversal = tuple(wheels), reversal
         self.stops, self.halts = list(stops), list(halts)
         self._segment_end = [path.segment_start(k) + seg.length for k, seg in enumerate(path.segments)]
+        self._points: dict[int, tuple[float, float]] = {}  # (see _halt_point)
+
+    def _halt_point(self, index: int) -> tuple[float, float]:
+        """The path's point (x, y) [m] at stop ``index``."""
+        point = self._points.get(index)
+        if point is None:
+            f = self.path.frame(self.stops[index][0])
+            point = self._points[index] = (f[0], f[1])
+        return point
 
     def _rates(self, pose: tuple[float, float, float], s: float, segment: int, floor: float):
         """(dx, dy, dtheta, ds) per metre, and the control terms, at a state: ``pose`` (x, y
@@ -95,8 +104,9 @@ class Predictor:
         the step halves, down to step / 64, after one over which that bound changed by more
         than REFINE (a wheel nearing its ICR: its steering rate per unit v spikes between
         nodes), and grows back by half after one that did not. Before a stop where the robot
-        halts, a step is at most the target's distance to it over HALT_NODES (not below
-        step / 64)."""
+        halts, a step is at most Q's distance to it over HALT_NODES (not below step / 64;
+        the distance: the target's arc length to it, or the straight line from Q to it where
+        that is longer, Q far behind)."""
         x, y, th = pose
         prev = list(angles)
         d = 0.0
@@ -133,8 +143,10 @@ class Predictor:
                 v_last = v_node
             stop_s, next_segment = self.stops[stop_index]
             h = min(h_next, length - d)
-            if self.halts[stop_index] or next_segment is None:
-                h = min(h, max((stop_s - s) / HALT_NODES, step / 64.0))
+            if self.halts[stop_index] or next_segment is None:  # (Q's distance to it: at least
+                # the target's, and the straight line when Q is far behind)
+                at = self._halt_point(stop_index)
+                h = min(h, max(max(stop_s - s, math.hypot(at[0] - x, at[1] - y)) / HALT_NODES, step / 64.0))
             ks = rates[3]
             if ks > 0.0 and s + ks * h >= stop_s:  # land on the stop exactly
                 h = max((stop_s - s) / ks, 1e-12)
