@@ -198,10 +198,11 @@ def test_told_its_lag_the_robot_is_on_time_and_on_the_path():
     1.2, FRC treads): told the plant's lag (the defaults: latency and steering delay half a
     period), T is the kinematic plant's within 1 % and the robot lands on the end, 0.68 mm off
     the path at most after the first metre (measured; 0.19 mm on the kinematic plant). Not
-    told (``latency = 0``), it runs past the end by the half period's 4 cm and comes back (T
-    14 % longer measured); with its steering not delayed (``steering_delay = 0``) each wheel
-    points where its ramping speed is to be half a period later and slips sideways: 10 mm off
-    the path (and T 18 % longer). At friction 1.0 the ground cannot push the chassis at the
+    told (``latency = 0``, the steering still delayed), it runs past the end by the half
+    period's 4 cm and comes back (T 18 % longer measured, 45 mm off the path); with its
+    steering not delayed (``steering_delay = 0``) each wheel points where its ramping speed is
+    to be half a period later and slips sideways: 10 mm off the path (and T 18 % longer). Told
+    neither: 2.5 mm, T 14 % longer (benchmarks/RESULTS.md). At friction 1.0 the ground cannot push the chassis at the
     10.6 m/s^2 (1.08 g) its S-curve asks for two periods: the wheels slide, 1.85 mm off."""
     text = (ROOT / "examples" / "frc_accel.toml").read_text()
     carpet = PLANT + "friction = 1.2\n"

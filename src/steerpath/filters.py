@@ -219,6 +219,8 @@ class SteeringDelay:
         robot that follows the delayed commands, taken forward to the plan: each angle plus
         how far its planned set-point turned over the last ``delay`` (what a follower given
         measured wheels continues from)."""
+        if isinstance(wheels, (str, bytes)) or not hasattr(wheels, "__len__") or not all(map(_wheel_like, wheels)):
+            raise InvalidParameter("wheels", "per wheel a steering angle [rad] or (angle, speed)", wheels)
         n = len(wheels)
         if self._rates and n != len(self._rates[-1]):
             raise InvalidParameter("wheels", f"{len(self._rates[-1])} wheels (as the commands)", n)
@@ -257,6 +259,14 @@ class SteeringDelay:
     def summary(self) -> dict:
         """summary.json: ``steering_delay`` [s]."""
         return {"steering_delay": self.delay}
+
+
+def _wheel_like(w) -> bool:
+    """Whether ``w`` is one wheel's measured state: an angle, or a sequence (angle, ...)."""
+    if isinstance(w, numbers.Real):
+        return True
+    return (not isinstance(w, (str, bytes)) and hasattr(w, "__len__") and len(w) >= 1
+            and isinstance(w[0], numbers.Real))
 
 
 __all__ = ["LatencyCompensation", "PoseFilter", "SteeringDelay"]

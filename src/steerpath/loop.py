@@ -8,10 +8,12 @@ command it returned last, which the pose filter predicts the robot's motion from
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections.abc import Sequence
 
 from .commands import WheelCommands
-from .errors import check_filter
+from .errors import InvalidParameter, check_filter
 from .geometry import Pose2d
 
 
@@ -28,6 +30,9 @@ class ControlLoop:
         :class:`~steerpath.filters.SteeringDelay`; where it has ``undelayed(wheels)``, the
         measured wheels are taken through it before the follower sees them (a robot that
         follows filtered commands measures filtered angles).
+
+    A new loop resets the filters it is given (their ``reset()``, where they have one), so a
+    filter reused from an earlier run starts afresh.
     """
 
     def __init__(self, follower, pose_filter=None, command_filter=None):
@@ -59,10 +64,19 @@ class ControlLoop:
         if wheels is not None and callable(undelayed):
             wheels = undelayed(wheels)
         command = self.follower.update(pose, dt) if wheels is None else self.follower.update(pose, dt, wheels=wheels)
+        _check_command(command, "follower", "update(pose, dt)")
         if self.command_filter is not None:
             command = self.command_filter.update(command, dt)
-        self.last, self.last_dt = command, dt
+            _check_command(command, "command_filter", "update(command, dt)")
+        self.last = command
+        if isinstance(dt, numbers.Real) and math.isfinite(dt) and dt > 0.0:  # (an unusable dt, which the
+            self.last_dt = dt  # follower answers with a fault command, is not the next one's period)
         return command
+
+
+def _check_command(command, key: str, call: str) -> None:
+    if not isinstance(command, WheelCommands):
+        raise InvalidParameter(key, f"{call} returning a WheelCommands", type(command).__name__)
 
 
 __all__ = ["ControlLoop"]

@@ -450,6 +450,7 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
         :class:`~steerpath.filters.PoseFilter`: ``update(measured, last command, dt)``).
     command_filter: changes each command before the plant gets it (and the log records it),
         e.g. a :class:`~steerpath.filters.SteeringDelay`: ``update(command, dt) -> command``.
+        Both filters are reset at the start (:class:`~steerpath.loop.ControlLoop`).
     plant: what the commands drive (:class:`~steerpath.plant.Plant`: ``step(state, command,
         dt) -> PlantState``); default a :class:`~steerpath.plant.KinematicPlant` of ``robot``
         with the faults' actuator lag (a plant given has its own lag, if any).
@@ -465,7 +466,10 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
     position_tolerance = check_number(position_tolerance, "position_tolerance", "> 0")
     heading_tolerance = check_number(heading_tolerance, "heading_tolerance", "> 0")
     if controller is not None:
-        check_filter(controller, "controller", "an object with update(pose, dt) -> WheelCommands")
+        expected = "an object with update(pose, dt) -> WheelCommands, finished and path_parameter"
+        check_filter(controller, "controller", expected)
+        if not (hasattr(controller, "finished") and hasattr(controller, "path_parameter")):
+            raise InvalidParameter("controller", expected, type(controller).__name__)
     follower = controller if controller is not None else PathFollower(
         robot, path, heading, gains, position_tolerance=position_tolerance, heading_tolerance=heading_tolerance)
     faults = faults or Faults()
