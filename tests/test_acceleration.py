@@ -342,6 +342,23 @@ def test_a_plan_from_far_behind_has_about_its_nodes():
         assert 100 <= len(follower.horizon.grid) <= 2 * follower.horizon.config.nodes
 
 
+@pytest.mark.parametrize("dt", [0.01, 0.001])
+def test_a_start_off_the_path_is_not_replanned_every_few_periods(dt):
+    """The PathPlanner route started 1 m to the side: the errors change fast along the plan
+    (by centimetres between its nodes) but as predicted; compared with the prediction between
+    its nodes (not with the node ahead, which replanned every third period at 10 ms and every
+    third at 1 ms), the run plans a few times, keeps its bounds and ends at rest."""
+    sc = load_scenario(EXAMPLES / "pathplanner_route.toml")
+    f0 = sc.path.frame(0.0)
+    start = Pose2d(f0.x - math.sin(f0[2]), f0.y + math.cos(f0[2]), sc.heading.evaluate(0.0, f0).theta)
+    follower = PathFollower(sc.robot, sc.path, sc.heading, sc.gains)
+    res = simulate(sc.robot, sc.path, sc.heading, sc.gains, start, dt, 10.0, controller=follower)
+    assert res.reached_end
+    assert follower.horizon.plans <= 10 < len(res.data) / 20
+    s = res.summary()
+    assert max(s["max_base_accel_ratio"], s["max_yaw_accel_ratio"]) <= 1.01
+
+
 def test_closed_loop_from_an_offset_start_keeps_every_bound():
     """The iMoro demo (18 cm and 0.2 rad off at the start) with acceleration bounds: commands
     within every bound, the end reached, and the time within 1 % of the same run without

@@ -39,8 +39,8 @@ class HorizonConfig:
     replan_period: [s] the longest time between two plans.
     braking_distances: the horizon is the distance of one replan period at the speed bound
         plus this many braking distances from it.
-    error_jump: [m, rad] replan when xe, ye or theta_e differ from the prediction by more
-        (a 1 cm pose jump does; 2 mm of pose noise mostly does not).
+    error_jump: [m, rad] replan when xe, ye or theta_e differ from the prediction (linear
+        between its nodes) by more (a 1 cm pose jump does; 2 mm of pose noise mostly does not).
     nodes: the planning nodes over a horizon, or over the distance to the next stop where the
         robot halts where that is shorter (their spacing is at least one period at the speed
         bound; refined where the speed bound changes fast and before that stop).
@@ -137,10 +137,23 @@ class HorizonPlan:
         cfg = self.config
         if not self.grid or self.age >= cfg.replan_period or self.distance >= self.usable:
             return True
-        k = min(bisect.bisect_right(self.error_grid, self.distance), len(self.errors) - 1)
-        xe, ye, theta_e = self.errors[k]
+        xe, ye, theta_e = self._predicted_errors(self.distance)
         jump = cfg.error_jump
         return abs(errors[0] - xe) > jump or abs(errors[1] - ye) > jump or abs(errors[2] - theta_e) > jump
+
+    def _predicted_errors(self, d: float) -> tuple[float, float, float]:
+        """The prediction's (xe, ye, theta_e) where Q has travelled ``d`` [m] since the plan:
+        linear between its nodes (constant past the last)."""
+        grid, errors = self.error_grid, self.errors
+        k = bisect.bisect_right(grid, d)
+        if k >= len(grid):
+            return errors[-1]
+        span = grid[k] - grid[k - 1] if k > 0 else 0.0
+        if span <= 0.0:  # (before the first node, or nodes a rounding apart)
+            return errors[k]
+        t = (d - grid[k - 1]) / span
+        a, b = errors[k - 1], errors[k]
+        return a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])
 
     def cap(self, state, errors, v_bound: float, drive: Sequence[float], steer: Sequence[float],
             dt: float, yaw: float = 0.0) -> float:
