@@ -196,7 +196,12 @@ class HorizonPlan:
         braking = v_ref * v_ref / (2.0 * accel) if accel > 0.0 else 0.0
         length = v_ref * cfg.replan_period + cfg.braking_distances * braking + 2.0 * v_ref * dt
         length = max(length, 1e-3 * self.size)
-        step = max(self._predicted(pose, s, stop_index, length) / cfg.nodes, v_ref * dt, 1e-9)
+        # the nodes spread over what is predicted: to the next stop where the robot halts, not
+        # over a horizon that reaches far past it (slow second-order limits: a yaw-acceleration
+        # bound of 0.05 rad/s^2 makes it hundreds of metres), nor over a few millimetres of
+        # target travel when Q is far behind
+        ahead = min(length, self.predictor.halt_distance(pose[0], pose[1], s, stop_index) + self.size)
+        step = max(ahead / cfg.nodes, v_ref * dt, 1e-9)
         pred = self.predictor.run(pose, s, floor, segment, stop_index, angles, length, step,
                                   self.constraints.speed_from_peaks)
         canonical = self._planned(self.constraints.canonical(pred.profile, pred.s, widen=True))
@@ -217,21 +222,6 @@ class HorizonPlan:
         self.usable = d[-1] if pred.end is not None else max(d[-1] - cfg.braking_distances * braking, 0.5 * d[-1])
         self.profile = (d, canonical)
         self.plans += 1
-
-    def _predicted(self, pose, s: float, stop_index: int, length: float) -> float:
-        """About how far [m] Q travels in a prediction of ``length`` [m] from ``pose`` with
-        its target at ``s`` [m] before stop ``stop_index``: it ends where the target lands on
-        the next stop where the robot halts, which Q reaches after at least the target's arc
-        length to it or the straight line from Q to it, whichever is longer (plus the robot's
-        size). The nodes spread over this, not over a horizon that reaches far past that stop
-        (slow second-order limits: a yaw-acceleration bound of 0.05 rad/s^2 makes it hundreds
-        of metres), nor over a few millimetres of target travel when Q is far behind."""
-        pr = self.predictor
-        last = len(pr.stops) - 1
-        k = next((j for j in range(min(stop_index, last), last) if pr.halts[j]), last)
-        stop = pr.stops[k][0]
-        end = pr.path.frame(stop)
-        return min(length, max(stop - s, math.hypot(end[0] - pose[0], end[1] - pose[1])) + self.size)
 
     def _planned(self, c: Canonical) -> Canonical:
         """The canonical form with every second-order limit reduced by the margin and the

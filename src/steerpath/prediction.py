@@ -73,15 +73,21 @@ class Predictor:
         self.wheels, self.reversal = tuple(wheels), reversal
         self.stops, self.halts = list(stops), list(halts)
         self._segment_end = [path.segment_start(k) + seg.length for k, seg in enumerate(path.segments)]
-        self._points: dict[int, tuple[float, float]] = {}  # (see _halt_point)
+        self._points: dict[int, tuple[float, float]] = {}  # (see halt_distance)
 
-    def _halt_point(self, index: int) -> tuple[float, float]:
-        """The path's point (x, y) [m] at stop ``index``."""
-        point = self._points.get(index)
+    def halt_distance(self, x: float, y: float, s: float, stop_index: int) -> float:
+        """About how far [m] Q at (``x``, ``y``) (world frame) travels before its target,
+        at ``s`` [m] before stop ``stop_index``, lands on the next stop where the robot halts
+        (the path end at the latest), where a prediction ends: at least the target's arc
+        length to it, or the straight line from Q to it where that is longer (Q far behind)."""
+        last = len(self.stops) - 1
+        k = stop_index if self.halts[stop_index] else next(
+            (j for j in range(min(stop_index, last), last) if self.halts[j]), last)
+        point = self._points.get(k)
         if point is None:
-            f = self.path.frame(self.stops[index][0])
-            point = self._points[index] = (f[0], f[1])
-        return point
+            f = self.path.frame(self.stops[k][0])
+            point = self._points[k] = (f[0], f[1])
+        return max(self.stops[k][0] - s, math.hypot(point[0] - x, point[1] - y))
 
     def _rates(self, pose: tuple[float, float, float], s: float, segment: int, floor: float):
         """(dx, dy, dtheta, ds) per metre, and the control terms, at a state: ``pose`` (x, y
@@ -143,10 +149,8 @@ class Predictor:
                 v_last = v_node
             stop_s, next_segment = self.stops[stop_index]
             h = min(h_next, length - d)
-            if self.halts[stop_index] or next_segment is None:  # (Q's distance to it: at least
-                # the target's, and the straight line when Q is far behind)
-                at = self._halt_point(stop_index)
-                h = min(h, max(max(stop_s - s, math.hypot(at[0] - x, at[1] - y)) / HALT_NODES, step / 64.0))
+            if self.halts[stop_index] or next_segment is None:
+                h = min(h, max(self.halt_distance(x, y, s, stop_index) / HALT_NODES, step / 64.0))
             ks = rates[3]
             if ks > 0.0 and s + ks * h >= stop_s:  # land on the stop exactly
                 h = max((stop_s - s) / ks, 1e-12)
