@@ -314,7 +314,8 @@ def test_a_yaw_bound_holds_before_a_corner_far_from_the_end():
     sc = load_scenario(EXAMPLES / "pathplanner_route.toml")
     end = sc.path.frame(sc.path.length)
     a = end[2] + 0.5 * math.pi
-    path = SPath(list(sc.path.segments) + [Line((end.x, end.y), (end.x + 300 * math.cos(a), end.y + 300 * math.sin(a)))])
+    tail = Line((end.x, end.y), (end.x + 300 * math.cos(a), end.y + 300 * math.sin(a)))
+    path = SPath(list(sc.path.segments) + [tail])
     heading = KeyframesHeading(list(sc.heading.keyframes) + [(path.length, sc.heading.keyframes[-1][1])],
                                blend="cosine", shortest=True)
     robot = dataclasses.replace(sc.robot, max_yaw_accel=0.05)
