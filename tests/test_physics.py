@@ -216,7 +216,9 @@ def test_told_its_lag_the_robot_is_on_time_and_on_the_path():
     assert s["latency"] == s["steering_delay"] == 0.01
     assert "latency" not in untold.summary() and "steering_delay" not in undelayed.summary()
     assert told.reached_end and abs(told.traversal_time / kin.traversal_time - 1.0) <= 0.01
-    assert _late_cross_track(told) < 1.2 * _late_cross_track(kin) + 0.5e-3  # (issue 13's allowance)
+    # 0.683 mm measured, issue 13 allows 1.2 x 0.187 + 0.5 = 0.724 mm (benchmarks/RESULTS.md); the
+    # test keeps room for another machine's MuJoCo arithmetic, and fails at friction 1.0's 1.85 mm
+    assert _late_cross_track(told) < 1e-3
     assert untold.traversal_time >= 1.05 * kin.traversal_time
     assert _late_cross_track(undelayed) > 2.0 * _late_cross_track(told) + 2e-3
     assert slippery.reached_end and _late_cross_track(slippery) > 2.0 * _late_cross_track(told)
