@@ -902,6 +902,17 @@ class Scenario:
         ``steering_delay(dt)``."""
         return self._timing(self.steering_delay, plant, "steering_delay")
 
+    def timing_filters(self, plant=None, inner=None) -> tuple:
+        """The pose and command filters of a run on ``plant``: a
+        :class:`~steerpath.filters.LatencyCompensation` by :meth:`run_latency` around the pose
+        filter ``inner`` (None: none), and a :class:`~steerpath.filters.SteeringDelay` by
+        :meth:`run_steering_delay`; where a time is 0, ``inner`` and None."""
+        from .filters import LatencyCompensation, SteeringDelay
+
+        latency, delay = self.run_latency(plant), self.run_steering_delay(plant)
+        return (LatencyCompensation(latency, inner, self.robot) if latency > 0.0 else inner,
+                SteeringDelay(delay) if delay > 0.0 else None)
+
     def _timing(self, given: float | None, plant, method: str) -> float:
         """``given`` [s] when not None, else ``plant``'s ``method(dt)``, else 0."""
         if given is not None:
@@ -929,17 +940,7 @@ class Scenario:
 
             plant = MujocoPlant(self.robot, self.physics)
             pose_filter = JointOdometry(self.robot, plant) if self.feedback == "odometry" else None
-        latency = self.run_latency(plant)
-        if latency > 0.0:
-            from .filters import LatencyCompensation
-
-            pose_filter = LatencyCompensation(latency, pose_filter, self.robot)
-        delay = self.run_steering_delay(plant)
-        command_filter = None
-        if delay > 0.0:
-            from .filters import SteeringDelay
-
-            command_filter = SteeringDelay(delay)
+        pose_filter, command_filter = self.timing_filters(plant, pose_filter)
         result = simulate(self.robot, self.path, self.heading, self.gains, self.start,
                           self.dt, self.t_max, self.name if name is None else name, progress,
                           controller=controller, recorder=recorder,

@@ -63,7 +63,6 @@ def make_node(name: str = "steerpath", **overrides):
     from std_msgs.msg import Empty, Float64MultiArray, String
     from std_srvs.srv import Trigger
 
-    from ..filters import LatencyCompensation, SteeringDelay
     from ..follower import PathFollower
     from ..loop import ControlLoop
     from ..scenario import load_scenario
@@ -91,11 +90,8 @@ def make_node(name: str = "steerpath", **overrides):
             self.follower = PathFollower(sc.robot, sc.path, sc.heading, sc.gains,
                                          position_tolerance=sc.position_tolerance,
                                          heading_tolerance=sc.heading_tolerance)
-            latency = sc.run_latency()  # ([controller] latency: the robot's lag, 0 if not given)
-            delay = sc.run_steering_delay()  # ([controller] steering_delay, 0 if not given)
-            self.loop = ControlLoop(self.follower,
-                                    LatencyCompensation(latency, robot=sc.robot) if latency > 0.0 else None,
-                                    SteeringDelay(delay) if delay > 0.0 else None)
+            # ([controller] latency and steering_delay: the robot's lags, none if not given)
+            self.loop = ControlLoop(self.follower, *sc.timing_filters())
             self.types = MessageTypes.from_rclpy()
             self.pose = None
             self.wheels = None
