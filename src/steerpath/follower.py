@@ -152,6 +152,14 @@ def _signed(signs: list[float], values: list[float]) -> list[float]:
     # less than a comprehension)
 
 
+def _narrowed(lo: float, hi: float, interval: tuple[float, float]) -> tuple[float, float]:
+    """[``lo``, ``hi``] narrowed to its overlap with ``interval`` (low, high; low > high: empty),
+    or kept where they do not overlap (max and min as comparisons: twice per period)."""
+    low, high = interval
+    low, high = (low if low > lo else lo), (high if high < hi else hi)
+    return (low, high) if low <= high else (lo, hi)
+
+
 def _stoppable(rate: float, angle: float, limits: tuple[float, float], accel: float, dt: float) -> float:
     """``rate`` [rad/s] of a wheel at ``angle`` [rad], capped at the most from which it stops
     inside ``limits`` (min, max) [rad] at ``accel`` [rad/s^2] in periods of ``dt`` [s]: the
@@ -713,23 +721,11 @@ class PathFollower:
         lo, hi = step_interval(signed, st.last_speeds or zeros, drive_rooms)
         if lo > hi:  # no v keeps every drive: as close as the bounds allow, the set-points clamp
             return 0.0, math.inf
-        slo, shi = step_interval(steer, st.last_feedforward or zeros, steer_rooms)
-        # max(lo, slo) and min(hi, shi) as comparisons (the same values)
-        low = slo if slo > lo else lo
-        high = shi if shi < hi else hi
-        if slo <= shi and low <= high:
-            lo, hi = low, high
-        base = self._base_room
-        if base < math.inf:
-            low, high = self._last_v - base, self._last_v + base
-            low, high = (low if low > lo else lo), (high if high < hi else hi)
-            if low <= high:
-                lo, hi = low, high
+        lo, hi = _narrowed(lo, hi, step_interval(steer, st.last_feedforward or zeros, steer_rooms))
+        if self._base_room < math.inf:  # v itself: its coefficient is 1
+            lo, hi = _narrowed(lo, hi, step_interval((1.0,), (self._last_v,), (self._base_room,)))
         if self._yaw_room < math.inf:
-            low, high = step_interval((yaw,), (self._last_yaw,), (self._yaw_room,))
-            low, high = (low if low > lo else lo), (high if high < hi else hi)
-            if low <= high:
-                lo, hi = low, high
+            lo, hi = _narrowed(lo, hi, step_interval((yaw,), (self._last_yaw,), (self._yaw_room,)))
         return lo, hi
 
     def _track_jitter(self, now: list[float], dt: float) -> None:
