@@ -199,3 +199,24 @@ def test_what_is_not_a_follower_or_a_filter_is_refused_by_name(kwargs, field):
     args = {"follower": _follower(sc), **kwargs}
     with pytest.raises(InvalidParameter, match=field):
         ControlLoop(**args)
+
+
+class _ReturnsADict:
+    """A controller whose update answers with something other than WheelCommands."""
+
+    finished = False
+    path_parameter = 0.0
+
+    def update(self, pose, dt):
+        return {"speeds": (0.0,) * 4}
+
+
+@pytest.mark.parametrize("filtered", [False, True])
+def test_simulate_refuses_a_controller_whose_update_is_not_wheel_commands(filtered):
+    """Called directly (no filters) or through the ControlLoop (a pose filter): the answer is
+    refused by name, not met by an AttributeError further on."""
+    sc = _scenario()
+    kw = {"pose_filter": PoseFilter(0.1, 0.1)} if filtered else {}
+    with pytest.raises(InvalidParameter, match="follower" if filtered else "controller") as info:
+        simulate(sc.robot, sc.path, sc.heading, controller=_ReturnsADict(), **kw)
+    assert "WheelCommands" in str(info.value) and "dict" in str(info.value)

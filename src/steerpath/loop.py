@@ -64,17 +64,18 @@ class ControlLoop:
         if wheels is not None and callable(undelayed):
             wheels = undelayed(wheels)
         command = self.follower.update(pose, dt) if wheels is None else self.follower.update(pose, dt, wheels=wheels)
-        _check_command(command, "follower", "update(pose, dt)")
+        check_command(command, "follower", "update(pose, dt)")
         if self.command_filter is not None:
             command = self.command_filter.update(command, dt)
-            _check_command(command, "command_filter", "update(command, dt)")
+            check_command(command, "command_filter", "update(command, dt)")
         self.last = command
         if isinstance(dt, numbers.Real) and math.isfinite(dt) and dt > 0.0:  # (an unusable dt, which the
             self.last_dt = dt  # follower answers with a fault command, is not the next one's period)
         return command
 
 
-def _check_command(command, key: str, call: str) -> None:
+def check_command(command, key: str, call: str) -> None:
+    """Refuse ``command`` unless it is a WheelCommands (``key``, ``call``: who returned it, for the error)."""
     if not isinstance(command, WheelCommands):
         raise InvalidParameter(key, f"{call} returning a WheelCommands", type(command).__name__)
 

@@ -12,13 +12,13 @@ from typing import Callable
 import numpy as np
 
 from .faults import FaultInjector, Faults
-from .commands import HEADING_TOLERANCE, POSITION_TOLERANCE, Gains, Mode
+from .commands import HEADING_TOLERANCE, POSITION_TOLERANCE, Gains, Mode, WheelCommands
 from . import ranges
 from .errors import InvalidParameter, check_filter, check_number
 from .follower import PathFollower
 from .geometry import Pose2d, wrap_angle
 from .heading import HeadingProfile
-from .loop import ControlLoop
+from .loop import ControlLoop, check_command
 from .paths import EndTurn, Path, path_end_turn
 from .plant import KinematicPlant, Plant, PlantState
 from .robot import OPTIONAL_LIMITS, Robot
@@ -506,6 +506,8 @@ def simulate(robot: Robot, path: Path, heading: HeadingProfile, gains: Gains | N
                 state = state._replace(pose=pose)
             period = injector.period()
             cmd = update(injector.measure(pose, t), period)
+        if type(cmd) is not WheelCommands:  # (the loop checks its own: this is a controller called directly)
+            check_command(cmd, "controller", "update(pose, dt)")
         if state is None:
             # the wheels start aligned with the first command, drives at rest
             state = PlantState(pose, cmd.angles, (0.0,) * robot.n_wheels)
