@@ -539,3 +539,47 @@ def test_the_braking_speed_is_skipped_only_where_it_cannot_bind(limits):
                 skipped += 1
                 assert braking > v and min(v, braking) == v
     assert skipped > 1500
+
+
+@pytest.mark.parametrize("drive_accel", [10.0, 20.0, 200.0])
+def test_a_robot_that_stops_within_a_period_lands_on_a_corner(drive_accel):
+    """A 0.05 m/s robot whose drive can stop within one 10 ms period (10 to 200 m/s^2): the
+    target once stopped 5.5e-14 m short of the corner (the rounding of s + ks v dt), the plan
+    answered v = 0 there and the follower tracked at rest forever. A target within rounding
+    of a stop is on it: the run finishes, in about the time it takes at 5 m/s^2."""
+    path = SPath([Line((0.0, 0.0), (1.0, 0.0)), Line((1.0, 0.0), (1.0, 0.8))])
+    robot = Robot(IMORO, 0.105, 0.05, 0.4, max_drive_accel=drive_accel, max_steer_accel=10.0)
+    res = simulate(robot, path, ConstantHeading(0.0), dt=0.01, t_max=200.0)
+    assert res.reached_end and res.modes[-1] == Mode.DONE
+    assert res.traversal_time <= 40.5  # 1.8 m at 0.05 m/s is 36 s; the corner adds a stop
+    assert max(accel_ratios(res)) <= 1.0 + 1e-9
+
+
+def test_landing_on_a_corner_still_rolling_brakes_before_the_reorientation():
+    """corner with acceleration bounds, the measured heading jumping 0.1 rad 0.3 s before the
+    corner: the target lands on the corner while the wheels (their set-points clamped) still
+    roll at several periods' change. The re-orientation used to start at once, every drive to
+    0 in one period (8.65x the drive bound); the wheels now brake at the bounds first (and the
+    robot comes back to the corner if it rolled past)."""
+    sc = load_scenario(EXAMPLES / "corner.toml")
+    robot = with_accel(sc.robot)
+    res = simulate(robot, sc.path, sc.heading, sc.gains, t_max=300, faults=Faults(pose_jumps=((22.8, 0.0, 0.0, 0.1),)))
+    assert res.reached_end and Mode.REORIENT in res.modes
+    assert max(accel_ratios(res)) <= 1.01
+
+
+def test_finished_only_with_the_steering_at_rest_too():
+    """bezier_spin with acceleration bounds under 2 mm / 2 mrad pose noise: the end was
+    reported done while a wheel still steered at 26 periods' change of its steering bound (a
+    loop that stops sending at `finished` then stops it at once); every wheel's speed and
+    steering rate is now within one period's change of rest at the last command before DONE."""
+    sc = load_scenario(EXAMPLES / "bezier_spin.toml")
+    robot = with_accel(sc.robot)
+    res = simulate(robot, sc.path, sc.heading, sc.gains, t_max=400,
+                   faults=Faults(position_noise=0.002, heading_noise=0.002, seed=1))
+    assert res.reached_end
+    last = res.modes.index(Mode.DONE) - 1
+    step = 1.0 + 1e-6
+    assert np.abs(res.wheel_columns("speed")[last]).max() <= robot.max_drive_accel * sc.dt * step
+    assert np.abs(res.wheel_columns("steer_rate")[last]).max() <= robot.max_steer_accel * sc.dt * step
+    assert max(accel_ratios(res)) <= 1.01

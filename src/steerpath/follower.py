@@ -42,7 +42,7 @@ from .kinematics import ForwardKinematics, nearest_wheel_direction, spot_turn_se
 from .horizon import HorizonConfig, HorizonPlan, step_interval
 from .lower_bound import configuration_jumps, rate_jump, rates_continuous
 from .manoeuvres import Reorient, SpotTurn, plan_stops
-from .prediction import Predictor
+from .prediction import LANDING_ROUNDING, Predictor
 from .paths import Line, Path, PathFrame
 from .robot import Robot
 from .branches import choose_branches, unwinding_stops, zero_error_angles
@@ -110,8 +110,9 @@ JITTER_PERIODS = 50
 #: a lower bound of it exceeds v by this fraction (the bound's and the speed's rounding are
 #: some 1e-15 of it; see PathFollower._brakes_above)
 BRAKING_MARGIN = 1e-9
-#: with acceleration bounds, the path end is done only with every wheel's last commanded speed
-#: within one period's change of rest, times 1 + this (the planned landing's, up to rounding)
+#: with acceleration bounds, the path end is done (and a halt's manoeuvre starts) only with
+#: every wheel's last commanded speed and steering rate within one period's change of rest,
+#: times 1 + this (the planned landing's, up to rounding)
 _ROLLING_SLACK = 1e-6
 
 
@@ -523,6 +524,10 @@ class PathFollower:
                 return self._hold(pose, Mode.DONE, dt)
             return self._approach(pose, dt, True)
         if st.at_junction:
+            if self.horizon is not None and self._rolling(1.0 + _ROLLING_SLACK):
+                # landed still rolling or steering (a pose jump, noise or a changed period before
+                # the stop: not planned): brake at the bounds first, then come back if past it
+                return self._hold(pose, Mode.TRACK, dt)
             # (at a planned unwinding stop nothing changes but the branches: no arrival needed)
             if (self.arrival and self._halted() and st.s not in self._unwinds and st.s not in self._cusps
                     and not self._arrived(pose, False)):
@@ -652,6 +657,8 @@ class PathFollower:
         landed = ks > 0.0 and not cross and (v >= v_land or s_new >= stop)
         if landed:
             v, s_new = v_land, stop
+        elif ks > 0.0 and not cross and s_new >= stop - LANDING_ROUNDING * max(1.0, stop):
+            landed, s_new = True, stop  # within rounding of the stop: on it (at the v chosen)
         elif s_new < st.floor:
             s_new = st.floor  # the target waits at the last stop, never runs back past it
         angles, speeds, steer_rates = self._setpoints(terms, pose, wheels.angles, wheels.signs, unit, v, dt)
@@ -749,10 +756,13 @@ class PathFollower:
         plan.jitter = frac if frac > plan.jitter else plan.jitter + (frac - plan.jitter) / JITTER_PERIODS
 
     def _rolling(self, slack: float = 1.0) -> bool:
-        """Whether some wheel's last commanded speed is more than ``slack`` times one period's
-        change of its drive acceleration from rest (it cannot stop within the next period)."""
-        last = self.state.last_speeds
-        return last is not None and any(abs(c) > slack * room for c, room in zip(last, self._rooms[0]))
+        """Whether some wheel's last commanded speed or steering rate is more than ``slack``
+        times one period's change of its drive or steering acceleration from rest (it cannot
+        stop within the next period)."""
+        st = self.state
+        drive_rooms, steer_rooms = self._rooms
+        return any(last is not None and any(abs(c) > slack * room for c, room in zip(last, rooms))
+                   for last, rooms in ((st.last_speeds, drive_rooms), (st.last_rates, steer_rooms)))
 
     def _braking_speed(self, remaining: float, drive: Sequence[float], steer: Sequence[float], yaw: float,
                        dt: float) -> float:

@@ -30,6 +30,9 @@ from .wheels import facing, held_wheels, wheel_pass
 #: the prediction's step halves after one over which the speed bound changed by more than this
 #: fraction (see Predictor.run)
 REFINE = 0.1
+#: a target this close to a stop (relative: times max(1, s) [m]) is on it: the rest is the
+#: rounding of s + ks v dt (the follower lands there, the prediction too)
+LANDING_ROUNDING = 1e-12
 #: before a stop where the robot halts (the path end), a step is at most the target's distance
 #: to it over this many (down to step / 64): the braking there is resolved even when the
 #: horizon is far longer than the rest of the path (slow acceleration bounds, fast drives)
@@ -156,7 +159,7 @@ class Predictor:
                 h = max((stop_s - s) / ks, 1e-12)
             x, y, th, s2 = _heun(self, (x, y, th, s), rates, h, segment, floor)
             d += h
-            if ks > 0.0 and s2 >= stop_s - 1e-12 * max(1.0, stop_s):
+            if ks > 0.0 and s2 >= stop_s - LANDING_ROUNDING * max(1.0, stop_s):
                 s = stop_s
                 if self.halts[stop_index] or next_segment is None:
                     end = stop_index
