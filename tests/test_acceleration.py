@@ -28,6 +28,7 @@ from steerpath.planner import ramp_rate
 from steerpath.scenario import load_scenario, parse_scenario
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
 IMORO = ((0.3275, 0.1675), (-0.3275, 0.1675), (-0.3275, -0.1675), (0.3275, -0.1675))
 
 
@@ -583,3 +584,74 @@ def test_finished_only_with_the_steering_at_rest_too():
     assert np.abs(res.wheel_columns("speed")[last]).max() <= robot.max_drive_accel * sc.dt * step
     assert np.abs(res.wheel_columns("steer_rate")[last]).max() <= robot.max_steer_accel * sc.dt * step
     assert max(accel_ratios(res)) <= 1.01
+
+
+FRC_SWERVE = """
+[robot]
+wheels = [[0.2794, 0.2794], [-0.2794, 0.2794], [-0.2794, -0.2794], [0.2794, -0.2794]]
+wheel_radius = 0.0508
+max_drive_speed = 4.5
+max_steer_rate = 12.0
+{limits}
+
+{path}
+
+[sim]
+dt = 0.02
+t_max = 30
+"""
+ROTATE_THROUGH = """
+[[path]]
+type = "pathplanner"
+file = "{file}"
+alliance = "{alliance}"
+
+[heading]
+type = "pathplanner"
+"""
+LINE_ARC_SPLINE = """
+[[path]]
+type = "line"
+from = [1.0, 1.0]
+to = [3.0, 1.0]
+
+[[path]]
+type = "arc"
+radius = 1.0
+angle_deg = 90.0
+
+[[path]]
+type = "spline"
+points = [[4.0, 2.0], [4.5, 3.5], [3.5, 5.0], [4.0, 6.0]]
+end_direction_deg = 90.0
+
+[heading]
+type = "keyframes"
+keyframes = [ { s = 0.0, angle_deg = 0.0 }, { fraction = 0.5, angle_deg = 90.0 }, { fraction = 1.0, angle = 3.14159 } ]
+"""
+
+
+@pytest.mark.parametrize("limits, path", [
+    ("", "blue"), ("max_drive_accel = 8.0", "blue"), ("max_drive_accel = 8.0\nmax_steer_accel = 100.0", "red"),
+    ("max_drive_accel = 8.0\nmax_steer_accel = 80.0\nmax_yaw_rate = 6.0\nmax_base_accel = 3.0", "line_arc_spline")])
+def test_a_speed_bound_that_dips_between_two_periods_is_planned_for(limits, path):
+    """A PathPlanner route turning the robot through a rotation target (written for this test):
+    a wheel's steering rate per unit v spikes at s = 5.118 m, where the first-order speed
+    bound dips from 2.3 m/s 5 cm before to 0.067 m/s, narrower than the plan's nodes there (5
+    cm) and than a period's travel. The file's chassis limits (4 m/s^2, 720 deg/s^2) were
+    broken up to 5.65x (base) and 4.3x (yaw): the prediction stepped over the dip, and the plan
+    ignored that the follower holds the speed bound over the whole period ahead. And a
+    line-arc-spline route with a base-acceleration bound: past a junction the steering steps
+    asked a speed 0.8 mm/s above the base step, which was then dropped (2.2x). Every
+    command's acceleration is now within its bounds."""
+    if path == "line_arc_spline":
+        text = FRC_SWERVE.format(limits=limits, path=LINE_ARC_SPLINE)
+    else:
+        text = FRC_SWERVE.format(limits=limits, path=ROTATE_THROUGH.format(
+            file=(FIXTURES / "pathplanner" / "RotateThrough2025.path").as_posix(), alliance=path))
+    sc = parse_scenario(text, "test")
+    res = sc.run()
+    s = res.summary()
+    assert res.reached_end
+    ratios = {k: v for k, v in s.items() if k.endswith("accel_ratio")}
+    assert ratios and max(ratios.values()) <= 1.01, ratios

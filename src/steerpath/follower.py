@@ -153,12 +153,18 @@ def _signed(signs: list[float], values: list[float]) -> list[float]:
     # less than a comprehension)
 
 
-def _narrowed(lo: float, hi: float, interval: tuple[float, float]) -> tuple[float, float]:
-    """[``lo``, ``hi``] narrowed to its overlap with ``interval`` (low, high; low > high: empty),
-    or kept where they do not overlap (max and min as comparisons: twice per period)."""
+def _narrowed(lo: float, hi: float, interval: tuple[float, float], nearest: bool = False) -> tuple[float, float]:
+    """[``lo``, ``hi``] narrowed to its overlap with ``interval`` (low, high; low > high: empty);
+    where they do not overlap, kept, or with ``nearest`` narrowed to its end nearest
+    ``interval`` (whose bound is then broken by as little as [lo, hi] allows); kept where
+    ``interval`` is empty (max and min as comparisons: twice per period)."""
     low, high = interval
     low, high = (low if low > lo else lo), (high if high < hi else hi)
-    return (low, high) if low <= high else (lo, hi)
+    if low <= high:
+        return low, high
+    if not nearest or interval[0] > interval[1]:
+        return lo, hi
+    return (lo, lo) if interval[1] < lo else (hi, hi)
 
 
 def _stoppable(rate: float, angle: float, limits: tuple[float, float], accel: float, dt: float) -> float:
@@ -721,18 +727,21 @@ class PathFollower:
         :func:`~steerpath.wheels.setpoints`) stay within one period's change of the last
         command under the acceleration bounds, v itself and the yaw rate v ``yaw`` within one
         period's change of the last under a base or yaw acceleration bound: (lowest,
-        highest); the drive bounds alone where all cannot hold."""
+        highest). Where the drives' steps leave no v, none of the wheels' steps binds (the
+        set-points clamp), those of v and the yaw rate still do; where the steering steps
+        leave none with the drives', the drives' bind alone."""
         st = self.state
         zeros = self._zeros
         drive_rooms, steer_rooms = self._rooms  # (_track set them for dt)
         lo, hi = step_interval(signed, st.last_speeds or zeros, drive_rooms)
         if lo > hi:  # no v keeps every drive: as close as the bounds allow, the set-points clamp
-            return 0.0, math.inf
-        lo, hi = _narrowed(lo, hi, step_interval(steer, st.last_feedforward or zeros, steer_rooms))
+            lo, hi = 0.0, math.inf  # (v itself and the yaw rate still step within their bounds)
+        else:
+            lo, hi = _narrowed(lo, hi, step_interval(steer, st.last_feedforward or zeros, steer_rooms))
         if self._base_room < math.inf:  # v itself: its coefficient is 1
-            lo, hi = _narrowed(lo, hi, step_interval((1.0,), (self._last_v,), (self._base_room,)))
+            lo, hi = _narrowed(lo, hi, step_interval((1.0,), (self._last_v,), (self._base_room,)), True)
         if self._yaw_room < math.inf:
-            lo, hi = _narrowed(lo, hi, step_interval((yaw,), (self._last_yaw,), (self._yaw_room,)))
+            lo, hi = _narrowed(lo, hi, step_interval((yaw,), (self._last_yaw,), (self._yaw_room,)), True)
         return lo, hi
 
     def _track_jitter(self, now: list[float], dt: float) -> None:

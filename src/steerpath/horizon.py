@@ -213,6 +213,10 @@ class HorizonPlan:
                 d, canonical = _capped_before(d, canonical, k, cfg.align_periods * cap * dt, cap * cap)
         canonical = interpolated(canonical, d)
         ends = controllable_ends(canonical, d, 0.0)  # at rest on a stop or the horizon's end
+        x_period = period_minimum(d, canonical.x_max, np.minimum(ends, canonical.x_max), dt)
+        if (x_period < canonical.x_max).any():  # a period would reach a lower bound: planned for
+            canonical = canonical._replace(x_max=x_period)
+            ends = controllable_ends(canonical, d, 0.0)
         self.grid, self.ends = d.tolist(), ends.tolist()
         self.errors = pred.errors.tolist()  # (read every period: floats, not numpy scalars)
         self.error_grid = pred.profile.d.tolist()
@@ -256,6 +260,30 @@ class HorizonPlan:
             return None
         d, canonical = self.profile
         return plan(canonical, d, math.inf, self.ends[-1])
+
+
+def period_minimum(d: np.ndarray, x_max: np.ndarray, x: np.ndarray, dt: float) -> np.ndarray:
+    """``x_max`` [m^2/s^2] on the grid ``d`` [m] lowered at each node to its least over the
+    nodes a period of ``dt`` [s] from there reaches at the speed sqrt(``x``): the
+    first-order bounds the follower applies over the whole period (the period's mean
+    rates), where they fall within it (a speed bound that dips between two periods' starts;
+    the least of the nodes, above those means: on the safe side). A range minimum by a
+    sparse table: levels of the minima over 2^l nodes."""
+    n = len(d)
+    start = np.arange(n)
+    stop = np.maximum(np.searchsorted(d, d + np.sqrt(np.maximum(x, 0.0)) * dt, side="left"), start + 1)
+    levels = [np.asarray(x_max, dtype=float)]
+    while 2 ** len(levels) <= n:
+        half = 2 ** (len(levels) - 1)
+        last = levels[-1]
+        levels.append(np.minimum(last[:len(last) - half], last[half:]))
+    level = np.floor(np.log2(stop - start)).astype(int)
+    out = np.empty(n)
+    for lv in np.unique(level).tolist():
+        k = np.flatnonzero(level == lv)
+        table = levels[lv]
+        out[k] = np.minimum(table[k], table[stop[k] - 2 ** lv])
+    return out
 
 
 def _capped_before(d: np.ndarray, c: Canonical, k: int, stretch: float, x_cap: float):

@@ -27,8 +27,8 @@ from .cusps import held_at, within_windows
 from .wheels import facing, held_wheels, wheel_pass
 
 
-#: the prediction's step halves after one over which the speed bound changed by more than this
-#: fraction (see Predictor.run)
+#: a prediction step over which the speed bound changes by more than this fraction is taken
+#: again, halved (see Predictor.run)
 REFINE = 0.1
 #: a target this close to a stop (relative: times max(1, s) [m]) is on it: the rest is the
 #: rounding of s + ks v dt (the follower lands there, the prediction too)
@@ -110,53 +110,70 @@ class Predictor:
         ends early on a stop where the robot halts. With ``speed(drive, steer, peak_drive,
         peak_steer)`` (the speed bound [m/s] at a node's rates per unit v, given with their
         largest magnitudes, as :meth:`~steerpath.constraints.ConstraintSet.speed_from_peaks`)
-        the step halves, down to step / 64, after one over which that bound changed by more
-        than REFINE (a wheel nearing its ICR: its steering rate per unit v spikes between
-        nodes), and grows back by half after one that did not. Before a stop where the robot
+        a step over which that bound changes by more than REFINE is taken again at half its
+        length, down to step / 64 (a wheel nearing its ICR: its steering rate per unit v spikes
+        between nodes; a dip of the bound narrower than a step was once stepped over), but
+        not one that lands on a stop where the rates jump; the next step is half as long after
+        such a change, and grows back by half after one without. Before a stop where the robot
         halts, a step is at most Q's distance to it over HALT_NODES (not below step / 64;
         the distance: the target's arc length to it, or the straight line from Q to it where
         that is longer, Q far behind)."""
         x, y, th = pose
         prev = list(angles)
         d = 0.0
-        h_next, v_last = step, None
+        h_next, h_last, v_last = step, 0.0, None
+        shortest = step / 64.0
         nodes, drive, steer, yaw, errors, stops, targets = [], [], [], [], [], [], []
         end = None
+        back = retry = None  # the last node's state, and a step from it to take again shorter
         while True:
-            rates, terms = self._rates((x, y, th), s, segment, floor)
-            alpha = terms.velocity_direction - th
-            ca, sa = math.cos(alpha), math.sin(alpha)
-            dk = terms.velocity_turn - terms.yaw
-            held = held_at(self.holds, s, len(self.wheels), terms.errors) if self.holds else None
-            given = prev if held is None else facing(self.wheels, ca, sa, terms.yaw, prev, held, self.angle_limits)
-            wp = wheel_pass(self.wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change, given,
-                            self.reversal, angle_limits=self.angle_limits,
-                            designed=within_windows(self.passes, s, len(self.wheels)) if self.passes else None)
-            if held is not None:
-                wp = held_wheels(wp, held, prev)
-            prev = wp.angles
-            nodes.append(d)
-            targets.append(s)
-            drive.append(list(map(operator.mul, wp.signs, wp.drive)))  # signed along each wheel's axis
-            steer.append(wp.steer)
-            yaw.append(terms.yaw)
-            errors.append(terms.errors[:3])  # xe, ye, theta_e
-            if d >= length:
-                break
-            if speed is not None:
-                v_node = speed(wp.drive, wp.steer, wp.peak_drive, wp.peak_steer)
-                if v_last is not None and abs(v_node - v_last) > REFINE * max(v_node, v_last):
-                    h_next = max(0.5 * h_next, step / 64.0)
-                else:
-                    h_next = min(1.5 * h_next, step)
-                v_last = v_node
+            if retry is None:
+                rates, terms = self._rates((x, y, th), s, segment, floor)
+                alpha = terms.velocity_direction - th
+                ca, sa = math.cos(alpha), math.sin(alpha)
+                dk = terms.velocity_turn - terms.yaw
+                held = held_at(self.holds, s, len(self.wheels), terms.errors) if self.holds else None
+                given = prev if held is None else facing(self.wheels, ca, sa, terms.yaw, prev, held, self.angle_limits)
+                wp = wheel_pass(self.wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change, given,
+                                self.reversal, angle_limits=self.angle_limits,
+                                designed=within_windows(self.passes, s, len(self.wheels)) if self.passes else None)
+                if held is not None:
+                    wp = held_wheels(wp, held, prev)
+                if speed is not None:
+                    v_node = speed(wp.drive, wp.steer, wp.peak_drive, wp.peak_steer)
+                    if v_last is not None and abs(v_node - v_last) > REFINE * max(v_node, v_last):
+                        if h_last > shortest and not (stops and stops[-1][0] == len(nodes)):
+                            # the bound changed fast over the step (not by a jump of the rates
+                            # at a stop it landed on): take it again, halved
+                            retry = max(0.5 * h_last, shortest)
+                            x, y, th, s, d, segment, floor, stop_index, length, end, rates, cut = back
+                            del stops[cut:]
+                            continue
+                        h_next = max(0.5 * h_next, shortest)
+                    else:
+                        h_next = min(1.5 * h_next, step)
+                    v_last = v_node
+                prev = wp.angles
+                nodes.append(d)
+                targets.append(s)
+                drive.append(list(map(operator.mul, wp.signs, wp.drive)))  # signed along each wheel's axis
+                steer.append(wp.steer)
+                yaw.append(terms.yaw)
+                errors.append(terms.errors[:3])  # xe, ye, theta_e
+                if d >= length:
+                    break
             stop_s, next_segment = self.stops[stop_index]
-            h = min(h_next, length - d)
-            if self.halts[stop_index] or next_segment is None:
-                h = min(h, max(self.halt_distance(x, y, s, stop_index) / HALT_NODES, step / 64.0))
+            if retry is not None:
+                h, retry, h_next = retry, None, retry
+            else:
+                h = min(h_next, length - d)
+                if self.halts[stop_index] or next_segment is None:
+                    h = min(h, max(self.halt_distance(x, y, s, stop_index) / HALT_NODES, shortest))
             ks = rates[3]
             if ks > 0.0 and s + ks * h >= stop_s:  # land on the stop exactly
                 h = max((stop_s - s) / ks, 1e-12)
+            back = (x, y, th, s, d, segment, floor, stop_index, length, end, rates, len(stops))
+            h_last = h
             x, y, th, s2 = _heun(self, (x, y, th, s), rates, h, segment, floor)
             d += h
             if ks > 0.0 and s2 >= stop_s - LANDING_ROUNDING * max(1.0, stop_s):
