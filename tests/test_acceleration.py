@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from steerpath import (ConstantHeading, DriveSpeedBound, Faults, KinematicPlant, Line, Mode, PathFollower,
-                       PlantState, Pose2d, Robot, SteerRateBound, TangentHeading, simulate)
+                       PlantState, Pose2d, Robot, SteerRateBound, TangentHeading, WheelState, simulate)
 from steerpath import Path as SPath
 from steerpath.analysis import command_accelerations, measured_bound_ratios
 from steerpath.commands import POSITION_TOLERANCE
@@ -655,3 +655,33 @@ def test_a_speed_bound_that_dips_between_two_periods_is_planned_for(limits, path
     assert res.reached_end
     ratios = {k: v for k, v in s.items() if k.endswith("accel_ratio")}
     assert ratios and max(ratios.values()) <= 1.01, ratios
+
+
+@pytest.mark.parametrize("sigma", [0.002, 0.005])
+def test_noisy_measured_wheel_angles_do_not_stall_a_reorientation(sigma):
+    """corner (0.5 m/s^2, 5 rad/s^2) fed its wheels' measured angles with Gaussian noise: the
+    set-points went on from every noisy reading, so the wheels random-walked and the
+    re-orientation, which lands every wheel in the same period, took 7706 periods at 0.002 rad
+    and never ended at 0.005 rad (393 without noise). A reading within measured_angle_band
+    (0.01 rad) of its set-point is taken as the set-point: the run ends, its re-orientation
+    within 1.25x of the noise-free one's periods."""
+    import random
+
+    sc = load_scenario(EXAMPLES / "corner.toml")
+    robot = dataclasses.replace(sc.robot, max_drive_accel=0.5, max_steer_accel=5.0)
+    plant, rng, dt = KinematicPlant(robot), random.Random(0), 0.01
+    counts = []
+    for noise in (0.0, sigma):
+        follower = PathFollower(robot, sc.path, sc.heading, sc.gains)
+        pose, state, k, reorient = Pose2d(0.0, 0.0, 0.0), None, 0, 0
+        while not follower.finished and k < 20000:
+            wheels = None if state is None else [WheelState(a + rng.gauss(0.0, noise), s)
+                                                 for a, s in zip(state.wheel_angles, state.wheel_speeds)]
+            c = follower.update(pose, dt, wheels=wheels)
+            reorient += c.mode == Mode.REORIENT
+            state = state or PlantState(pose, tuple(c.angles), (0.0,) * robot.n_wheels)
+            state = plant.step(state, c, dt)
+            pose, k = state.pose, k + 1
+        assert follower.finished
+        counts.append(reorient)
+    assert 0 < counts[1] <= 1.25 * counts[0]

@@ -134,7 +134,8 @@ def test_measured_wheel_angles_are_the_set_points_to_go_on_from():
 def test_a_loop_fed_the_wheels_measured_state_arrives_within_the_bounds(accel):
     """Steering and drives lagging their commands by 0.1 s (a first-order lag): fed back the
     wheels' real angles and speeds every period, the follower steers each wheel on from
-    where it is (the start of each command is the measured angle), keeps every commanded
+    where it is (the start of each command is the measured angle, or the set-point where the
+    two are within measured_angle_band), keeps every commanded
     bound, and the robot arrives (with acceleration bounds: at rest, HorizonConfig.speed_lag)."""
     from steerpath import KinematicPlant, PlantState
     from steerpath.analysis import command_steps
@@ -142,18 +143,23 @@ def test_a_loop_fed_the_wheels_measured_state_arrives_within_the_bounds(accel):
     robot = dataclasses.replace(ROBOT, max_drive_accel=0.05, max_steer_accel=0.5) if accel else ROBOT
     path = SPath([Line((0.0, 0.0), (0.3, 0.0)), Line((0.3, 0.0), (0.3, 0.3))])
     f, plant = PathFollower(robot, path, ConstantHeading(0.0)), KinematicPlant(robot, lag=0.1)
-    pose, state, commands = Pose2d(0.0, 0.0, 0.0), None, []
+    pose, state, commands, far = Pose2d(0.0, 0.0, 0.0), None, [], 0
     for _ in range(20000):
         wheels = None if state is None else list(zip(state.wheel_angles, state.wheel_speeds or (0.0,) * 4))
+        before = f.wheel_angles
         cmd = f.update(pose, 0.01, wheels=wheels)
-        if wheels is not None:
-            assert cmd.angles == pytest.approx([a for a, _ in wheels], abs=1e-9)
+        if wheels is not None:  # (a wheel measured within measured_angle_band of its set-point: at it)
+            band = f.measured_angle_band
+            assert cmd.angles == pytest.approx([a if abs(a - p) > band else p for (a, _), p in zip(wheels, before)],
+                                               abs=1e-9)
+            far += sum(abs(a - p) > band for (a, _), p in zip(wheels, before))
         commands.append(cmd)
         if f.finished:
             break
         state = plant.step(state or PlantState(pose, cmd.angles, (0.0,) * 4), cmd, 0.01)
         pose = state.pose
     assert f.finished and math.hypot(pose.x - 0.3, pose.y - 0.3) <= f.position_tolerance
+    assert far > 0  # (some wheel lagged farther than the band: taken at its measured angle)
     speeds = np.array([c.speeds for c in commands])
     rates = np.array([c.steer_rates for c in commands])
     assert np.abs(speeds).max() <= robot.max_drive_speed * (1 + 1e-9)

@@ -110,6 +110,10 @@ JITTER_PERIODS = 50
 #: a lower bound of it exceeds v by this fraction (the bound's and the speed's rounding are
 #: some 1e-15 of it; see PathFollower._brakes_above)
 BRAKING_MARGIN = 1e-9
+#: fed measured steering angles, one within this [rad] of its set-point is taken as at it
+#: (PathFollower's measured_angle_band: sensor noise; about 3 sigma of a swerve module's
+#: absolute encoder, 0.1 degree)
+MEASURED_ANGLE_BAND = 0.01
 #: with acceleration bounds, the path end is done (and a halt's manoeuvre starts) only with
 #: every wheel's last commanded speed and steering rate within one period's change of rest,
 #: times 1 + this (the planned landing's, up to rounding)
@@ -252,6 +256,13 @@ class PathFollower:
         once the robot has arrived at the end.
     arrival: False: the end counts as reached once the target is there (the approaches
         themselves are followed so).
+    measured_angle_band [rad]: fed the wheels' measured steering angles (``update(...,
+        wheels=...)``), a wheel measured within this of its set-point is taken as at it (its
+        sensor's noise); farther off (a stall, a push) its set-point goes on from the
+        measured angle. Going on from every noisy reading random-walks the wheels (each set-
+        point is the last reading plus a step), and a re-orientation, which lands every wheel
+        on its target in the same period, then never ended (corner, readings 0.005 rad off
+        at random).
 
     Call :meth:`update` once per control period with the measured pose.
     """
@@ -262,7 +273,7 @@ class PathFollower:
                  catch_up: bool = True, stop_at_junctions: bool = True, slow_wheel: float = SLOW_WHEEL,
                  speed_config: SpeedConfig | None = None, horizon_config: HorizonConfig | None = None,
                  position_tolerance: float = POSITION_TOLERANCE, heading_tolerance: float = HEADING_TOLERANCE,
-                 arrival: bool = True):
+                 arrival: bool = True, measured_angle_band: float = MEASURED_ANGLE_BAND):
         self.robot = robot
         self.gains = gains or Gains()
         self.constraints = ConstraintSet(robot.constraints if bounds is None else bounds, robot.n_wheels)
@@ -275,6 +286,7 @@ class PathFollower:
         self.position_tolerance = check_number(position_tolerance, "position_tolerance", "> 0")
         self.heading_tolerance = check_number(heading_tolerance, "heading_tolerance", "> 0")
         self.arrival = bool(arrival)
+        self.measured_angle_band = check_number(measured_angle_band, "measured_angle_band", ">= 0")
         self._wheels = tuple((float(lx), float(ly)) for lx, ly in robot.wheels)
         self._fk = ForwardKinematics(self._wheels)  # (the twist of a hold's braking wheels)
         self._reversal = robot.wheel_reversal
@@ -557,7 +569,9 @@ class PathFollower:
             speeds.append(None if speed is None else check_number(speed, f"wheels[{i}] speed"))
         st = self.state
         if st.angles is not None:
-            angles = [nearest_wheel_direction(a, p, False)[0] for a, p in zip(angles, st.angles)]
+            band = self.measured_angle_band  # (within it: the set-point itself, see the class docstring)
+            angles = [p if abs(a - p) <= band else a
+                      for a, p in ((nearest_wheel_direction(m, p, False)[0], p) for m, p in zip(angles, st.angles))]
         st.angles = angles
         if self.horizon is not None and None not in speeds:
             # a wheel following its last command with a lag goes on from the command (ramping
