@@ -685,3 +685,35 @@ def test_noisy_measured_wheel_angles_do_not_stall_a_reorientation(sigma):
         assert follower.finished
         counts.append(reorient)
     assert 0 < counts[1] <= 1.25 * counts[0]
+
+
+def test_under_period_jitter_the_summary_measures_each_change_over_its_own_period(monkeypatch):
+    """corner with acceleration bounds and periods of 5 to 30 ms: the summary's acceleration
+    ratios are each command's change over the period it is in force (t_k+1 - t_k), from a loop
+    over the log (they divided by the period before and reported 5.6-5.9x on every seed while
+    the follower keeps its budget); the same when the log streams in blocks of 7 rows; and
+    landed on the corner in a period shorter than the last, the wheels brake before they
+    re-orient (2.7x): every seed keeps the bounds."""
+    from steerpath.sim import Recorder
+
+    sc = load_scenario(EXAMPLES / "corner.toml")
+    robot = with_accel(sc.robot)
+    for seed in (4, 7):
+        faults = Faults(dt_min=0.005, dt_max=0.03, seed=seed)
+        res = simulate(robot, sc.path, sc.heading, sc.gains, dt=0.01, t_max=200, faults=faults)
+        t, s = res.column("t"), res.summary()
+        for column, limit, key in (("speed", robot.max_drive_accel, "max_drive_accel_ratio"),
+                                   ("steer_rate", robot.max_steer_accel, "max_steer_accel_ratio")):
+            x = res.wheel_columns(column)
+            worst = 0.0
+            for k in range(len(t)):
+                last = x[k - 1] if k else np.zeros(x.shape[1])
+                period = t[k + 1] - t[k] if k + 1 < len(t) else t[k] - t[k - 1]
+                worst = max(worst, float(np.abs(x[k] - last).max()) / period)
+            assert s[key] == pytest.approx(worst / limit, rel=1e-12)
+            assert s[key] <= 1.0 + 1e-9
+        monkeypatch.setattr(Recorder, "CHUNK", 7)
+        blocks = simulate(robot, sc.path, sc.heading, sc.gains, dt=0.01, t_max=200, faults=faults).summary()
+        monkeypatch.undo()
+        assert blocks["max_drive_accel_ratio"] == s["max_drive_accel_ratio"]
+        assert blocks["max_steer_accel_ratio"] == s["max_steer_accel_ratio"]

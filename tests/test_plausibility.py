@@ -49,6 +49,10 @@ SLIPS = [
     ("to = 0.5", "to = 0.5\n[start]\npose = [0.0, 0.0, 45.0]", "start.pose[2] = 45 rad", "degrees"),
     ("to = 0.5", "to = 0.5\n[controller]\nlatency = 0.8", "controller.latency = 0.8 s", "milliseconds"),
     ("to = 0.5", "to = 0.5\n[controller]\nsteering_delay = 0.5", "controller.steering_delay = 0.5 s", "milliseconds"),
+    ('type = "arc"\nradius = 1.0\nangle = 1.2', 'type = "spline"\npoints = [[0.0, 0.0], [1.0, 0.5], [2.0, 0.0]]\n'
+     'start_direction = 45', "path[0].start_direction = 45 rad", "degrees"),
+    ('type = "arc"\nradius = 1.0\nangle = 1.2', 'type = "spline"\npoints = [[0.0, 0.0], [1.0, 0.5], [2.0, 0.0]]\n'
+     'end_direction = -30', "path[0].end_direction = -30 rad", "degrees"),
 ]
 
 

@@ -72,24 +72,25 @@ def peak_ratios(robot, rows: np.ndarray) -> dict:
             "steer": float(steer / robot.max_steer_rate)}
 
 
-def command_steps(t, values, before: np.ndarray | None = None, t_before: float | None = None) -> np.ndarray:
-    """|change| per second of logged commands ``values`` (rows, n) held from each row's time
-    ``t`` [s] to the next: |values_k - values_k-1| / (t_k - t_k-1) for every row k (rows, n).
-    The first row is compared with ``before`` (default: at rest, zeros) at ``t_before``
-    (default: one period before, t_0 - (t_1 - t_0)); with a single row and no ``t_before``
-    it is 0."""
+def command_steps(t, values, before: np.ndarray | None = None, last_period: float | None = None) -> np.ndarray:
+    """|change| per second of logged commands ``values`` (rows, n), row k in force from its time
+    ``t`` [s] to the next row's: |values_k - values_k-1| / (t_k+1 - t_k), every change over the
+    period of the command it leads to (what the follower budgets and the kinematic plant
+    executes: an actuator ramping to each command within the period it is in force; with a
+    fixed period the same as over the period before, and under period jitter the one that
+    tells whether the actuators could follow). The first row is compared with ``before``
+    (default: at rest, zeros); the last row's period is ``last_period`` [s] (default the one
+    before it; a single row without it: 0). Shape (rows, n)."""
     t = np.asarray(t, dtype=float)
     values = np.asarray(values, dtype=float)
     if not len(t):
         return np.zeros_like(values)
-    if t_before is None:
-        t_before = t[0] - (t[1] - t[0]) if len(t) > 1 else None
     start = np.zeros(values.shape[1]) if before is None else np.asarray(before, dtype=float)
-    both = np.vstack([start[None, :], values])
-    times = np.r_[t_before if t_before is not None else t[0], t]
-    gap = np.diff(times)[:, None]
+    gaps = np.diff(t)
+    last = last_period if last_period is not None else (gaps[-1] if len(gaps) else 0.0)
+    gap = np.append(gaps, last)[:, None]
     with np.errstate(divide="ignore", invalid="ignore"):
-        out = np.abs(np.diff(both, axis=0)) / gap
+        out = np.abs(np.diff(np.vstack([start[None, :], values]), axis=0)) / gap
     return np.where(gap > 0.0, out, 0.0)
 
 
@@ -142,11 +143,11 @@ def command_accelerations(result) -> tuple[np.ndarray, np.ndarray]:
     """Each wheel's commanded drive acceleration [m/s^2] and steering acceleration [rad/s^2]
     at every row of ``result`` (a :class:`~steerpath.sim.SimulationResult`): the change of
     its speed and steering-rate commands from the previous row (the first from rest), per
-    second (:func:`command_steps`), shape (rows, n) each."""
+    second of the row's own period (:func:`command_steps`), shape (rows, n) each."""
     t = result.column("t")
-    first = t[0] - result.dt if len(t) else None
-    return (command_steps(t, result.wheel_columns("speed"), t_before=first),
-            command_steps(t, result.wheel_columns("steer_rate"), t_before=first))
+    last = result.dt if len(t) == 1 else None
+    return (command_steps(t, result.wheel_columns("speed"), last_period=last),
+            command_steps(t, result.wheel_columns("steer_rate"), last_period=last))
 
 
 def measured_bound_ratios(result) -> dict:

@@ -517,6 +517,8 @@ class PathFollower:
         if not usable:
             return self._hold(pose, Mode.FAULT, dt)
         st = self.state
+        if dt != self._dt:  # (every check below reads this period's steps, not the last one's)
+            self._set_period(dt)
         if wheels is not None:
             self._measured(wheels)
         if not (st.finished or st.stopped or st.approach is not None or st.manoeuvres or st.at_end
@@ -583,8 +585,6 @@ class PathFollower:
 
     def _track(self, pose: Pose2d, dt: float) -> WheelCommands:
         st = self.state
-        if dt != self._dt:
-            self._set_period(dt)
         s = st.s
         frame = self.path.frame(s, st.segment)
         terms = control_terms(pose, frame, self.heading.evaluate(
@@ -1062,11 +1062,15 @@ class PathFollower:
         current = st.angles or [0.0] * self.robot.n_wheels
         _, _, terms = self.target(pose)
         manoeuvre = st.manoeuvres[0]
+        mode = Mode.SPOT_TURN if manoeuvre.kind == "spot_turn" else Mode.REORIENT
+        if not manoeuvre.started and self.horizon is not None and self._rolling(1.0 + _ROLLING_SLACK):
+            # the last command (a landing, the last manoeuvre's last period) cannot stop within
+            # this period, shorter than that one: brake at the bounds before it starts
+            return self._hold(pose, mode, dt)
         speeds, rates, omega, st.angles, done = manoeuvre.step(current, dt)
         self._last_yaw = omega
         if done:
             st.manoeuvres.pop(0)
-        mode = Mode.SPOT_TURN if manoeuvre.kind == "spot_turn" else Mode.REORIENT
         st.last_speeds, st.last_rates = tuple(speeds), tuple(rates)
         st.last_feedforward = list(rates)
         return WheelCommands(tuple(current), st.last_speeds, st.last_rates, 0.0, terms.velocity_direction,

@@ -55,10 +55,12 @@ class Reorient:
         self.caps = tuple(caps)
         self.accels = tuple(accels) if accels is not None else (math.inf,) * len(self.caps)
         self.rates = list(rates) if rates is not None else [0.0] * len(self.caps)
+        self.started = False  # (whether a period of it has been commanded)
 
     def step(self, angles: Sequence[float], dt: float):
         """(speeds, rates, yaw rate, ends, done) of the coming period of ``dt`` [s] from the
         set-points ``angles``: the last period lands every wheel on its target exactly."""
+        self.started = True
         rates, done = [], True
         for t, c, cap, acc, prev in zip(self.targets, angles, self.caps, self.accels, self.rates):
             sign = 1.0 if t >= c else -1.0
@@ -91,11 +93,13 @@ class SpotTurn:
         self.rate = rate
         self.accel = accel
         self.omega = 0.0
+        self.started = False  # (whether a period of it has been commanded)
 
     def step(self, angles: Sequence[float], dt: float):
         """(speeds, rates, yaw rate, ends, done) of the coming period of ``dt`` [s] from the
         set-points ``angles``; the last one ends the turn exactly, and the wheels keep their
         angles."""
+        self.started = True
         sign = 1.0 if self.remaining >= 0.0 else -1.0
         if self.accel == math.inf:  # at the rate at once (the turn's last period lands it)
             omega = self.rate

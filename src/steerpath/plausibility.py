@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 #: an angle [rad] beyond this magnitude (a full turn) looks like degrees: an arc's turning
-#: angle or start direction, a start heading
+#: angle or start direction, a spline's start or end direction, a start heading
 MAX_ANGLE = 2.0 * math.pi
 #: a heading profile value [rad] beyond this magnitude (two turns) looks like degrees
 MAX_HEADING_VALUE = 4.0 * math.pi
@@ -90,9 +90,10 @@ def _robot(robot) -> list[str]:
 def _path(specs: list) -> list[str]:
     out = []
     for i, spec in enumerate(specs):
-        for key in ("angle", "direction"):
-            value = spec.get(key) if spec.get("type") == "arc" else None
-            if isinstance(value, (int, float)) and abs(value) > MAX_ANGLE:
+        keys = {"arc": ("angle", "direction"), "spline": ("start_direction", "end_direction")}.get(spec.get("type"), ())
+        for key in keys:
+            value = spec.get(key)
+            if isinstance(value, (int, float)) and not isinstance(value, bool) and abs(value) > MAX_ANGLE:
                 out.append(_degrees(f"path[{i}].{key}", float(value)))
     return out
 

@@ -134,6 +134,7 @@ class Recorder:
         self._kept: list[np.ndarray] = []     # blocks of the rows kept in memory
         self._kept_rows = 0
         self._tail = np.empty((0, self._width))
+        self._open_step = False               # the last row's command step waits for the next row
         self._last_mode: str | None = None
         self._closed_at = -1                  # count when close() last appended the final row
 
@@ -173,10 +174,12 @@ class Recorder:
         """The rows kept in memory, as lists (see :attr:`data`)."""
         return self.data.tolist()
 
-    def _flush(self) -> None:
+    def _flush(self, final: bool = False) -> None:
         modes = self._pending_modes
         n_new = len(modes)
         if not n_new:
+            if final and self._open_step:
+                self._command_steps(np.empty((0, self._width)), True)
             return
         block = np.frombuffer(bytearray(b"".join(self._pending)), dtype=float).reshape(n_new, self._width)
         self._pending, self._pending_modes = [], []
@@ -185,21 +188,14 @@ class Recorder:
         if self.log_sink is not None:
             self.log_sink(block, modes)
 
-        from .analysis import command_steps, peak_ratios, setpoint_steer_rates
+        from .analysis import peak_ratios, setpoint_steer_rates
 
         n = self.robot.n_wheels
         base = len(BASE_COLUMNS)
         st = self.stats
         st["max_speed"] = max(st["max_speed"], float(np.max(np.abs(block[:, base + n:base + 2 * n]))))
         st["max_steer_rate"] = max(st["max_steer_rate"], float(np.max(np.abs(block[:, base + 2 * n:]))))
-        if len(self._tail):  # the command steps from the last row before this block
-            before, t_before = self._tail[-1], float(self._tail[-1, 0])
-        else:
-            before = np.zeros(block.shape[1])
-            t_before = block[0, 0] - self.dt if self.dt is not None else None
-        for key, cols in (("drive_accel", slice(base + n, base + 2 * n)), ("steer_accel", slice(base + 2 * n, None))):
-            steps = command_steps(block[:, 0], block[:, cols], before[cols], t_before)
-            st[key] = max(st[key], float(np.max(steps)) if steps.size else 0.0)
+        self._command_steps(block, final)
         both = np.concatenate([self._tail, block]) if len(self._tail) else block
         demand = setpoint_steer_rates(both[:, 0], both[:, base:base + n], both[:, base + 2 * n:],
                                       first=self.count - n_new - len(self._tail) == 0)
@@ -222,9 +218,35 @@ class Recorder:
             self._kept_rows = len(data)
             self.stride *= 2
 
+    def _command_steps(self, block: np.ndarray, final: bool) -> None:
+        """Fold the command steps of the rows ``block`` into the statistics: each row's change
+        from the one before (the first row of the run from rest) over its own period, which
+        ends at the next row (:func:`~steerpath.analysis.command_steps`). So the last row's
+        step waits for the next block, the previous block's last is taken now; ``final``: the
+        last row is the run's (its period: the one before it, or dt for a single row)."""
+        from .analysis import command_steps
+
+        tail = self._tail
+        if self._open_step:  # the last row so far: its step now, from the row before it (or rest)
+            rows, before = np.concatenate([tail[-1:], block]), (tail[-2] if len(tail) >= 2 else None)
+        else:
+            rows, before = block, (tail[-1] if len(tail) else None)
+        if not len(rows):
+            return
+        last = None  # (several rows: the last row's period is the one before it)
+        if len(rows) == 1:
+            last = self.dt if before is None else rows[0, 0] - before[0]
+        n, base = self.robot.n_wheels, len(BASE_COLUMNS)
+        for key, cols in (("drive_accel", slice(base + n, base + 2 * n)), ("steer_accel", slice(base + 2 * n, None))):
+            steps = command_steps(rows[:, 0], rows[:, cols], None if before is None else before[cols], last)
+            if not final:
+                steps = steps[:-1]
+            self.stats[key] = max(self.stats[key], float(np.max(steps)) if steps.size else 0.0)
+        self._open_step = not final
+
     def close(self) -> None:
         """Fold the rows still pending into the statistics; keep the final row in memory."""
-        self._flush()
+        self._flush(final=True)
         if self.last is not None and (self.count - 1) % self.stride != 0 and self._closed_at != self.count:
             self._kept.append(np.array([self.last], dtype=float).reshape(1, self._width))
             self.modes.append(self._last_mode)
@@ -362,13 +384,16 @@ class SimulationResult:
     def _chassis_ratios(self) -> dict:
         """summary.json's ratios of the chassis limits the robot has: the commands' largest v
         (``max_base_speed_ratio``), |omega| (``max_yaw_rate_ratio``), |dv/dt| and |d omega/dt|
-        between rows (``max_base_accel_ratio``, ``max_yaw_accel_ratio``; the first row's from
-        rest a period before it), over them."""
+        between rows (``max_base_accel_ratio``, ``max_yaw_accel_ratio``; each change over its
+        row's own period, the first row's from rest: :func:`~steerpath.analysis.command_steps`),
+        over them."""
         r, out = self.robot, {}
         t, v, omega = self.data[:, 0], self.data[:, 5], self.data[:, 6]
         peak = lambda values: float(np.nanmax(np.abs(values))) if np.isfinite(values).any() else 0.0  # noqa: E731
-        step = lambda values: np.diff(np.concatenate([[0.0], values])) / np.diff(  # noqa: E731
-            np.concatenate([[t[0] - self.dt], t]))
+        from .analysis import command_steps
+
+        last = self.dt if len(t) == 1 else None
+        step = lambda values: command_steps(t, values[:, None], last_period=last)[:, 0]  # noqa: E731
         if r.max_base_speed is not None:
             out["max_base_speed_ratio"] = peak(v) / r.max_base_speed
         if r.max_yaw_rate is not None:
