@@ -24,8 +24,9 @@ from steerpath import (ConstantHeading, Gains, KinematicPlant, Line, Mode, PathF
                        simulate)
 from steerpath import Path as SPath
 from steerpath.analysis import command_accelerations, measured_bound_ratios
-from steerpath.scenario import ScenarioError, parse_scenario
+from steerpath.scenario import ScenarioError, load_scenario, parse_scenario
 
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 IMORO = [[0.3275, 0.1675], [-0.3275, 0.1675], [-0.3275, -0.1675], [0.3275, -0.1675]]
 ROBOT = Robot(IMORO, 0.105, 0.05, 0.4)
 CORNER = (1.0, 0.0)
@@ -350,3 +351,37 @@ def test_stop_holds_the_robot_and_resume_goes_on_to_the_end(accel, immediate):
             skip[800] = True  # the e-stop period itself ignores the bounds, by design
         assert steps_drive[~skip].max() <= robot.max_drive_accel * (1 + 1e-9)
         assert steps_steer[~skip].max() <= robot.max_steer_accel * (1 + 1e-9)
+
+
+def test_stop_during_a_corner_manoeuvre_holds_after_the_one_under_way():
+    """tangent_corner with acceleration bounds: stop() in the first period of the corner's
+    re-orientation (the set-up for its spot turn). The re-orientation is finished and the
+    robot held at rest, mode stopped, with the spot turn still to come (it used to run the
+    spot turn and the re-orientation after it, 16 s more, before stopping); after resume()
+    the rest of the sequence runs and the robot arrives."""
+    sc = load_scenario(EXAMPLES / "tangent_corner.toml")
+    robot = dataclasses.replace(sc.robot, max_drive_accel=0.05, max_steer_accel=0.5)
+    f = PathFollower(robot, sc.path, sc.heading, sc.gains)
+    plant, state = KinematicPlant(robot), None
+    f0 = sc.path.frame(0.0)
+    pose = Pose2d(f0.x, f0.y, sc.heading.evaluate(0.0, f0).theta)
+    modes, asked, held = [], None, None
+    for k in range(40000):
+        c = f.update(pose, 0.01)
+        modes.append(c.mode)
+        if asked is None and c.mode == Mode.REORIENT:
+            f.stop()
+            asked = k
+        if held is None and f.stopped:
+            held = k
+            assert [m.kind for m in f.state.manoeuvres] == ["spot_turn"]
+        if held is not None and k == held + 100:
+            f.resume()
+        if f.finished:
+            break
+        state = plant.step(state or PlantState(pose, c.angles, (0.0,) * robot.n_wheels), c, 0.01)
+        pose = state.pose
+    assert asked is not None and held is not None
+    assert set(modes[asked:held]) == {Mode.REORIENT} and Mode.SPOT_TURN not in modes[:held + 1]
+    assert modes[held + 1:held + 100] == [Mode.STOPPED] * 99
+    assert Mode.SPOT_TURN in modes[held + 100:] and f.finished

@@ -1071,6 +1071,8 @@ class PathFollower:
         self._last_yaw = omega
         if done:
             st.manoeuvres.pop(0)
+            if st.stop_requested and st.manoeuvres:  # stopped after the one under way (at rest):
+                st.stopped = True  # the others after resume()
         st.last_speeds, st.last_rates = tuple(speeds), tuple(rates)
         st.last_feedforward = list(rates)
         return WheelCommands(tuple(current), st.last_speeds, st.last_rates, 0.0, terms.velocity_direction,
