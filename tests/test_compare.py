@@ -129,3 +129,25 @@ def test_compare_with_acceleration_bounds_adds_the_trapezoid_and_the_accel_ratio
 def test_compare_refuses_an_unknown_method(corner):
     with pytest.raises(ValueError, match="methods: expected some of"):
         compare(corner[0], methods=["steerpath", "magic"])
+
+
+def test_compare_reports_the_chassis_limits_it_has(tmp_path, capsys):
+    """A robot with base and yaw limits (speed and acceleration): every method's row carries
+    the four chassis ratios of its own run's summary, and the table their columns (a baseline
+    breaking the base-acceleration bound showed it nowhere)."""
+    f = tmp_path / "c.toml"
+    f.write_text(CORNER.replace("max_steer_rate = 4.0", "max_steer_rate = 4.0\nmax_drive_accel = 2.0\n"
+                                "max_base_speed = 0.8\nmax_yaw_rate = 1.0\nmax_base_accel = 1.0\nmax_yaw_accel = 2.0"))
+    assert main(["compare", str(f), "--out", str(tmp_path / "o"), "--no-figures"]) == 0
+    data = json.loads((tmp_path / "o" / "compare.json").read_text())
+    rows = {m["method"]: m for m in data["methods"]}
+    keys = ("max_base_speed_ratio", "max_yaw_rate_ratio", "max_base_accel_ratio", "max_yaw_accel_ratio")
+    sc = parse_scenario(f.read_text(), str(f))
+    alone = simulate(sc.robot, sc.path, sc.heading, sc.gains, sc.start, sc.dt, sc.t_max,
+                     controller=DesaturateFollower(sc.robot, sc.path, sc.heading, sc.gains)).summary()
+    for key in keys:
+        assert rows["desaturate"][key] == alone[key]
+        assert rows["steerpath"][key] <= 1.0 + 1e-9
+    assert rows["desaturate"]["max_base_accel_ratio"] > 1.5
+    out = capsys.readouterr().out
+    assert all(label in out for label in ("base cmd", "yaw cmd", "base acc cmd", "yaw acc cmd"))

@@ -87,7 +87,11 @@ class Comparison:
         robot = self.scenario.robot
         extra = [(key, label) for key, label, limit in
                  (("max_drive_accel_ratio", "drive acc cmd", robot.max_drive_accel),
-                  ("max_steer_accel_ratio", "steer acc cmd", robot.max_steer_accel)) if limit is not None]
+                  ("max_steer_accel_ratio", "steer acc cmd", robot.max_steer_accel),
+                  ("max_base_speed_ratio", "base cmd", robot.max_base_speed),
+                  ("max_yaw_rate_ratio", "yaw cmd", robot.max_yaw_rate),
+                  ("max_base_accel_ratio", "base acc cmd", robot.max_base_accel),
+                  ("max_yaw_accel_ratio", "yaw acc cmd", robot.max_yaw_accel)) if limit is not None]
         head = ["method", "end", "T [s]", "T/T*"] + (["T/T*acc"] if accel else []) + [
             "drive cmd", "steer cmd", "drive meas", "steer meas"] + [label for _, label in extra] + ["max |ye| [mm]"]
         lines = [head]
@@ -103,7 +107,8 @@ class Comparison:
                 for line in lines]
         note = ("ratios: largest |speed_i| / max_drive_speed and steering rate / max_steer_rate, "
                 "commanded (set-point jumps included) and measured from the poses"
-                + (", and the commands' accelerations over their bounds" if extra else "") + "; > 1 breaks the bound")
+                + (", and the commands' accelerations and chassis rates over their bounds" if extra else "")
+                + "; > 1 breaks the bound")
         return "\n".join([f"{self.scenario.name}: T* = {self.lower_bound_time:.3f} s"
                           + (f", T*_acc = {self.lower_bound_time_accel:.3f} s" if accel else ""), *text, note])
 
@@ -118,7 +123,8 @@ def _row(result, lower: float, lower_accel: float | None) -> dict:
     s = result.summary()
     keys = ("reached_end", "traversal_time", "steps", "max_drive_ratio", "max_steer_ratio",
             "measured_max_drive_ratio", "measured_max_steer_ratio", "final_position_error",
-            "final_heading_error", "max_drive_accel_ratio", "max_steer_accel_ratio")
+            "final_heading_error", "max_drive_accel_ratio", "max_steer_accel_ratio", "max_base_speed_ratio",
+            "max_yaw_rate_ratio", "max_base_accel_ratio", "max_yaw_accel_ratio")
     row = {k: s[k] for k in keys if k in s}
     row["time_ratio"] = s["traversal_time"] / lower if lower > 0 else math.nan
     if lower_accel is not None:
