@@ -111,8 +111,8 @@ JITTER_PERIODS = 50
 #: some 1e-15 of it; see PathFollower._brakes_above)
 BRAKING_MARGIN = 1e-9
 #: fed measured steering angles, one within this [rad] of its set-point is taken as at it
-#: (PathFollower's measured_angle_band: sensor noise; about 3 sigma of a swerve module's
-#: absolute encoder, 0.1 degree)
+#: (PathFollower's measured_angle_band, 0.57 degree: for encoders whose noise is a third of it
+#: or less)
 MEASURED_ANGLE_BAND = 0.01
 #: with acceleration bounds, the path end is done (and a halt's manoeuvre starts) only with
 #: every wheel's last commanded speed and steering rate within one period's change of rest,
@@ -746,7 +746,7 @@ class PathFollower:
         leave none with the drives', the drives' bind alone."""
         st = self.state
         zeros = self._zeros
-        drive_rooms, steer_rooms = self._rooms  # (_track set them for dt)
+        drive_rooms, steer_rooms = self._rooms  # (update set them for dt)
         lo, hi = step_interval(signed, st.last_speeds or zeros, drive_rooms)
         if lo > hi:  # no v keeps every drive: as close as the bounds allow, the set-points clamp
             lo, hi = 0.0, math.inf  # (v itself and the yaw rate still step within their bounds)
@@ -840,7 +840,7 @@ class PathFollower:
         within one of the base acceleration's and the yaw rate v ``yaw`` within one of the yaw
         acceleration's (the period's rooms, :meth:`_set_period`)."""
         rest = self._chassis_rest(yaw)
-        drive_rooms, steer_rooms = self._rooms  # (_track set them for its dt)
+        drive_rooms, steer_rooms = self._rooms  # (update set them for its dt)
         for values, rooms in ((drive, drive_rooms), (steer, steer_rooms)):
             for c, room in zip(values, rooms):
                 if c != 0.0 and room < rest * abs(c):
