@@ -230,6 +230,17 @@ def test_unknown_key_suggests_the_nearest(where, key, suggestion):
     assert message(mutate) == f"s.toml: {key}: unknown key (did you mean {suggestion}?)"
 
 
+@pytest.mark.parametrize("table, suggestion", [("simulation", "sim"), ("control", "controller"),
+                                               ("fault", "faults")])
+def test_a_table_name_written_out_or_cut_short_suggests_the_key(table, suggestion):
+    """A whole word for a short key ([simulation] for [sim]) is too far for difflib's ratio: a
+    key it starts with, or one starting with it, is suggested (scenario.md promises the
+    nearest valid key; it listed them all)."""
+    def mutate(d):
+        d[table] = {}
+    assert message(mutate) == f"s.toml: {table}: unknown key (did you mean {suggestion}?)"
+
+
 def test_unknown_key_without_close_match_lists_valid_keys():
     # radius belongs to an arc, not to a line
     assert message(setter("path", 1, "radius", 1.0)) == \

@@ -184,7 +184,8 @@ class _Context:
         for k in value:
             if k not in allowed:
                 path = f"{key}.{k}" if key else k
-                close = difflib.get_close_matches(k, allowed, n=1, cutoff=0.6)
+                close = difflib.get_close_matches(k, allowed, n=1, cutoff=0.6) or [
+                    a for a in allowed if min(len(a), len(k)) >= 3 and (k.startswith(a) or a.startswith(k))][:1]
                 hint = f"did you mean {close[0]}?" if close else f"valid keys: {', '.join(allowed)}"
                 raise ScenarioError(self.source, path, f"one of {', '.join(allowed)}", k,
                                     message=f"unknown key ({hint})")
