@@ -535,7 +535,7 @@ class PathFollower:
         if st.manoeuvres:
             return self._manoeuvre(pose, dt)
         if st.at_end:
-            if self.horizon is not None and self._rolling(1.0 + _ROLLING_SLACK):
+            if self._must_brake():
                 # landed on the end still rolling (not planned: the last period's step to rest
                 # keeps the bounds): not done before the wheels are at rest, then back if past it
                 return self._hold(pose, Mode.TRACK, dt)
@@ -544,7 +544,7 @@ class PathFollower:
                 return self._hold(pose, Mode.DONE, dt)
             return self._approach(pose, dt, True)
         if st.at_junction:
-            if self.horizon is not None and self._rolling(1.0 + _ROLLING_SLACK):
+            if self._must_brake():
                 # landed still rolling or steering (a pose jump, noise or a changed period before
                 # the stop: not planned): brake at the bounds first, then come back if past it
                 return self._hold(pose, Mode.TRACK, dt)
@@ -787,6 +787,12 @@ class PathFollower:
         return any(last is not None and any(abs(c) > slack * room for c, room in zip(last, rooms))
                    for last, rooms in ((st.last_speeds, drive_rooms), (st.last_rates, steer_rooms)))
 
+    def _must_brake(self) -> bool:
+        """With acceleration bounds, whether the last command cannot come to rest within this
+        period (:meth:`_rolling`, up to the planned landing's rounding): a landing, an approach,
+        a manoeuvre or the end then waits for the wheels to brake at the bounds."""
+        return self.horizon is not None and self._rolling(1.0 + _ROLLING_SLACK)
+
     def _braking_speed(self, remaining: float, drive: Sequence[float], steer: Sequence[float], yaw: float,
                        dt: float) -> float:
         """The largest v [m/s] from which braking by the steps the rates per unit v ``drive``,
@@ -935,7 +941,7 @@ class PathFollower:
         constraints and settings), or at the end with only the heading off, a spot turn; with
         acceleration bounds, the wheels first come to rest at their bounds."""
         st = self.state
-        if self.horizon is not None and self._rolling(1.0 + _ROLLING_SLACK):
+        if self._must_brake():
             # come to rest first, by one period's change at a time (a landing under pose noise
             # can leave the wheels rolling; measured speeds lagging their commands, too)
             return self._hold(pose, Mode.TRACK, dt)
@@ -1063,7 +1069,7 @@ class PathFollower:
         _, _, terms = self.target(pose)
         manoeuvre = st.manoeuvres[0]
         mode = Mode.SPOT_TURN if manoeuvre.kind == "spot_turn" else Mode.REORIENT
-        if not manoeuvre.started and self.horizon is not None and self._rolling(1.0 + _ROLLING_SLACK):
+        if not manoeuvre.started and self._must_brake():
             # the last command (a landing, the last manoeuvre's last period) cannot stop within
             # this period, shorter than that one: brake at the bounds before it starts
             return self._hold(pose, mode, dt)

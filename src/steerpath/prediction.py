@@ -102,6 +102,22 @@ class Predictor:
         psi = terms.velocity_direction
         return (math.cos(psi), math.sin(psi), terms.yaw, max(terms.progress, 0.0)), terms
 
+    def _node(self, pose: tuple[float, float, float], s: float, segment: int, floor: float,
+              prev: Sequence[float]):
+        """The rates per metre and control terms at a state (as :meth:`_rates`) and its wheel
+        pass, each wheel's angle taken nearest its set-point ``prev`` [rad] (held wheels and
+        designed near passes as the follower takes them)."""
+        rates, terms = self._rates(pose, s, segment, floor)
+        alpha = terms.velocity_direction - pose[2]
+        ca, sa = math.cos(alpha), math.sin(alpha)
+        dk = terms.velocity_turn - terms.yaw
+        held = held_at(self.holds, s, len(self.wheels), terms.errors) if self.holds else None
+        given = prev if held is None else facing(self.wheels, ca, sa, terms.yaw, prev, held, self.angle_limits)
+        wp = wheel_pass(self.wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change, given,
+                        self.reversal, angle_limits=self.angle_limits,
+                        designed=within_windows(self.passes, s, len(self.wheels)) if self.passes else None)
+        return rates, terms, (wp if held is None else held_wheels(wp, held, prev))
+
     def run(self, pose: Pose2d, s: float, floor: float, segment: int, stop_index: int,
             angles: Sequence[float], length: float, step: float, speed=None) -> Prediction:
         """Predict from ``pose`` (world frame) with the target at ``s`` [m] (not below
@@ -128,17 +144,7 @@ class Predictor:
         back = retry = None  # the last node's state, and a step from it to take again shorter
         while True:
             if retry is None:
-                rates, terms = self._rates((x, y, th), s, segment, floor)
-                alpha = terms.velocity_direction - th
-                ca, sa = math.cos(alpha), math.sin(alpha)
-                dk = terms.velocity_turn - terms.yaw
-                held = held_at(self.holds, s, len(self.wheels), terms.errors) if self.holds else None
-                given = prev if held is None else facing(self.wheels, ca, sa, terms.yaw, prev, held, self.angle_limits)
-                wp = wheel_pass(self.wheels, ca, sa, terms.yaw, dk * ca, dk * sa, terms.yaw_change, given,
-                                self.reversal, angle_limits=self.angle_limits,
-                                designed=within_windows(self.passes, s, len(self.wheels)) if self.passes else None)
-                if held is not None:
-                    wp = held_wheels(wp, held, prev)
+                rates, terms, wp = self._node((x, y, th), s, segment, floor, prev)
                 if speed is not None:
                     v_node = speed(wp.drive, wp.steer, wp.peak_drive, wp.peak_steer)
                     if v_last is not None and abs(v_node - v_last) > REFINE * max(v_node, v_last):
